@@ -1,0 +1,43 @@
+# visgrasp-lite: the two commands are `make book` and `make test`.
+PYTHON ?= python3
+VENV   ?= .venv
+PROFILE ?= fast
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+.PHONY: book test venv unit notebooks clean data bench
+
+venv: $(STAMP)
+
+$(STAMP): environment.txt pyproject.toml
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -r environment.txt
+	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
+	$(BIN)/python -m ipykernel install --sys-prefix --name python3 --display-name "Python 3 (visgrasp-lite)" >/dev/null
+	@touch $(STAMP)
+
+## make book: set up, execute every chapter on the embedded default data (PROFILE=fast) and build the HTML book
+book: $(STAMP)
+	VISGRASP_PROFILE=$(PROFILE) PATH=$(abspath $(BIN)):$$PATH $(BIN)/jupyter-book build . \
+		--config book/_config.yml --toc book/_toc.yml -W --keep-going
+	@echo "Book: $(abspath _build/html/index.html)"
+
+## make test: set up, unit tests, then every chapter under nbmake in the smoke profile
+test: unit notebooks
+
+unit: $(STAMP)
+	VISGRASP_PROFILE=smoke $(BIN)/python -m pytest -q tests
+
+notebooks: $(STAMP)
+	VISGRASP_PROFILE=smoke PATH=$(abspath $(BIN)):$$PATH $(BIN)/python -m pytest -q \
+		--nbmake --nbmake-kernel=python3 --nbmake-timeout=600 -p no:cacheprovider chapters/*.ipynb
+
+data: $(STAMP)
+	VISGRASP_PROFILE=$(PROFILE) $(BIN)/visgrasp data prepare
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/bench_synthetic.py
+
+clean:
+	rm -rf _build .pytest_cache

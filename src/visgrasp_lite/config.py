@@ -1,0 +1,129 @@
+"""Every size the project uses, per profile, in one place.
+
+The profile is chosen by the environment variable ``VISGRASP_PROFILE`` (``smoke``, ``fast`` or
+``full``; default ``fast``) or passed explicitly.  Chapters and CLI commands read sizes only
+from :func:`get_config`; the code path is the same in all three profiles, only sizes change.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from dataclasses import dataclass, field
+from typing import Any
+
+PROFILES = ("smoke", "fast", "full")
+DEFAULT_PROFILE = "fast"
+PROFILE_ENV = "VISGRASP_PROFILE"
+SEED_ENV = "VISGRASP_SEED"
+
+
+@dataclass(frozen=True)
+class TurntableConfig:
+    """Sizes of the synthetic turntable library (chapter 3's ALOI / COIL-100 stand-in)."""
+
+    objects_per_family: int
+    n_views: int  # evenly spaced around 360 degrees; 72 = every 5 degrees as in ALOI and COIL
+    image_size: int  # square render, pixels
+    camera_distance_cm: float = 124.5  # ALOI: camera 124.5 cm from the turntable axis
+    camera_height_cm: float = 30.0  # ALOI: camera 30 cm above the turntable
+    fov_deg: float = 15.0  # vertical field of view: about 33 cm of scene at the object
+
+
+@dataclass(frozen=True)
+class WebcamConfig:
+    """Sizes of the webcam variants (the real-time chapter's test frames)."""
+
+    objects_per_family: int
+    views_per_object: int
+    width: int
+    height: int
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    """Sizes of the Cornell-like grasp scenes (chapters 4 and 5)."""
+
+    objects_per_family: int
+    views_per_object: int  # Cornell has 2 to 8 views per object
+    width: int
+    height: int
+
+
+@dataclass(frozen=True)
+class CNNConfig:
+    """Cross-validation and training sizes for the small CNN (thesis 3.3 to 3.5)."""
+
+    folds: int
+    inits: int
+    epochs: int
+    batch_size: int = 64
+    lr: float = 0.05
+    momentum: float = 0.9
+    weight_decay: float = 5e-4
+
+
+@dataclass(frozen=True)
+class Config:
+    """All sizes of one profile plus the seed.  Build it with :func:`get_config`."""
+
+    profile: str
+    seed: int
+    turntable: TurntableConfig
+    webcam: WebcamConfig
+    scenes: SceneConfig
+    cnn: CNNConfig
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready copy, stored in every results record."""
+        return dataclasses.asdict(self)
+
+    def with_seed(self, seed: int) -> "Config":
+        """The same sizes with another seed."""
+        return dataclasses.replace(self, seed=int(seed))
+
+
+_SIZES: dict[str, dict[str, Any]] = {
+    "smoke": dict(
+        turntable=TurntableConfig(objects_per_family=3, n_views=8, image_size=64),
+        webcam=WebcamConfig(objects_per_family=2, views_per_object=2, width=160, height=120),
+        scenes=SceneConfig(objects_per_family=2, views_per_object=2, width=160, height=120),
+        cnn=CNNConfig(folds=2, inits=1, epochs=2),
+    ),
+    "fast": dict(
+        turntable=TurntableConfig(objects_per_family=8, n_views=24, image_size=128),
+        webcam=WebcamConfig(objects_per_family=2, views_per_object=7, width=320, height=240),
+        scenes=SceneConfig(objects_per_family=6, views_per_object=3, width=320, height=240),
+        cnn=CNNConfig(folds=5, inits=2, epochs=15),
+    ),
+    "full": dict(
+        turntable=TurntableConfig(objects_per_family=36, n_views=72, image_size=128),
+        webcam=WebcamConfig(objects_per_family=4, views_per_object=7, width=640, height=480),
+        scenes=SceneConfig(objects_per_family=17, views_per_object=4, width=640, height=480),
+        cnn=CNNConfig(folds=10, inits=10, epochs=30),
+    ),
+}
+
+
+def profile_name(profile: str | None = None) -> str:
+    """The active profile: ``profile`` if given, else ``$VISGRASP_PROFILE``, else ``fast``."""
+    name = (profile or os.environ.get(PROFILE_ENV) or DEFAULT_PROFILE).strip().lower()
+    if name not in PROFILES:
+        raise ValueError(
+            f"unknown profile {name!r} (from {'argument' if profile else PROFILE_ENV}); "
+            f"choose one of {', '.join(PROFILES)}"
+        )
+    return name
+
+
+def get_config(profile: str | None = None, seed: int | None = None) -> Config:
+    """The configuration of a profile; ``seed`` defaults to ``$VISGRASP_SEED`` or 0."""
+    name = profile_name(profile)
+    if seed is None:
+        raw = os.environ.get(SEED_ENV, "0")
+        try:
+            seed = int(raw)
+        except ValueError:
+            raise ValueError(f"{SEED_ENV}={raw!r} is not an integer") from None
+    return Config(profile=name, seed=int(seed), **_SIZES[name])

@@ -1,0 +1,48 @@
+"""Datasets: the embedded synthetic default and loaders for the user's real copies.
+
+Everything returns :class:`GraspDataset`.  :func:`load_dataset` picks one by name.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any, Mapping
+
+from ..config import Config
+from ..paths import locate
+from .base import GraspDataset
+from .io import DataError, LayoutError
+
+SYNTHETIC = ("synthetic", "synthetic-webcam", "synthetic-scenes")
+REAL = ("coil100", "aloi", "cornell")
+
+
+def load_dataset(name: str, config: Config, data: Mapping[str, os.PathLike | str] | None = None,
+                 progress: bool = True, **kwargs: Any) -> GraspDataset:
+    """A dataset by name: ``synthetic`` (turntable library), ``synthetic-webcam``,
+    ``synthetic-scenes``, or a real one (``coil100``, ``aloi``, ``cornell``) at the path given
+    in ``data`` or the environment (``VISGRASP_COIL100`` ...)."""
+    from . import synthetic
+
+    if name == "synthetic":
+        return synthetic.turntable(config.turntable, config.seed, progress=progress)
+    if name == "synthetic-webcam":
+        return synthetic.webcam(config.webcam, config.turntable, config.seed, progress=progress)
+    if name == "synthetic-scenes":
+        return synthetic.scenes(config.scenes, config.seed, progress=progress)
+    if name not in REAL:
+        raise ValueError(f"unknown dataset {name!r}; known: {', '.join(SYNTHETIC + REAL)}")
+    loc = locate(name, data)
+    if loc.path is None:
+        raise DataError(f"dataset {name!r} not configured: pass --data {name}=PATH or set VISGRASP_{name.upper()}")
+    if name == "coil100":
+        from .turntable_sets import load_coil100
+        return load_coil100(loc.path, progress=progress, **kwargs)
+    if name == "aloi":
+        from .turntable_sets import load_aloi
+        return load_aloi(loc.path, progress=progress, **kwargs)
+    from .cornell import load_cornell
+    return load_cornell(loc.path, progress=progress, **kwargs)
+
+
+__all__ = ["GraspDataset", "DataError", "LayoutError", "load_dataset", "SYNTHETIC", "REAL"]

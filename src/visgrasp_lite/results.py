@@ -1,0 +1,180 @@
+"""Results records: one JSON file per experiment run, and the thesis-beside-ours table.
+
+A record says what was computed, how (config, seed, data fingerprint, code version and commit)
+and when, so a number shown in the book can always be traced to the run that made it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime as _dt
+import hashlib
+import json
+import math
+import os
+import subprocess
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+from . import __version__
+
+RESULTS_ENV = "VISGRASP_RESULTS"
+REQUIRED_FIELDS = (
+    "experiment", "profile", "dataset", "metrics", "thesis", "config", "seed",
+    "data_fingerprint", "version", "commit", "wall_s", "created",
+)
+
+
+def results_dir(path: str | os.PathLike | None = None) -> Path:
+    """Where records go: ``path``, else ``$VISGRASP_RESULTS``, else ``results/`` in the cwd."""
+    return Path(path or os.environ.get(RESULTS_ENV) or "results")
+
+
+def git_commit(start: str | os.PathLike | None = None) -> str | None:
+    """The git commit of the source tree (``+dirty`` when it has uncommitted changes), or None."""
+    where = Path(start) if start else Path(__file__).resolve().parent
+    try:
+        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=where, capture_output=True,
+                             text=True, timeout=10, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               cwd=where, capture_output=True, text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return sha + ("+dirty" if dirty else "") if sha else None
+
+
+def fingerprint(*parts: Any) -> str:
+    """A short stable hash of JSON-able parts or bytes (used for data fingerprints)."""
+    h = hashlib.sha256()
+    for p in parts:
+        if isinstance(p, (bytes, bytearray, memoryview)):
+            h.update(bytes(p))
+        else:
+            h.update(json.dumps(p, sort_keys=True, default=str).encode())
+    return h.hexdigest()[:16]
+
+
+@dataclass
+class ResultRecord:
+    """One experiment run.  ``metrics`` and ``thesis`` are nested dicts of numbers."""
+
+    experiment: str
+    profile: str
+    dataset: str
+    metrics: dict[str, Any]
+    thesis: dict[str, Any] = field(default_factory=dict)
+    config: dict[str, Any] = field(default_factory=dict)
+    seed: int = 0
+    data_fingerprint: str = ""
+    version: str = __version__
+    commit: str | None = None
+    wall_s: float = float("nan")
+    created: str = ""
+    notes: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @property
+    def filename(self) -> str:
+        """``{experiment}__{dataset}__{profile}.json``: the newest run of a cell replaces the last."""
+        safe = lambda s: "".join(c if c.isalnum() or c in "-_." else "-" for c in str(s))  # noqa: E731
+        return f"{safe(self.experiment)}__{safe(self.dataset)}__{safe(self.profile)}.json"
+
+    def save(self, directory: str | os.PathLike | None = None) -> Path:
+        """Write the record atomically to ``directory`` (default :func:`results_dir`)."""
+        out = results_dir(directory)
+        out.mkdir(parents=True, exist_ok=True)
+        if not self.created:
+            self.created = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+        path = out / self.filename
+        tmp = path.with_suffix(f".tmp{os.getpid()}")
+        tmp.write_text(json.dumps(self.to_dict(), indent=2, sort_keys=False, default=_json_default))
+        os.replace(tmp, path)
+        return path
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "ResultRecord":
+        """Read a record; raise ``ValueError`` naming the file if it lacks a required field."""
+        path = Path(path)
+        try:
+            data = json.loads(path.read_text())
+        except json.JSONDecodeError as e:
+            raise ValueError(f"{path}: not a valid results record ({e})") from None
+        missing = [k for k in REQUIRED_FIELDS if k not in data]
+        if missing:
+            raise ValueError(f"{path}: results record lacks {', '.join(missing)}")
+        known = {f.name for f in dataclasses.fields(cls)}
+        return cls(**{k: v for k, v in data.items() if k in known})
+
+
+def _json_default(o: Any) -> Any:
+    try:
+        import numpy as np
+    except ImportError:  # pragma: no cover
+        np = None
+    if np is not None and isinstance(o, np.generic):
+        return o.item()
+    if np is not None and isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, Path):
+        return str(o)
+    raise TypeError(f"cannot store {type(o).__name__} in a results record")
+
+
+def load_record(experiment: str, dataset: str, profile: str,
+                directory: str | os.PathLike | None = None) -> ResultRecord:
+    """The stored record of one experiment cell."""
+    probe = ResultRecord(experiment=experiment, dataset=dataset, profile=profile, metrics={})
+    return ResultRecord.load(results_dir(directory) / probe.filename)
+
+
+def flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """``{"woc": {"accuracy": 1}}`` -> ``{"woc.accuracy": 1}``."""
+    flat: dict[str, Any] = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, Mapping):
+            flat.update(flatten(v, key + "."))
+        else:
+            flat[key] = v
+    return flat
+
+
+def side_by_side(record: ResultRecord, keys: Iterable[str] | None = None,
+                 only_thesis: bool = False):
+    """A table (pandas DataFrame) with the thesis's value and this run's value for each metric.
+
+    Rows are the flattened metric keys (``keys`` picks and orders them); ``only_thesis`` keeps
+    the rows the thesis reports.  The caption-like ``attrs`` hold profile, seed and timing.
+    """
+    import pandas as pd
+
+    ours = flatten(record.metrics)
+    theirs = flatten(record.thesis)
+    rows = list(keys) if keys is not None else list(dict.fromkeys([*theirs, *ours]))
+    if only_thesis:
+        rows = [r for r in rows if r in theirs]
+    table = []
+    for k in rows:
+        t, o = theirs.get(k), ours.get(k)
+        diff = o - t if _is_number(o) and _is_number(t) else None
+        table.append({"metric": k, "thesis": t, "this run": o, "difference": diff})
+    df = pd.DataFrame(table, columns=["metric", "thesis", "this run", "difference"]).set_index("metric")
+    df.attrs.update(experiment=record.experiment, dataset=record.dataset, profile=record.profile,
+                    seed=record.seed, wall_s=record.wall_s, created=record.created,
+                    commit=record.commit, data_fingerprint=record.data_fingerprint)
+    return df
+
+
+def describe(record: ResultRecord) -> str:
+    """One line saying how and when a record was made, to print under its table."""
+    return (f"{record.experiment} on {record.dataset}, profile {record.profile}, seed {record.seed}, "
+            f"data {record.data_fingerprint or '-'}, {record.wall_s:.1f} s, {record.created}, "
+            f"visgrasp-lite {record.version} ({record.commit or 'no git commit'})")
+
+
+def _is_number(x: Any) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and not (
+        isinstance(x, float) and math.isnan(x))

@@ -1,0 +1,84 @@
+import json
+import subprocess
+import sys
+
+import pytest
+
+from visgrasp_lite.cli import main
+
+from .conftest import COIL_DIR, CORNELL_DIR, needs_coil, needs_cornell
+
+
+def _run(*args):
+    return subprocess.run([sys.executable, "-m", "visgrasp_lite.cli", *args], capture_output=True, text=True,
+                          timeout=300)
+
+
+def test_help_texts():
+    for args in (["--help"], ["run", "--help"], ["data", "check", "--help"]):
+        out = _run(*args)
+        assert out.returncode == 0, out.stderr
+        assert "usage: visgrasp" in out.stdout
+
+
+def test_info_lists_datasets(monkeypatch, capsys):
+    monkeypatch.delenv("VISGRASP_COIL100", raising=False)
+    assert main(["info", "--profile", "smoke"]) == 0
+    out = capsys.readouterr().out
+    assert "profile: smoke" in out and "coil100" in out and "not set" in out
+
+
+@needs_coil
+@needs_cornell
+def test_info_finds_the_shared_datasets(capsys):
+    assert main(["info", "--data", f"coil100={COIL_DIR}", "--data", f"cornell={CORNELL_DIR}"]) == 0
+    out = capsys.readouterr().out
+    assert "50 objects, 3568 images" in out
+    assert "75 samples" in out
+
+
+def test_info_reports_a_wrong_layout(tmp_path, capsys):
+    assert main(["info", "--data", f"cornell={tmp_path}"]) == 0
+    assert "NOT USABLE" in capsys.readouterr().out
+
+
+def test_bad_data_flag(capsys):
+    assert main(["info", "--data", "nonsense"]) == 1
+    assert "NAME=PATH" in capsys.readouterr().err
+
+
+def test_run_lists_and_writes_a_record(tmp_path, capsys):
+    assert main(["run", "--list"]) == 0
+    assert "dataset-summary" in capsys.readouterr().out
+    assert main(["run", "dataset-summary", "--profile", "smoke", "--out", str(tmp_path), "--no-progress"]) == 0
+    rec = json.loads((tmp_path / "dataset-summary__synthetic__smoke.json").read_text())
+    assert rec["metrics"]["objects"] == 15 * 3
+    assert rec["thesis"]["objects"] == 544
+    assert main(["run", "no-such-experiment"]) == 1
+
+
+def test_data_check_wrong_layout_exits_non_zero(tmp_path):
+    out = _run("data", "check", "--kind", "coil100", str(tmp_path))
+    assert out.returncode != 0
+    assert "obj{N}__{angle}.png" in out.stderr
+
+
+@needs_cornell
+def test_data_check_cornell_counts():
+    out = _run("data", "check", "--kind", "cornell", str(CORNELL_DIR), "--json")
+    assert out.returncode == 0, out.stderr
+    rep = json.loads(out.stdout)
+    assert rep["images"] == 75 and rep["objects"] == 22
+    assert rep["nan_rectangles"] == {"pcd0132cpos.txt": [9, 13], "pcd0165cpos.txt": [9]}
+    assert rep["nan_rectangles_skipped"] == 3
+
+
+@needs_coil
+def test_data_check_coil_counts():
+    out = _run("data", "check", "--kind", "coil100", str(COIL_DIR), "--json")
+    assert out.returncode == 0, out.stderr
+    rep = json.loads(out.stdout)
+    assert rep["objects"] == 50 and rep["images"] == 3568
+    assert rep["missing_views_total"] == 32
+    assert rep["missing_views"]["22"] == [120, 190, 195, 275]
+    assert rep["resized_objects"] == {"1": 70}

@@ -1,0 +1,118 @@
+import math
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from visgrasp_lite.grasp import (GraspRectangle, RectangleError, RectangleFileError, angle_difference,
+                                 cornell_match, iou, normalize_angle, read_cornell_rectangles,
+                                 write_cornell_rectangles)
+
+coord = st.floats(-500, 500, allow_nan=False)
+size = st.floats(2, 150, allow_nan=False)
+angle = st.floats(-720, 720, allow_nan=False)
+
+
+@st.composite
+def rects(draw):
+    return GraspRectangle.from_params(draw(coord), draw(coord), draw(angle), draw(size), draw(size))
+
+
+@given(rects(), rects())
+@settings(max_examples=150, deadline=None)
+def test_iou_is_symmetric_and_bounded(a, b):
+    assert iou(a, b) == pytest.approx(iou(b, a), abs=1e-9)
+    assert 0.0 <= iou(a, b) <= 1.0 + 1e-9
+
+
+@given(rects())
+@settings(max_examples=100, deadline=None)
+def test_iou_with_itself_is_one(r):
+    assert iou(r, r) == pytest.approx(1.0)
+
+
+@given(rects(), st.permutations(range(4)))
+@settings(max_examples=100, deadline=None)
+def test_iou_ignores_corner_order(r, perm):
+    shuffled = GraspRectangle(r.points[list(perm)])
+    other = GraspRectangle.from_params(*r.center, r.angle + 20, r.width, r.height)
+    assert iou(shuffled, other) == pytest.approx(iou(r, other), abs=1e-9)
+
+
+@given(rects())
+@settings(max_examples=100, deadline=None)
+def test_a_half_turn_is_the_same_grasp(r):
+    x, y, t, w, h = r.as_params()
+    turned = GraspRectangle.from_params(x, y, t + 180, w, h)
+    assert iou(r, turned) == pytest.approx(1.0)
+    assert angle_difference(r.angle, turned.angle) == pytest.approx(0.0, abs=1e-6)
+    assert cornell_match(turned, [r])
+
+
+@given(rects(), st.floats(0, 360))
+@settings(max_examples=100, deadline=None)
+def test_far_apart_rectangles_do_not_overlap(r, direction):
+    d = 2 * (r.width + r.height) + 1
+    far = r.translated(d * math.cos(math.radians(direction)), d * math.sin(math.radians(direction)))
+    assert iou(r, far) == 0.0
+    assert not cornell_match(far, [r])
+
+
+@given(angle)
+def test_angles_normalise_to_half_open_interval(a):
+    n = normalize_angle(a)
+    assert -90 <= n < 90
+    assert angle_difference(a, n) == pytest.approx(0.0, abs=1e-6)
+
+
+def test_params_round_trip_and_conventions():
+    r = GraspRectangle.from_params(100, 50, 30, 40, 10)
+    x, y, t, w, h = r.as_params()
+    assert (x, y, w, h) == pytest.approx((100, 50, 40, 10))
+    assert t == pytest.approx(30)
+    assert r.points[1][1] < r.points[0][1]  # counter-clockwise on screen: edge goes up (y down)
+    assert r.area == pytest.approx(400)
+
+
+def test_cornell_metric_thresholds():
+    gt = GraspRectangle.from_params(100, 100, 0, 60, 20)
+    assert cornell_match(GraspRectangle.from_params(100, 100, 29, 60, 20), [gt])
+    assert not cornell_match(GraspRectangle.from_params(100, 100, 31, 60, 20), [gt])  # angle off by > 30
+    assert not cornell_match(GraspRectangle.from_params(150, 100, 0, 60, 20), [gt])  # IoU < 25 %
+    assert cornell_match(GraspRectangle.from_params(150, 100, 0, 60, 20), [gt, GraspRectangle.from_params(150, 100, 5, 50, 20)])
+    assert not cornell_match(gt, [])
+
+
+def test_bad_rectangles_are_rejected():
+    with pytest.raises(RectangleError, match="non-finite"):
+        GraspRectangle.from_corners([[0, 0], [1, 0], [1, np.nan], [0, 1]])
+    with pytest.raises(RectangleError, match="4 corners"):
+        GraspRectangle.from_corners([[0, 0], [1, 0], [1, 1]])
+    with pytest.raises(RectangleError, match="no area"):
+        GraspRectangle.from_corners([[0, 0], [1, 0], [2, 0], [3, 0]])
+    with pytest.raises(RectangleError):
+        GraspRectangle.from_params(0, 0, float("nan"), 10, 10)
+
+
+def test_rectangle_files(tmp_path):
+    good = np.array([GraspRectangle.from_params(50, 60, 10, 30, 10).points,
+                     GraspRectangle.from_params(80, 60, -40, 20, 8).points])
+    p = tmp_path / "pcd0001cpos.txt"
+    write_cornell_rectangles(p, good)
+    back, skipped = read_cornell_rectangles(p)
+    assert np.allclose(back, good, atol=1e-3) and skipped == []
+    p.write_text(p.read_text() + "NaN NaN\n1 2\n3 4\n5 6\n")
+    with pytest.warns(UserWarning, match=r"pcd0001cpos.txt:9: skipping rectangle 3 \(NaN corner\)"):
+        back, skipped = read_cornell_rectangles(p)
+    assert len(back) == 2 and skipped == [(9, "NaN corner")]
+    p.write_text("1 2\n3 4\n5 6\n")
+    with pytest.raises(RectangleFileError, match="not a multiple of 4"):
+        read_cornell_rectangles(p)
+    p.write_text("1 2\n3 x\n5 6\n7 8\n")
+    with pytest.raises(RectangleFileError, match=r"pcd0001cpos.txt:2"):
+        read_cornell_rectangles(p)
+    p.write_text("1 2 3\n")
+    with pytest.raises(RectangleFileError, match="expected 'x y'"):
+        read_cornell_rectangles(p)

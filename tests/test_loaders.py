@@ -1,0 +1,201 @@
+import json
+
+import numpy as np
+import pytest
+
+from visgrasp_lite.data.cornell import depth_from_pcd, load_cornell
+from visgrasp_lite.data.io import DataError, LayoutError, read_rgb
+from visgrasp_lite.data.turntable_sets import load_aloi, load_coil100, read_grip_csv
+from visgrasp_lite.grasp import GraspRectangle, write_cornell_rectangles
+
+from .conftest import COIL_DIR, CORNELL_DIR, needs_coil, needs_cornell, write_png
+
+
+def _img(seed, size=(32, 32)):
+    return np.random.default_rng(seed).integers(0, 255, (*size, 3), dtype=np.uint8)
+
+
+# ------------------------------------------------------------------ COIL-100 fixture
+
+@pytest.fixture
+def coil_dir(tmp_path):
+    root = tmp_path / "coil"
+    for obj in (1, 2, 3):
+        for angle in range(0, 360, 30):
+            if obj == 2 and angle == 60:
+                continue  # a missing view
+            size = (16, 16) if obj == 3 else (32, 32)  # object 3 downsized
+            write_png(root / f"obj{obj}__{angle}.png", _img(obj * 1000 + angle, size))
+    (root / "README.txt").write_text("not an image")
+    return root
+
+
+def test_coil_loader_reports_missing_and_downsized(coil_dir):
+    ds = load_coil100(coil_dir, size=32, progress=False)
+    rep = ds.meta["report"]
+    assert len(ds) == 35 and ds.images.shape[1:] == (32, 32, 3)
+    assert 60 in rep["missing_views"][2]
+    assert rep["resized_objects"] == {3: 12}
+    assert rep["other_files"] == ["README.txt"]
+    grips = read_grip_csv()
+    assert ds.grips[0] == grips[1] == "pinch"  # the shipped labels: object 1 is a gum pack
+    assert len(grips) == 100
+
+
+def test_coil_missing_labels(coil_dir, tmp_path):
+    labels = tmp_path / "labels.csv"
+    labels.write_text("object,grasp\n1,pinch\n2,tripod\n")
+    with pytest.raises(DataError, match=r"no grip label for object\(s\) \[3\]"):
+        load_coil100(coil_dir, size=32, labels=labels, progress=False)
+    ds = load_coil100(coil_dir, size=32, labels=labels, on_missing_label="skip", progress=False)
+    assert ds.meta["report"]["skipped_unlabelled_objects"] == [3]
+    assert ds.meta["report"]["skipped_unlabelled_images"] == 12
+    labels.write_text("object,grasp\n1,fist\n")
+    with pytest.raises(DataError, match="unknown grip 'fist'"):
+        load_coil100(coil_dir, labels=labels, progress=False)
+
+
+def test_coil_wrong_layout(tmp_path):
+    (tmp_path / "sub").mkdir()
+    write_png(tmp_path / "sub" / "obj1__0.png", _img(0))
+    with pytest.raises(LayoutError, match=r"obj\{N\}__\{angle\}.png.*sub-folders \['sub'\]"):
+        load_coil100(tmp_path, progress=False)
+
+
+def test_corrupt_and_truncated_images(coil_dir):
+    bad = coil_dir / "obj1__30.png"
+    data = bad.read_bytes()
+    bad.write_bytes(data[: len(data) // 2])
+    with pytest.raises(DataError, match="obj1__30.png"):
+        load_coil100(coil_dir, size=32, progress=False)
+    bad.write_bytes(b"this is not a png at all")
+    with pytest.raises(DataError, match=r"obj1__30.png: not a readable image"):
+        read_rgb(bad)
+    bad.write_bytes(b"")
+    with pytest.raises(DataError, match="empty"):
+        read_rgb(bad)
+
+
+@needs_coil
+def test_real_coil_subset():
+    ds = load_coil100(COIL_DIR, progress=False)
+    assert len(ds) == 3568 and len(ds.objects) == 50
+    assert ds.images.shape[1:] == (128, 128, 3)
+    assert ds.meta["report"]["resized_objects"] == {1: 70}
+    assert ds.meta["report"]["missing_views"][1] == [160, 180]
+    assert ds.class_counts("object") == {"pinch": 10, "tripod": 9, "palmar_wrist_neutral": 22,
+                                         "palmar_wrist_pronated": 9}
+
+
+# ------------------------------------------------------------------ ALOI fixture
+
+@pytest.mark.parametrize("variant", ["", "png4", "grey4"])
+def test_aloi_layouts(tmp_path, variant):
+    base = tmp_path / "aloi" / variant if variant else tmp_path / "aloi"
+    for obj in (1, 2):
+        for angle in (0, 5, 10):
+            img = _img(obj + angle, (24, 32))
+            if variant.startswith("grey"):
+                img = img[:, :, 0]
+            write_png(base / str(obj) / f"{obj}_r{angle}.png", img)
+    labels = tmp_path / "aloi_grips.csv"
+    labels.write_text("object,grasp\n1,tripod\n2,palmar_wrist_neutral\n")
+    ds = load_aloi(tmp_path / "aloi", labels=labels, progress=False)
+    assert len(ds) == 6 and ds.images.shape[1:] == (24, 32, 3)
+    assert list(ds.view_angles[:3]) == [0, 5, 10]
+    assert ds.grips[-1] == "palmar_wrist_neutral"
+    unl = load_aloi(tmp_path / "aloi", progress=False)
+    assert (unl.labels == -1).all() and "no grip labels" in unl.meta["report"]["note"]
+
+
+def test_aloi_wrong_layouts(tmp_path):
+    write_png(tmp_path / "flat" / "1_r0.png", _img(0))
+    with pytest.raises(LayoutError, match=r"numbered folders \{obj\}/ holding \{obj\}_r\{angle\}.png"):
+        load_aloi(tmp_path / "flat", progress=False)
+    write_png(tmp_path / "mixed" / "1" / "2_r0.png", _img(0))
+    with pytest.raises(LayoutError, match="do not follow"):
+        load_aloi(tmp_path / "mixed", progress=False)
+
+
+# ------------------------------------------------------------------ Cornell fixture
+
+@pytest.fixture
+def cornell_dir(tmp_path):
+    root = tmp_path / "cornell"
+    folder = root / "01"
+    for k, sid in enumerate(("pcd0100", "pcd0101", "pcd0102")):
+        write_png(folder / f"{sid}r.png", _img(k, (48, 64)))
+        rects = np.array([GraspRectangle.from_params(30, 20, 10 * k, 20, 8).points])
+        write_cornell_rectangles(folder / f"{sid}cpos.txt", rects)
+        write_cornell_rectangles(folder / f"{sid}cneg.txt", rects + 5)
+    with open(folder / "pcd0101cpos.txt", "a") as fh:
+        fh.write("NaN NaN\n1 2\n3 4\n5 6\n")
+    import cv2
+
+    cv2.imwrite(str(folder / "pcd0100d.tiff"), np.full((48, 64), 0.7, np.float32))
+    # pcd0101: only a point cloud; pcd0102: no depth at all
+    lines = ["# .PCD v.7", "FIELDS x y z rgb index", "POINTS 2", "DATA ascii",
+             "300 400 0 4.2e+06 65", "0 0 700 4.2e+06 66"]
+    (folder / "pcd0101.txt").write_text("\n".join(lines) + "\n")
+    (root / "degol_grasp_types.json").write_text(json.dumps({
+        "pcd0100r.png": {"grip": "power"}, "pcd0101r.png": {"grip": "3 jaw chuck"}, "pcd0102r.png": {"grip": "key"}}))
+    (root / "objects_01.csv").write_text("sample,object,description\npcd0100,0,a\npcd0101,0,a\npcd0102,1,b\n")
+    return root
+
+
+def test_cornell_fixture(cornell_dir):
+    with pytest.warns(UserWarning, match=r"pcd0101cpos.txt:5: skipping rectangle 2 \(NaN corner\)"):
+        ds = load_cornell(cornell_dir, scheme="degol5", progress=False, with_depth=True)
+    rep = ds.meta["report"]
+    assert len(ds) == 3 and rep["nan_rectangles"] == {"pcd0101cpos.txt": [5]}
+    assert [len(r) for r in ds.rectangles] == [1, 1, 1]
+    assert list(ds.grips) == ["power", "three_jaw_chuck", "key"]
+    assert rep["depth_from_pcd"] == ["pcd0101"] and rep["missing_depth"] == ["pcd0102"]
+    assert ds.depth[0].mean() == pytest.approx(0.7)
+    assert ds.depth[1].reshape(-1)[65] == pytest.approx(0.5)  # sqrt(300^2 + 400^2) mm
+    assert ds.depth[1].reshape(-1)[66] == pytest.approx(0.7)
+    assert list(ds.object_ids) == [0, 0, 1]
+    with pytest.warns(UserWarning):
+        three = load_cornell(cornell_dir, progress=False)
+    assert len(three) == 2 and rep is not three.meta["report"]
+    assert three.meta["report"]["dropped_key"] == ["pcd0102"]  # key is dropped in the 3-class scheme
+    assert list(three.grips) == ["power", "tripod"]
+
+
+def test_cornell_bad_inputs(cornell_dir, tmp_path):
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with pytest.raises(LayoutError, match="pcdXXXXr.png"):
+        load_cornell(empty, progress=False)
+    (cornell_dir / "01" / "pcd0100cpos.txt").write_text("1 2\n3 4\n")
+    with pytest.raises(DataError, match=r"pcd0100cpos.txt: 2 corner lines"):
+        load_cornell(cornell_dir, progress=False)
+
+
+def test_cornell_missing_label(cornell_dir):
+    (cornell_dir / "degol_grasp_types.json").write_text(json.dumps({"pcd0100r.png": {"grip": "power"}}))
+    with pytest.raises(DataError, match="no grasp-type label for pcd0101r.png"):
+        load_cornell(cornell_dir, progress=False)
+    ds = load_cornell(cornell_dir, progress=False, on_missing_label="skip")
+    assert ds.meta["report"]["unlabelled"] == ["pcd0101", "pcd0102"]
+
+
+def test_point_cloud_errors(tmp_path):
+    p = tmp_path / "pcd0001.txt"
+    p.write_text("# header only\n")
+    with pytest.raises(DataError, match="no point lines"):
+        depth_from_pcd(p)
+    p.write_text("1 2 3 4 999999999\n")
+    with pytest.raises(DataError, match="outside"):
+        depth_from_pcd(p)
+
+
+@needs_cornell
+def test_real_cornell_subset():
+    with pytest.warns(UserWarning, match="NaN corner"):
+        ds = load_cornell(CORNELL_DIR, progress=False)
+    rep = ds.meta["report"]
+    assert len(ds) == 75 and len(ds.objects) == 22
+    assert rep["nan_rectangles"] == {"pcd0132cpos.txt": [9, 13], "pcd0165cpos.txt": [9]}
+    assert ds.depth.shape == (75, 480, 640) and ds.depth.max() < 3.0 and ds.depth.max() > 0.3
+    assert min(len(r) for r in ds.rectangles) >= 1

@@ -1,0 +1,99 @@
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from visgrasp_lite import splits
+from visgrasp_lite.splits import Fold, LeakageError, Splits, check_fold
+
+
+def test_within_object_tests_new_views_of_known_objects(tiny_turntable):
+    s = splits.within_object(tiny_turntable, k=3, seed=0)
+    assert len(s) == 3
+    test_all = np.concatenate([f.test for f in s])
+    assert sorted(test_all) == list(range(len(tiny_turntable)))  # every image tested once
+    for f in s:
+        assert set(tiny_turntable.object_ids[f.test]) == set(tiny_turntable.objects)
+
+
+def test_between_object_never_shares_an_object(tiny_turntable):
+    s = splits.between_object(tiny_turntable, k=2, seed=1)
+    for f in s:
+        assert not set(tiny_turntable.object_ids[f.train]) & set(tiny_turntable.object_ids[f.test])
+        # stratified: every grip class is in every test fold
+        assert set(tiny_turntable.labels[f.test]) == set(tiny_turntable.labels)
+
+
+@given(st.integers(0, 10_000), st.integers(2, 4))
+@settings(max_examples=25, deadline=None)
+def test_between_object_folds_never_leak_for_any_seed(seed, k):
+    from visgrasp_lite.data.base import GraspDataset
+
+    rng = np.random.default_rng(seed)
+    n_obj = 4 * k + int(rng.integers(0, 6))
+    obj_labels = np.concatenate([np.arange(4), rng.integers(0, 4, n_obj - 4)])
+    obj = np.repeat(np.arange(n_obj), 3)
+    ds = GraspDataset("t", np.zeros((len(obj), 2, 2, 3), np.uint8), obj_labels[obj], ("a", "b", "c", "d"),
+                      obj, np.tile([0.0, 120, 240], n_obj), np.arange(len(obj)).astype(str))
+    try:
+        s = splits.between_object(ds, k=k, seed=seed)
+    except ValueError:
+        return  # a class with fewer objects than folds is refused, not split leakily
+    for f in s:
+        assert not np.intersect1d(ds.object_ids[f.train], ds.object_ids[f.test]).size
+
+
+def test_between_shape_keeps_families_apart(tiny_turntable):
+    s = splits.between_shape(tiny_turntable, seed=0)
+    assert len(s) == 2
+    for f in s:
+        assert not set(tiny_turntable.families[f.train]) & set(tiny_turntable.families[f.test])
+        frac = len(set(tiny_turntable.object_ids[f.test])) / len(tiny_turntable.objects)
+        assert 0.15 <= frac <= 0.35
+    assert set(tiny_turntable.families[s.folds[0].test]) != set(tiny_turntable.families[s.folds[1].test])
+
+
+def test_image_and_object_wise(tiny_scenes):
+    img = splits.image_wise(tiny_scenes, k=5, seed=0)
+    obj = splits.object_wise(tiny_scenes, k=5, seed=0)
+    for f in obj:
+        assert not np.intersect1d(tiny_scenes.object_ids[f.train], tiny_scenes.object_ids[f.test]).size
+    shared = sum(np.intersect1d(tiny_scenes.object_ids[f.train], tiny_scenes.object_ids[f.test]).size for f in img)
+    assert shared > 0  # image-wise folds do put views of one object on both sides
+
+
+def test_splits_are_deterministic_and_reload(tiny_turntable, tmp_path):
+    a = splits.between_object(tiny_turntable, k=2, seed=7)
+    b = splits.between_object(tiny_turntable, k=2, seed=7)
+    c = splits.between_object(tiny_turntable, k=2, seed=8)
+    assert all((x.test == y.test).all() for x, y in zip(a, b))
+    assert any(not np.array_equal(x.test, y.test) for x, y in zip(a, c))
+    path = a.save(tmp_path / "boc.json")
+    back = Splits.load(path, tiny_turntable)
+    assert all((x.train == y.train).all() and (x.test == y.test).all() for x, y in zip(a, back))
+    with pytest.raises(ValueError, match="other data"):
+        Splits.load(path, tiny_turntable.subset(np.arange(10)))
+
+
+def test_leakage_checks_raise(tiny_turntable):
+    ds = tiny_turntable
+    o = ds.objects[0]
+    leaky = Fold("between_object", 0, np.flatnonzero(ds.object_ids != ds.objects[1]),
+                 np.flatnonzero(ds.object_ids == o))
+    with pytest.raises(LeakageError, match="in both train and test"):
+        check_fold(ds, leaky)
+    with pytest.raises(LeakageError, match="images in both"):
+        check_fold(ds, Fold("image", 0, np.arange(10), np.arange(5, 15)))
+    with pytest.raises(LeakageError, match="no training views"):
+        check_fold(ds, Fold("within_object", 0, np.flatnonzero(ds.object_ids != o), np.flatnonzero(ds.object_ids == o)))
+    fam = ds.families[0]
+    idx = np.flatnonzero(ds.families == fam)
+    with pytest.raises(LeakageError, match="shape families"):
+        check_fold(ds, Fold("between_shape", 0, np.setdiff1d(np.arange(len(ds)), idx[:1]), idx[:1]))
+
+
+def test_object_wise_needs_object_ids(tiny_scenes):
+    ds = tiny_scenes.subset(np.arange(len(tiny_scenes)))
+    ds.object_ids = np.full(len(ds), -1)
+    with pytest.raises(ValueError, match="object table"):
+        splits.object_wise(ds)

@@ -1,0 +1,168 @@
+import dataclasses
+
+import numpy as np
+import pytest
+
+from visgrasp_lite.config import SceneConfig, TurntableConfig
+from visgrasp_lite.data import labels, synthetic
+from visgrasp_lite.grasp import GraspRectangle
+
+
+def test_turntable_is_byte_identical_for_the_same_seed(tiny_turntable):
+    again = synthetic.generate_turntable(TurntableConfig(objects_per_family=2, n_views=6, image_size=48), 3,
+                                         progress=False, n_jobs=1)
+    assert tiny_turntable.images.tobytes() == again.images.tobytes()
+    assert tiny_turntable.depth.tobytes() == again.depth.tobytes()
+    assert (tiny_turntable.labels == again.labels).all()
+    other = synthetic.generate_turntable(TurntableConfig(objects_per_family=2, n_views=6, image_size=48), 4,
+                                         progress=False, n_jobs=1)
+    assert tiny_turntable.images.tobytes() != other.images.tobytes()
+
+
+def test_parallel_rendering_gives_the_same_bytes():
+    cfg = TurntableConfig(objects_per_family=2, n_views=14, image_size=32)  # 420 images: uses processes
+    one = synthetic.generate_turntable(cfg, 0, progress=False, n_jobs=1)
+    two = synthetic.generate_turntable(cfg, 0, progress=False, n_jobs=2)
+    assert one.images.tobytes() == two.images.tobytes()
+
+
+def test_scenes_are_byte_identical(tiny_scenes):
+    again = synthetic.generate_scenes(SceneConfig(objects_per_family=1, views_per_object=2, width=160, height=120),
+                                      5, progress=False)
+    assert tiny_scenes.images.tobytes() == again.images.tobytes()
+    assert all((a == b).all() for a, b in zip(tiny_scenes.rectangles, again.rectangles))
+
+
+def test_cache_hit_and_invalidation(tmp_path, monkeypatch):
+    monkeypatch.setenv("VISGRASP_CACHE", str(tmp_path))
+    cfg = TurntableConfig(objects_per_family=1, n_views=2, image_size=24)
+    a = synthetic.turntable(cfg, 0, progress=False)
+    files = sorted(tmp_path.glob("turntable-*.npz"))
+    assert len(files) == 1
+    b = synthetic.turntable(cfg, 0, progress=False)
+    assert b.images.tobytes() == a.images.tobytes() and b.meta["cache"] == str(files[0])
+    synthetic.turntable(dataclasses.replace(cfg, image_size=28), 0, progress=False)  # config change
+    assert len(list(tmp_path.glob("turntable-*.npz"))) == 2
+    monkeypatch.setattr(synthetic, "GENERATOR_VERSION", "test-bump")  # generator change
+    synthetic.turntable(cfg, 0, progress=False)
+    assert len(list(tmp_path.glob("turntable-*.npz"))) == 3
+    assert not list(tmp_path.glob("*.tmp"))
+
+
+def test_damaged_cache_is_rebuilt(tmp_path, monkeypatch):
+    monkeypatch.setenv("VISGRASP_CACHE", str(tmp_path))
+    cfg = TurntableConfig(objects_per_family=1, n_views=2, image_size=24)
+    a = synthetic.turntable(cfg, 0, progress=False)
+    path = next(tmp_path.glob("turntable-*.npz"))
+    path.write_bytes(path.read_bytes()[:100])  # an interrupted copy
+    with pytest.warns(UserWarning, match="could not be read"):
+        b = synthetic.turntable(cfg, 0, progress=False)
+    assert b.images.tobytes() == a.images.tobytes()
+
+
+def test_interrupted_write_leaves_no_loadable_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("VISGRASP_CACHE", str(tmp_path))
+
+    def broken_savez(fh, **arrays):
+        fh.write(b"partial")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(np, "savez", broken_savez)
+    with pytest.raises(KeyboardInterrupt):
+        synthetic.turntable(TurntableConfig(objects_per_family=1, n_views=2, image_size=24), 0, progress=False)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("dims, grip", [
+    ((2.4, 2.4, 0.2), "pinch"),  # coin
+    ((14.0, 0.9, 0.9), "pinch"),  # pen
+    ((2.5, 2.5, 2.5), "pinch"),  # tiny die
+    ((6.5, 6.5, 6.5), "tripod"),  # tennis ball
+    ((5.0, 5.0, 6.0), "tripod"),  # small can: compact beats upright
+    ((6.6, 6.6, 12.0), "palmar_wrist_neutral"),  # soft-drink can
+    ((8.0, 8.0, 25.0), "palmar_wrist_neutral"),  # bottle
+    ((12.0, 12.0, 20.0), "palmar_wrist_pronated"),  # too wide to wrap from the side
+    ((9.0, 9.0, 9.0), "palmar_wrist_pronated"),  # large ball
+    ((20.0, 14.0, 5.0), "palmar_wrist_pronated"),  # lying box
+])
+def test_grip_rule(dims, grip):
+    assert labels.grip_from_dimensions(*dims) == grip
+
+
+def test_grip_rule_rejects_bad_dimensions():
+    with pytest.raises(ValueError):
+        labels.grip_from_dimensions(1.0, float("nan"), 2.0)
+    with pytest.raises(ValueError):
+        labels.grip_from_dimensions(1.0, -1.0, 2.0)
+
+
+def test_label_schemes():
+    assert labels.grip4_to_grip3("palmar_wrist_neutral") == "power"
+    assert labels.degol_to_grip3("3 jaw chuck") == "tripod"
+    assert labels.degol_to_grip3("tool") == "power"
+    assert labels.degol_to_grip3("key") is None
+    assert labels.degol_from_dimensions(8.5, 5.4, 0.1) == "key"  # a card
+    assert labels.degol_from_dimensions(15.0, 1.4, 1.4) == "tool"  # a handle
+    with pytest.raises(ValueError):
+        labels.degol_to_grip3("spherical")
+
+
+def test_every_family_renders_and_classes_overlap_in_size(tiny_turntable):
+    ds = tiny_turntable
+    assert len(set(ds.families)) == len(synthetic.FAMILY_NAMES) >= 10
+    assert all(ds.masks[i].any() for i in range(len(ds)))  # every view shows its object
+    # classes share sizes: each class's largest-dimension range overlaps another class's
+    objs = ds.meta["objects"]
+    ranges = {}
+    for o in objs:
+        m = max(o["width_cm"], o["depth_cm"], o["height_cm"])
+        lo, hi = ranges.get(o["grip"], (np.inf, -np.inf))
+        ranges[o["grip"]] = (min(lo, m), max(hi, m))
+    assert len(ranges) == 4
+    overlaps = sum(1 for a in ranges for b in ranges if a < b and
+                   ranges[a][0] < ranges[b][1] and ranges[b][0] < ranges[a][1])
+    assert overlaps >= 3
+
+
+def test_depth_is_finite_and_positive_on_the_object(tiny_turntable, tiny_scenes):
+    for ds in (tiny_turntable, tiny_scenes):
+        assert np.isfinite(ds.depth).all()
+        on = ds.depth[ds.masks]
+        assert (on > 0).all()
+        assert on.max() < 2.0  # metres: the camera is about 1.25 m (turntable) or 0.7 m (scenes) away
+    assert (tiny_turntable.depth[~tiny_turntable.masks] == 0).all()  # black background: no reading
+
+
+def test_rectangles_inside_the_image_and_across_the_object(tiny_scenes):
+    import cv2
+
+    ds = tiny_scenes
+    h, w = ds.images.shape[1:3]
+    for i, rects in enumerate(ds.rectangles):
+        assert len(rects) >= 1
+        near = cv2.dilate(ds.masks[i].astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
+        for r in rects:
+            assert (r[:, 0] >= 0).all() and (r[:, 0] <= w - 1).all()
+            assert (r[:, 1] >= 0).all() and (r[:, 1] <= h - 1).all()
+            cx, cy = np.round(r.mean(0)).astype(int)
+            assert near[cy, cx], "grasp centre off the object"
+            g = GraspRectangle.from_corners(r)
+            # the jaws' line crosses the object: some of its pixels are object pixels
+            t = np.linspace(0, 1, 50)[:, None]
+            line = np.round(r[0] * (1 - t) + r[1] * t + (r[3] - r[0]) / 2).astype(int)
+            assert ds.masks[i][line[:, 1].clip(0, h - 1), line[:, 0].clip(0, w - 1)].any()
+            assert g.width > 0 and g.height > 0
+        for r in ds.negatives[i]:
+            assert (r[:, 0] >= 0).all() and (r[:, 0] <= w - 1).all()
+
+
+def test_webcam_variants_differ_from_the_turntable():
+    from visgrasp_lite.config import WebcamConfig
+
+    cfg = WebcamConfig(objects_per_family=1, views_per_object=1, width=80, height=60)
+    cam = synthetic.generate_webcam(cfg, TurntableConfig(1, 4, 32), 0, progress=False)
+    assert len(cam) == len(synthetic.FAMILY_NAMES)
+    background = cam.images[~cam.masks]
+    assert background.mean() > 30  # not a black studio background
+    assert {"distance_scale", "blur_sigma", "noise", "clutter"} <= set(cam.meta["conditions"][0])
+    assert all(0.7 <= c["distance_scale"] <= 1.3 for c in cam.meta["conditions"])
