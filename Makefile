@@ -3,6 +3,13 @@ PYTHON ?= python3
 VENV   ?= .venv
 PROFILE ?= fast
 BIN    := $(VENV)/bin
+# Real datasets: the user's copies, never downloaded.  DATA_ROOT holds coil-100/ and cornell/;
+# by default the development layout ../shared/data is used when it exists.
+DATA_ROOT ?= $(wildcard ../shared/data)
+ifneq ($(strip $(DATA_ROOT)),)
+export VISGRASP_COIL100 ?= $(abspath $(DATA_ROOT))/coil-100
+export VISGRASP_CORNELL ?= $(abspath $(DATA_ROOT))/cornell
+endif
 STAMP  := $(VENV)/.installed
 
 .PHONY: book test venv unit notebooks clean data bench

@@ -19,7 +19,7 @@ SHORT = {"pinch": "pinch", "tripod": "tripod", "palmar_wrist_neutral": "neutral"
 # Rule thresholds, cm (see grip_from_dimensions)
 THIN_CM = 1.2  # thinner than this: held between thumb and index
 TINY_CM = 3.0  # nothing larger than this: pinch
-COMPACT_CM = 7.0  # nothing larger than this: tripod (three fingers)
+COMPACT_CM = 8.0  # nothing larger than this: tripod (three fingers)
 UPRIGHT_RATIO = 1.15  # taller than wide by this factor: from the side, thumb up
 SIDE_GRASP_CM = 10.0  # at most this wide to be wrapped from the side
 ELONGATED_RATIO = 4.0  # DeGol "tool": long thin handles
@@ -30,7 +30,7 @@ def grip_from_dimensions(width: float, depth: float, height: float) -> str:
 
     In order, the first that applies:
     1. pinch: thin (smallest side < 1.2 cm) or tiny (largest side < 3 cm): coins, cards, pens;
-    2. tripod: compact (largest side <= 7 cm): small balls, cubes, small toys;
+    2. tripod: compact (largest side <= 8 cm): small balls, cubes, small toys;
     3. palmar wrist neutral: upright (height >= 1.15 x the larger horizontal side) and at most
        10 cm across: cans, bottles, mugs, tall boxes, figurines, grasped from the side, thumb up;
     4. palmar wrist pronated: everything else: large or wide items grasped from above.

@@ -222,7 +222,7 @@ def card(rng):
 
 
 def pen(rng):
-    r = rng.uniform(0.35, 1.5)
+    r = rng.uniform(0.3, 1.1)
     L = rng.uniform(8.0, 24.0)
     mat = _mat(rng, pattern="stripes", color2=_color(rng), scale=L / rng.integers(2, 5))
     tip = Material(color=(0.2, 0.2, 0.2))
@@ -254,7 +254,7 @@ def ring(rng):
 
 
 def toy_car(rng):
-    L = rng.uniform(4.0, 14.0)
+    L = rng.uniform(3.5, 13.0)
     W = L * rng.uniform(0.38, 0.5)
     H = L * rng.uniform(0.18, 0.25)
     wr = H * 0.55

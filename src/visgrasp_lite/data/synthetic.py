@@ -27,7 +27,7 @@ from .base import GraspDataset
 from .labels import GRIPS4, grip_from_dimensions
 from .render import Camera, Light, Material, Plane, Primitive, render, rotation
 
-GENERATOR_VERSION = "1"
+GENERATOR_VERSION = "2"
 FAMILY_NAMES = tuple(shapes.FAMILIES)
 _STREAM = {"object": 0, "turntable": 1, "scene": 2, "webcam": 3}
 

@@ -1,0 +1,24 @@
+# Jupyter Book 1.x configuration. Build from the repository root:
+#   jupyter-book build . --config book/_config.yml --toc book/_toc.yml -W   (or: make book)
+title: "visgrasp-lite: Deep Vision for Prosthetic Grasp, executed"
+author: visgrasp-lite contributors
+copyright: "2026"
+only_build_toc_files: true
+exclude_patterns: [".venv/*", "_build/*", "results/*", "tests/*", "benchmarks/*", "README.md", "**/.ipynb_checkpoints"]
+
+execute:
+  execute_notebooks: force
+  timeout: 1800
+  allow_errors: false
+
+parse:
+  myst_enable_extensions: [dollarmath, amsmath, colon_fence, deflist]
+
+bibtex_bibfiles:
+  - book/references.bib
+
+sphinx:
+  config:
+    bibtex_reference_style: author_year
+    suppress_warnings: ["mystnb.unknown_mime_type"]
+    html_show_copyright: false

@@ -1,0 +1,13 @@
+# Table of contents: add each chapter here as it lands.
+format: jb-book
+root: book/intro
+parts:
+  - caption: Using this book
+    chapters:
+      - file: book/running
+  - caption: Data
+    chapters:
+      - file: chapters/01_data
+  - caption: Back matter
+    chapters:
+      - file: book/bibliography
