@@ -8,6 +8,9 @@ parts:
   - caption: Data
     chapters:
       - file: chapters/01_data
+  - caption: Grip classification (thesis chapter 3)
+    chapters:
+      - file: chapters/02_cnn
   - caption: Back matter
     chapters:
       - file: book/bibliography

@@ -97,3 +97,17 @@ def test_object_wise_needs_object_ids(tiny_scenes):
     ds.object_ids = np.full(len(ds), -1)
     with pytest.raises(ValueError, match="object table"):
         splits.object_wise(ds)
+
+
+def test_thesis_style_random_folds(tiny_turntable):
+    ds = tiny_turntable
+    woc = splits.within_object(ds, k=4, seed=0, test_fraction=0.2)
+    boc = splits.between_object(ds, k=4, seed=0, test_fraction=0.1)
+    assert len(woc) == len(boc) == 4
+    for f in woc:  # one of six views per object in test
+        assert len(f.test) == len(ds.objects)
+    for f in boc:
+        test_objs = np.unique(ds.object_ids[f.test])
+        assert len(test_objs) == len(set(ds.labels))  # one object per grip (10 % rounds up to one)
+        assert not np.intersect1d(ds.object_ids[f.train], test_objs).size
+    assert any(not np.array_equal(a.test, b.test) for a, b in zip(boc.folds, boc.folds[1:]))

@@ -57,6 +57,9 @@ class CNNConfig:
     folds: int
     inits: int
     epochs: int
+    table33_folds: int = 2  # the Table 3.3 variants other than the two main networks
+    table33_epochs: int = 10
+    real_view_step: int = 1  # on real turntable sets keep every n-th view (smoke: fewer images)
     batch_size: int = 64
     lr: float = 0.05
     momentum: float = 0.9
@@ -89,19 +92,19 @@ _SIZES: dict[str, dict[str, Any]] = {
         turntable=TurntableConfig(objects_per_family=3, n_views=8, image_size=64),
         webcam=WebcamConfig(objects_per_family=2, views_per_object=2, width=160, height=120),
         scenes=SceneConfig(objects_per_family=2, views_per_object=2, width=160, height=120),
-        cnn=CNNConfig(folds=2, inits=1, epochs=2),
+        cnn=CNNConfig(folds=2, inits=2, epochs=2, table33_folds=1, table33_epochs=1, real_view_step=6),
     ),
     "fast": dict(
         turntable=TurntableConfig(objects_per_family=8, n_views=24, image_size=128),
         webcam=WebcamConfig(objects_per_family=2, views_per_object=7, width=320, height=240),
         scenes=SceneConfig(objects_per_family=6, views_per_object=3, width=320, height=240),
-        cnn=CNNConfig(folds=5, inits=2, epochs=15),
+        cnn=CNNConfig(folds=3, inits=2, epochs=6, table33_folds=1, table33_epochs=4),
     ),
     "full": dict(
         turntable=TurntableConfig(objects_per_family=36, n_views=72, image_size=128),
         webcam=WebcamConfig(objects_per_family=4, views_per_object=7, width=640, height=480),
         scenes=SceneConfig(objects_per_family=17, views_per_object=4, width=640, height=480),
-        cnn=CNNConfig(folds=10, inits=10, epochs=30),
+        cnn=CNNConfig(folds=10, inits=10, epochs=30, table33_folds=10, table33_epochs=30),
     ),
 }
 

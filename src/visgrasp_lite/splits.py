@@ -119,42 +119,61 @@ def _finish(ds: GraspDataset, kind: str, seed: int, folds: list[tuple[np.ndarray
     return out
 
 
-def within_object(ds: GraspDataset, k: int = 10, seed: int = 0) -> Splits:
-    """WOC: each object's views shuffled and cut into ``k`` parts; fold i tests part i of every object."""
+def within_object(ds: GraspDataset, k: int = 10, seed: int = 0, test_fraction: float | None = None) -> Splits:
+    """WOC.  By default each object's views are shuffled and cut into ``k`` parts and fold i
+    tests part i of every object.  With ``test_fraction`` the folds are ``k`` independent draws
+    of that fraction of every object's views, as the thesis does (65 of 72 views train)."""
     rng = np.random.default_rng(seed)
+    per_obj = [np.flatnonzero(ds.object_ids == o) for o in ds.objects]
+    all_idx = np.arange(len(ds))
+    folds = []
+    if test_fraction is not None:
+        for _ in range(k):
+            te = np.concatenate([rng.choice(idx, max(1, int(round(test_fraction * len(idx)))), replace=False)
+                                 for idx in per_obj if len(idx) > 1])
+            folds.append((np.setdiff1d(all_idx, te), te))
+        return _finish(ds, "within_object", seed, folds, k=k, test_fraction=test_fraction)
     parts: list[list[np.ndarray]] = [[] for _ in range(k)]
-    for o in ds.objects:
-        idx = rng.permutation(np.flatnonzero(ds.object_ids == o))
+    for o, idx in zip(ds.objects, per_obj):
+        idx = rng.permutation(idx)
         if len(idx) < k:
             raise ValueError(f"object {o} has {len(idx)} views, fewer than the {k} within-object folds")
         for i, chunk in enumerate(np.array_split(idx, k)):
             parts[i].append(chunk)
-    all_idx = np.arange(len(ds))
-    folds = []
     for i in range(k):
         te = np.concatenate(parts[i])
         folds.append((np.setdiff1d(all_idx, te), te))
     return _finish(ds, "within_object", seed, folds, k=k)
 
 
-def between_object(ds: GraspDataset, k: int = 10, seed: int = 0) -> Splits:
-    """BOC: within each grip class the objects are shuffled and cut into ``k`` parts; fold i
-    tests part i of every class (all views of those objects)."""
+def between_object(ds: GraspDataset, k: int = 10, seed: int = 0, test_fraction: float | None = None) -> Splits:
+    """BOC.  By default, within each grip class the objects are shuffled and cut into ``k``
+    parts and fold i tests part i of every class (all views of those objects).  With
+    ``test_fraction`` the folds are ``k`` independent draws of that fraction of each class's
+    objects (at least one; the thesis's 10 % per class, Table 3.4)."""
     rng = np.random.default_rng(seed)
     labels = ds.object_labels()
+    by_class = {c: [o for o, lab in labels.items() if lab == c] for c in sorted(set(labels.values()))}
     test_objs: list[list[int]] = [[] for _ in range(k)]
-    for c in sorted(set(labels.values())):
-        objs = rng.permutation([o for o, lab in labels.items() if lab == c])
+    for c, objs in by_class.items():
+        name = ds.classes[c] if c >= 0 else "unlabelled"
+        if test_fraction is not None:
+            if len(objs) < 2:
+                raise ValueError(f"grip {name} has {len(objs)} object(s): cannot hold one out and still train on it")
+            n_test = min(len(objs) - 1, max(1, int(round(test_fraction * len(objs)))))
+            for i in range(k):
+                test_objs[i].extend(rng.choice(objs, n_test, replace=False).tolist())
+            continue
+        objs = rng.permutation(objs)
         if len(objs) < k:
-            raise ValueError(f"grip {ds.classes[c] if c >= 0 else 'unlabelled'} has {len(objs)} objects, "
-                             f"fewer than the {k} between-object folds")
+            raise ValueError(f"grip {name} has {len(objs)} objects, fewer than the {k} between-object folds")
         for i, chunk in enumerate(np.array_split(objs, k)):
             test_objs[i].extend(chunk.tolist())
     folds = []
     for objs in test_objs:
         te = np.isin(ds.object_ids, objs)
         folds.append((np.flatnonzero(~te), np.flatnonzero(te)))
-    return _finish(ds, "between_object", seed, folds, k=k)
+    return _finish(ds, "between_object", seed, folds, k=k, test_fraction=test_fraction)
 
 
 def between_shape(ds: GraspDataset, test_fraction: float = 0.2, seed: int = 0) -> Splits:

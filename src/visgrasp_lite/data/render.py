@@ -256,13 +256,20 @@ class Camera:
         return 0.5 * self.height / np.tan(np.deg2rad(self.fov_deg) / 2)
 
     def rays(self) -> tuple[np.ndarray, np.ndarray]:
-        """Unit ray directions (H*W, 3) through pixel centres, and the origin."""
+        """The origin and unit ray directions (H*W, 3) through pixel centres (computed once per pose)."""
+        key = (tuple(np.asarray(self.eye, float)), tuple(np.asarray(self.target, float)), self.fov_deg,
+               self.width, self.height)
+        cached = self.__dict__.get("_rays")
+        if cached is not None and cached[0] == key:
+            return cached[1], cached[2]
         b = self.basis()
         xs = (np.arange(self.width) + 0.5 - self.width / 2) / self.focal_px
         ys = (np.arange(self.height) + 0.5 - self.height / 2) / self.focal_px
         gx, gy = np.meshgrid(xs, ys)
         d = gx.reshape(-1, 1) * b[0] + gy.reshape(-1, 1) * b[1] + b[2]
         d /= np.linalg.norm(d, axis=1, keepdims=True)
+        d.setflags(write=False)
+        self.__dict__["_rays"] = (key, np.asarray(self.eye, float), d)
         return np.asarray(self.eye, float), d
 
     def project(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

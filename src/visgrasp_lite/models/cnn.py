@@ -1,0 +1,130 @@
+"""The thesis's small grip-classification CNNs (3.3.1, 3.4.1) and the Table 3.3 variants.
+
+A variant is named by its XYZWH code: X convolution layers, Y pooling layers, activation Z
+(T tanh, S sigmoid, R ReLU), pooling W (M max, A average, S stochastic) and H local response
+normalisation (L) or not (N).  ``11RMN`` is the one-layer CNN, ``21RMN`` the two-layer CNN of
+3.4.1 (two convolutions, one pooling at the end), ``22RMN`` pools after both convolutions.
+Convolutions are 'valid' 5x5 with 5 filters; the second convolution gives each of the first
+layer's 5 maps its own 5 filters, hence the 25 maps of Fig 3.17.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch import nn
+import torch.nn.functional as F
+
+ACTIVATIONS = {"T": nn.Tanh, "S": nn.Sigmoid, "R": nn.ReLU}
+TABLE33_CODES = ("11TAN", "11RMN", "22TAN", "22RMN", "21RMN", "22RML")
+
+
+@dataclass(frozen=True)
+class ArchCode:
+    convs: int
+    pools: int
+    activation: str
+    pooling: str
+    lrn: bool
+
+    def __str__(self) -> str:
+        return f"{self.convs}{self.pools}{self.activation}{self.pooling}{'L' if self.lrn else 'N'}"
+
+
+def parse_code(code: str) -> ArchCode:
+    """Parse an XYZWH code such as ``21RMN``; ``ValueError`` says what is wrong."""
+    c = code.strip().upper()
+    if len(c) != 5:
+        raise ValueError(f"architecture code {code!r} must have 5 characters XYZWH, e.g. 21RMN")
+    if c[0] not in "12" or c[1] not in "12" or int(c[1]) > int(c[0]):
+        raise ValueError(f"{code!r}: 1 or 2 convolution layers, and no more pooling layers than convolutions")
+    if c[2] not in ACTIVATIONS:
+        raise ValueError(f"{code!r}: activation must be T (tanh), S (sigmoid) or R (ReLU)")
+    if c[3] not in "MAS":
+        raise ValueError(f"{code!r}: pooling must be M (max), A (average) or S (stochastic)")
+    if c[4] not in "LN":
+        raise ValueError(f"{code!r}: last letter L (local response normalisation) or N (none)")
+    return ArchCode(int(c[0]), int(c[1]), c[2], c[3], c[4] == "L")
+
+
+class StochasticPool2d(nn.Module):
+    """Stochastic pooling (Zeiler and Fergus 2013) over non-overlapping ``k x k`` windows.
+
+    Training: in each window one activation is drawn with probability proportional to its
+    (non-negative part of the) value.  Evaluation: the probability-weighted average of the
+    window.  A window of zeros gives zero.
+    """
+
+    def __init__(self, kernel_size: int = 2):
+        super().__init__()
+        self.k = kernel_size
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        n, c, h, w = x.shape
+        k = self.k
+        h2, w2 = h // k, w // k
+        x = x[:, :, : h2 * k, : w2 * k]
+        win = x.reshape(n, c, h2, k, w2, k).permute(0, 1, 2, 4, 3, 5).reshape(n, c, h2, w2, k * k)
+        pos = win.clamp(min=0)
+        total = pos.sum(-1, keepdim=True)
+        probs = torch.where(total > 0, pos / total.clamp(min=1e-12), torch.full_like(pos, 1.0 / (k * k)))
+        if self.training:
+            flat = probs.reshape(-1, k * k)
+            idx = torch.multinomial(flat, 1).reshape(n, c, h2, w2, 1)
+            out = torch.gather(win, -1, idx).squeeze(-1)
+            return torch.where(total.squeeze(-1) > 0, out, torch.zeros_like(out))
+        return (probs * pos).sum(-1)
+
+    def extra_repr(self) -> str:
+        return f"kernel_size={self.k}"
+
+
+def _pool(kind: str) -> nn.Module:
+    return {"M": nn.MaxPool2d(2), "A": nn.AvgPool2d(2), "S": StochasticPool2d(2)}[kind]
+
+
+class GripCNN(nn.Module):
+    """A small CNN built from an XYZWH code, ending in a linear layer and softmax.
+
+    ``forward`` returns logits; ``features`` the maps before the classifier (Fig 3.17).
+    """
+
+    def __init__(self, code: str = "21RMN", in_shape: tuple[int, int] = (36, 48), n_classes: int = 4,
+                 filters: int = 5, kernel_size: int = 5):
+        super().__init__()
+        self.code = parse_code(code)
+        self.in_shape = tuple(in_shape)
+        self.n_classes = n_classes
+        a = self.code
+        layers: list[nn.Module] = [nn.Conv2d(1, filters, kernel_size), ACTIVATIONS[a.activation]()]
+        if a.convs == 1 or a.pools == 2:
+            layers.append(_pool(a.pooling))
+        if a.lrn:
+            layers.append(nn.LocalResponseNorm(size=min(5, filters)))
+        channels = filters
+        if a.convs == 2:
+            layers += [nn.Conv2d(filters, filters * filters, kernel_size, groups=filters), ACTIVATIONS[a.activation]()]
+            layers.append(_pool(a.pooling))
+            if a.lrn:
+                layers.append(nn.LocalResponseNorm(size=5))
+            channels = filters * filters
+        self.features = nn.Sequential(*layers)
+        with torch.no_grad():
+            n_feat = self.features(torch.zeros(1, 1, *self.in_shape)).numel()
+        self.channels = channels
+        self.classifier = nn.Linear(n_feat, n_classes)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.classifier(self.features(x).flatten(1))
+
+    def feature_maps(self, x: torch.Tensor, after: str = "conv2") -> torch.Tensor:
+        """Activations after the last convolution (before its pooling), for pictures like Fig 3.17."""
+        convs = [i for i, m in enumerate(self.features) if isinstance(m, nn.Conv2d)]
+        stop = convs[-1] + 2 if after == "conv2" else convs[0] + 2
+        return self.features[:stop](x)
+
+    @torch.no_grad()
+    def predict_proba(self, x: torch.Tensor) -> torch.Tensor:
+        self.eval()
+        return F.softmax(self(x), dim=1)
