@@ -11,6 +11,8 @@ export VISGRASP_COIL100 ?= $(abspath $(DATA_ROOT))/coil-100
 export VISGRASP_CORNELL ?= $(abspath $(DATA_ROOT))/cornell
 endif
 STAMP  := $(VENV)/.installed
+# results records of every run (notebooks execute in chapters/, so give an absolute path)
+export VISGRASP_RESULTS ?= $(abspath results)
 
 .PHONY: book test venv unit notebooks clean data bench
 
