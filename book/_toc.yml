@@ -8,9 +8,11 @@ parts:
   - caption: Data
     chapters:
       - file: chapters/01_data
-  - caption: Grip classification (thesis chapter 3)
+  - caption: Grip classification (thesis chapters 2 and 3)
     chapters:
       - file: chapters/02_cnn
+      - file: chapters/03_sift_vs_cnn
+      - file: chapters/04_transfer
   - caption: Back matter
     chapters:
       - file: book/bibliography

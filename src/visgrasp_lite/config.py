@@ -67,6 +67,31 @@ class CNNConfig:
 
 
 @dataclass(frozen=True)
+class ClassicalConfig:
+    """Hand-made feature baselines (thesis 2.3): dense SIFT bag of visual words and HOG, linear SVMs."""
+
+    n_words: int  # k-means codebook size
+    sift_step: int = 8  # dense SIFT grid step, px (on 128 x 128 images)
+    sift_size: float = 12.0  # keypoint diameter, px
+    max_descriptors: int = 20000  # descriptors sampled to fit the codebook
+    svm_c: float = 1.0
+
+
+@dataclass(frozen=True)
+class TransferConfig:
+    """Transfer learning (thesis 3.6): EfficientNet-Lite0 (ImageNet) probe and fine-tune, ResNet-18 from scratch."""
+
+    image_size: int  # network input, px (the thesis: 224)
+    finetune_folds: int  # BOC folds that fine-tune / train from scratch (the probe uses all)
+    finetune_epochs: int
+    view_step: int = 1  # keep every n-th view for fine-tuning and scratch training
+    batch_size: int = 32
+    lr: float = 0.003
+    scratch_lr: float = 0.05
+    finetune_woc: bool = True  # also fine-tune / train from scratch on within-object folds
+
+
+@dataclass(frozen=True)
 class Config:
     """All sizes of one profile plus the seed.  Build it with :func:`get_config`."""
 
@@ -76,6 +101,8 @@ class Config:
     webcam: WebcamConfig
     scenes: SceneConfig
     cnn: CNNConfig
+    classical: ClassicalConfig
+    transfer: TransferConfig
     extra: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
@@ -93,18 +120,25 @@ _SIZES: dict[str, dict[str, Any]] = {
         webcam=WebcamConfig(objects_per_family=2, views_per_object=2, width=160, height=120),
         scenes=SceneConfig(objects_per_family=2, views_per_object=2, width=160, height=120),
         cnn=CNNConfig(folds=2, inits=2, epochs=2, table33_folds=1, table33_epochs=1, real_view_step=6),
+        classical=ClassicalConfig(n_words=32, sift_step=16, max_descriptors=4000),
+        transfer=TransferConfig(image_size=64, finetune_folds=1, finetune_epochs=1, view_step=2),
     ),
     "fast": dict(
         turntable=TurntableConfig(objects_per_family=8, n_views=24, image_size=128),
         webcam=WebcamConfig(objects_per_family=2, views_per_object=7, width=320, height=240),
         scenes=SceneConfig(objects_per_family=6, views_per_object=3, width=320, height=240),
         cnn=CNNConfig(folds=3, inits=2, epochs=6, table33_folds=1, table33_epochs=4),
+        classical=ClassicalConfig(n_words=200, sift_step=12),
+        transfer=TransferConfig(image_size=96, finetune_folds=1, finetune_epochs=3, view_step=4, batch_size=16,
+                                finetune_woc=False),
     ),
     "full": dict(
         turntable=TurntableConfig(objects_per_family=36, n_views=72, image_size=128),
         webcam=WebcamConfig(objects_per_family=4, views_per_object=7, width=640, height=480),
         scenes=SceneConfig(objects_per_family=17, views_per_object=4, width=640, height=480),
         cnn=CNNConfig(folds=10, inits=10, epochs=30, table33_folds=10, table33_epochs=30),
+        classical=ClassicalConfig(n_words=500, max_descriptors=100000),
+        transfer=TransferConfig(image_size=224, finetune_folds=10, finetune_epochs=30, batch_size=50),
     ),
 }
 

@@ -65,6 +65,25 @@ def thesis_numbers(dataset: str) -> dict[str, Any]:
             "latency_ms": {"preprocess": 78.0, "classify": 3.0}}
 
 
+def cv_splits(ds: GraspDataset, config: Config) -> tuple[splitting.Splits, splitting.Splits]:
+    """The WOC and BOC folds of a profile: every chapter comparing methods uses these."""
+    k, seed = config.cnn.folds, config.seed
+    return (splitting.within_object(ds, k=k, seed=seed, test_fraction=WOC_TEST_FRACTION),
+            splitting.between_object(ds, k=k, seed=seed + 1, test_fraction=BOC_TEST_FRACTION))
+
+
+def load_grip_data(config: Config, dataset: str, data: Mapping[str, Any], progress: bool = True) -> GraspDataset:
+    """A labelled turntable dataset for grip classification; on real sets the profile's
+    ``real_view_step`` keeps every n-th view."""
+    ds = load_dataset(dataset, config, data, progress=progress)
+    if (ds.labels < 0).any():
+        raise ValueError(f"{dataset}: grip labels are needed (pass a labels CSV for ALOI)")
+    step = config.cnn.real_view_step
+    if dataset != "synthetic" and step > 1:
+        ds = ds.subset(np.flatnonzero(np.round(ds.view_angles) % (5 * step) == 0))
+    return ds
+
+
 def preprocess_for(dataset: str) -> Preprocess:
     """32 x 32 for COIL-100 (3.3.1), 36 x 48 for the ALOI-like data (3.4.1)."""
     return Preprocess(size=(32, 32)) if dataset == "coil100" else Preprocess(size=(36, 48))
@@ -197,19 +216,13 @@ def cnn_cv(config: Config, dataset: str, data: Mapping[str, Any], progress: bool
     """Run the protocol.  Metrics per architecture code: ``woc``, ``boc``, ``object_recognition``
     (each with ``accuracy_mean``, ``per_class`` ...) and ``latency_ms``; plus ``anova`` and
     ``paired_t_boc`` over the two main networks (11RMN and 21RMN)."""
-    ds = load_dataset(dataset, config, data, progress=progress)
-    if (ds.labels < 0).any():
-        raise ValueError(f"{dataset}: grip labels are needed for cnn-cv (pass a labels CSV for ALOI)")
+    ds = load_grip_data(config, dataset, data, progress)
     cnn = config.cnn
-    if dataset != "synthetic" and cnn.real_view_step > 1:
-        step = 5 * cnn.real_view_step
-        ds = ds.subset(np.flatnonzero(np.round(ds.view_angles) % step == 0))
     prep = preprocess_for(dataset)
     X = prep(ds.images)
     settings = TrainSettings.from_config(cnn)
     seed = config.seed
-    woc_split = splitting.within_object(ds, k=cnn.folds, seed=seed, test_fraction=WOC_TEST_FRACTION)
-    boc_split = splitting.between_object(ds, k=cnn.folds, seed=seed + 1, test_fraction=BOC_TEST_FRACTION)
+    woc_split, boc_split = cv_splits(ds, config)
     main = list(MAIN_ARCHS.values())
     extra = [c for c in (codes or (TABLE33_CODES if table33 else ())) if c not in main]
     small = TrainSettings(cnn.table33_epochs, settings.batch_size, settings.lr, settings.momentum, settings.weight_decay)

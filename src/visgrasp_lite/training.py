@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 import torch
@@ -27,15 +28,18 @@ class TrainSettings:
 
 
 def fit(model: nn.Module, X: np.ndarray, y: np.ndarray, settings: TrainSettings, seed: int = 0,
-        progress: bool = False, desc: str = "training", class_weights: bool = False) -> dict:
+        progress: bool = False, desc: str = "training", class_weights: bool = False,
+        transform: Callable[[np.ndarray], torch.Tensor] | None = None) -> dict:
     """Train ``model`` in place on ``X`` (N, C, H, W) float32 and integer labels ``y``.
 
-    ``class_weights`` weights the loss by inverse class frequency (for imbalanced grips).
-    Returns the per-epoch mean training loss."""
+    ``transform`` turns a batch of raw inputs (say uint8 images) into the network's tensor, so
+    large image sets need not be converted up front.  ``class_weights`` weights the loss by
+    inverse class frequency.  Returns the per-epoch mean training loss."""
     if len(X) != len(y):
         raise ValueError(f"{len(X)} inputs for {len(y)} labels")
     g = torch.Generator().manual_seed(int(seed))
-    Xt = torch.as_tensor(X, dtype=torch.float32)
+    to_tensor = transform or (lambda b: torch.as_tensor(b, dtype=torch.float32))
+    Xt = X if transform is not None else torch.as_tensor(X, dtype=torch.float32)
     model.to(memory_format=torch.channels_last)  # about 30 % faster for these convnets on CPU
     yt = torch.as_tensor(y, dtype=torch.long)
     weight = None
@@ -54,7 +58,8 @@ def fit(model: nn.Module, X: np.ndarray, y: np.ndarray, settings: TrainSettings,
         for start in range(0, len(order), settings.batch_size):
             idx = order[start:start + settings.batch_size]
             opt.zero_grad()
-            loss = loss_fn(model(Xt[idx].contiguous(memory_format=torch.channels_last)), yt[idx])
+            batch = to_tensor(Xt[idx.numpy()] if transform is not None else Xt[idx])
+            loss = loss_fn(model(batch.contiguous(memory_format=torch.channels_last)), yt[idx])
             loss.backward()
             opt.step()
             total += loss.item() * len(idx)
@@ -66,11 +71,12 @@ def fit(model: nn.Module, X: np.ndarray, y: np.ndarray, settings: TrainSettings,
 
 
 @torch.no_grad()
-def predict_proba(model: nn.Module, X: np.ndarray, batch_size: int = 512) -> np.ndarray:
+def predict_proba(model: nn.Module, X: np.ndarray, batch_size: int = 512,
+                  transform: Callable[[np.ndarray], torch.Tensor] | None = None) -> np.ndarray:
     """Softmax probabilities (N, classes) in evaluation mode."""
     model.eval()
-    out = [torch.softmax(model(torch.as_tensor(X[i:i + batch_size], dtype=torch.float32)
-                              .contiguous(memory_format=torch.channels_last)), 1)
+    to_tensor = transform or (lambda b: torch.as_tensor(b, dtype=torch.float32))
+    out = [torch.softmax(model(to_tensor(X[i:i + batch_size]).contiguous(memory_format=torch.channels_last)), 1)
            for i in range(0, len(X), batch_size)]
     return torch.cat(out).numpy() if out else np.zeros((0, getattr(model, "n_classes", 0)))
 

@@ -1,0 +1,76 @@
+import cv2
+import numpy as np
+import pytest
+import torch
+
+from visgrasp_lite import experiments
+from visgrasp_lite.config import get_config
+from visgrasp_lite.features import BagOfVisualWords, dense_sift, hog_features, match_views
+from visgrasp_lite.models.resnet import ResNet18
+
+from .conftest import COIL_DIR, needs_coil
+
+
+def _textured(seed=0, size=160):
+    rng = np.random.default_rng(seed)
+    img = np.zeros((size, size, 3), np.uint8)
+    for _ in range(40):
+        c = tuple(int(v) for v in rng.integers(0, 255, 3))
+        p = tuple(int(v) for v in rng.integers(0, size, 2))
+        cv2.circle(img, p, int(rng.integers(3, 15)), c, -1)
+    return img
+
+
+def test_sift_matching_recovers_a_rotation():
+    a = _textured()
+    M = cv2.getRotationMatrix2D((80, 80), 25, 0.9)
+    b = cv2.warpAffine(a, M, (160, 160))
+    m = match_views(a, b)
+    assert m["homography"] is not None and m["inliers"].sum() >= 10
+    pt = np.float32([[[40, 60]]])
+    got = cv2.perspectiveTransform(pt, m["homography"])[0, 0]
+    want = M @ np.array([40, 60, 1.0])
+    assert np.abs(got - want).max() < 3
+
+
+def test_bag_of_words_and_hog_shapes():
+    imgs = np.stack([_textured(s, 128) for s in range(4)])
+    descs = [dense_sift(im, step=16, size=12) for im in imgs]
+    assert all(d.shape[1] == 128 and len(d) > 20 for d in descs)
+    bovw = BagOfVisualWords(n_words=8, max_descriptors=500).fit(descs)
+    h = bovw.transform(descs)
+    assert h.shape == (4, 8) and np.allclose((h ** 2).sum(1), 1, atol=1e-5)  # Hellinger-normalised
+    assert hog_features(imgs[0]).shape == (1764,)
+    with pytest.raises(RuntimeError):
+        BagOfVisualWords(4).transform(descs)
+
+
+def test_resnet18_forward_and_size():
+    net = ResNet18(n_classes=4)
+    assert net(torch.zeros(2, 3, 64, 64)).shape == (2, 4)
+    n = sum(p.numel() for p in net.parameters())
+    assert 11.0e6 < n < 11.3e6  # ResNet-18 has 11.2 M parameters (with a 4-way head)
+
+
+@needs_coil
+def test_packaged_weights_are_imagenet_weights():
+    from visgrasp_lite.models.pretrained import imagenet_top5
+
+    imgs = np.stack([cv2.cvtColor(cv2.imread(str(COIL_DIR / f"obj{o}__0.png")), cv2.COLOR_BGR2RGB) for o in (43, 24)])
+    top = imagenet_top5(imgs)
+    assert 504 in top[0], f"mug: top-5 {top[0]} lacks 504 (coffee mug)"
+    assert 720 in top[1], f"pill bottle: top-5 {top[1]} lacks 720 (pill bottle)"
+
+
+@pytest.mark.parametrize("name", ["sift-vs-cnn", "transfer"])
+def test_records_carry_the_keys(name, tmp_path):
+    rec, _ = experiments.run(name, config=get_config("smoke", seed=1), progress=False, out=tmp_path)
+    methods = [k for k, v in rec.metrics.items() if isinstance(v, dict) and "woc" in v]
+    assert len(methods) == 4
+    for k in methods:
+        m = rec.metrics[k]
+        assert 0 <= m["boc"]["accuracy_mean"] <= 100
+        assert m["woc"]["accuracy_mean"] is None or 0 <= m["woc"]["accuracy_mean"] <= 100
+        assert set(m["per_class"]) == {"pinch", "tripod", "palmar_wrist_neutral", "palmar_wrist_pronated"}
+        assert "ms_per_image" in m
+    assert (tmp_path / rec.filename).exists()
