@@ -29,7 +29,7 @@ $(STAMP): environment.txt pyproject.toml
 ## make book: set up, execute every chapter on the embedded default data (PROFILE=fast) and build the HTML book
 book: $(STAMP)
 	VISGRASP_PROFILE=$(PROFILE) PATH=$(abspath $(BIN)):$$PATH $(BIN)/jupyter-book build . \
-		--config book/_config.yml --toc book/_toc.yml -W --keep-going
+		--config book/_config.yml --toc book/_toc.yml -W --keep-going --all
 	@echo "Book: $(abspath _build/html/index.html)"
 
 ## make test: set up, unit tests, then every chapter under nbmake in the smoke profile

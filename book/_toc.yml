@@ -13,6 +13,7 @@ parts:
       - file: chapters/02_cnn
       - file: chapters/03_sift_vs_cnn
       - file: chapters/04_transfer
+      - file: chapters/05_realtime
   - caption: Back matter
     chapters:
       - file: book/bibliography

@@ -12,7 +12,9 @@ from .config import Config
 from .data.base import GraspDataset
 from .experiments import Outcome, experiment
 from .features import BagOfVisualWords, hog_features, linear_svm
-from .grip_cv import CVResult, cv_splits, latency_ms, load_grip_data, preprocess_for, run_cv, thesis_numbers
+from .grip_cv import (CVResult, cv_splits, latency_ms, load_grip_data, preprocess_for, run_cv, stored_cnn_metrics,
+                      thesis_numbers)
+from .models.cnn import GripCNN
 from .metrics import accuracy, chance_levels, per_class_accuracy
 from .splits import Splits
 from .training import TrainSettings
@@ -48,9 +50,13 @@ def run_classical(ds: GraspDataset, fit_predict: Callable[[np.ndarray, np.ndarra
 
 @experiment("sift-vs-cnn", "dense-SIFT bag of words and HOG with linear SVMs against the 1- and 2-layer CNNs",
             datasets=("synthetic", "coil100", "aloi"))
-def sift_vs_cnn(config: Config, dataset: str, data: Mapping[str, Any], progress: bool = True) -> Outcome:
+def sift_vs_cnn(config: Config, dataset: str, data: Mapping[str, Any], progress: bool = True,
+                reuse_cnn: bool = True) -> Outcome:
     """Metrics per method: ``woc`` / ``boc`` / ``object_recognition`` summaries, ``per_class``
-    (between-object) and ``ms_per_image`` (features, classify, total; one image)."""
+    (between-object) and ``ms_per_image`` (features, classify, total; one image).
+
+    With ``reuse_cnn`` the CNN accuracies come from the ``cnn-cv`` record of the same profile,
+    seed and data when there is one (same folds); the CNN timing is always measured here."""
     cc = config.classical
     ds = load_grip_data(config, dataset, data, progress)
     woc, boc = cv_splits(ds, config)
@@ -95,22 +101,35 @@ def sift_vs_cnn(config: Config, dataset: str, data: Mapping[str, Any], progress:
     timing = {"SIFT-BoVW": {"features": sift_ms, "classify": sift_cls, "total": sift_ms + sift_cls},
               "HOG": {"features": hog_ms, "classify": hog_cls, "total": hog_ms + hog_cls}}
     prep = preprocess_for(dataset)
-    X = prep(ds.images)
     settings = TrainSettings.from_config(config.cnn)
+    stored = stored_cnn_metrics(config, dataset, ds) if reuse_cnn else None
+    cnn_metrics: dict[str, dict] = {}
+    X = None
     for name, code in (("CNN 1-layer", "11RMN"), ("CNN 2-layer", "21RMN")):
-        r = {"woc": run_cv(X, ds, code, woc, 1, settings, config.seed, progress=progress),
-             "boc": run_cv(X, ds, code, boc, 1, settings, config.seed, progress=progress, keep_model=True),
-             "object_recognition": run_cv(X, ds, code, orf, 1, settings, config.seed, target="object", progress=progress)}
-        results[name] = r
-        lat = latency_ms(r["boc"].model, prep, ds.images[0], repeats=30)
+        if stored is not None:  # the same folds, already trained and tested in cnn-cv
+            m = stored[0][code]
+            cnn_metrics[name] = {cv: dict(m[cv]) for cv in ("woc", "boc", "object_recognition")}
+            model = GripCNN(code, prep.size, len(ds.classes))
+        else:
+            if X is None:
+                X = prep(ds.images)
+            r = {"woc": run_cv(X, ds, code, woc, 1, settings, config.seed, progress=progress),
+                 "boc": run_cv(X, ds, code, boc, 1, settings, config.seed, progress=progress, keep_model=True),
+                 "object_recognition": run_cv(X, ds, code, orf, 1, settings, config.seed, target="object", progress=progress)}
+            results[name] = r
+            cnn_metrics[name] = {cv: r[cv].summary() for cv in r}
+            model = r["boc"].model
+        lat = latency_ms(model, prep, ds.images[0], repeats=30)
         timing[name] = {"features": lat["preprocess"], "classify": lat["classify"], "total": lat["preprocess"] + lat["classify"]}
     metrics: dict[str, Any] = {}
     for name in METHODS:
-        s = {cv: results[name][cv].summary() for cv in ("woc", "boc", "object_recognition")}
+        s = cnn_metrics[name] if name in cnn_metrics else {cv: results[name][cv].summary()
+                                                           for cv in ("woc", "boc", "object_recognition")}
         s["object_recognition"].pop("per_class", None)
         metrics[name] = {**s, "per_class": s["boc"]["per_class"], "ms_per_image": timing[name]}
-    metrics["protocol"] = {"woc_folds": len(woc), "boc_folds": len(boc), "cnn_inits": 1, "cnn_epochs": settings.epochs,
-                           "n_words": cc.n_words, "images": len(ds)}
+    metrics["protocol"] = {"woc_folds": len(woc), "boc_folds": len(boc), "cnn_epochs": settings.epochs,
+                           "cnn_inits": config.cnn.inits if stored else 1, "n_words": cc.n_words, "images": len(ds),
+                           "cnn_source": stored[1] if stored else "trained in this run"}
     th = thesis_numbers(dataset)
     thesis = {"CNN 1-layer": {k: v for k, v in th.get("11RMN", {}).items() if k in ("woc", "boc")},
               "CNN 2-layer": {k: v for k, v in th.get("21RMN", {}).items() if k in ("woc", "boc")}}

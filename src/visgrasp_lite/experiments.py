@@ -36,7 +36,8 @@ class Experiment:
 
 _REGISTRY: dict[str, Experiment] = {}
 # modules that define experiments; imported on first use so that `import visgrasp_lite` stays light
-_MODULES = ("visgrasp_lite.data.summary", "visgrasp_lite.grip_cv", "visgrasp_lite.baselines", "visgrasp_lite.transfer")
+_MODULES = ("visgrasp_lite.data.summary", "visgrasp_lite.grip_cv", "visgrasp_lite.baselines", "visgrasp_lite.transfer",
+            "visgrasp_lite.realtime")
 
 
 def experiment(name: str, help: str, datasets: tuple[str, ...] = ("synthetic",)):

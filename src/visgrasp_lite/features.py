@@ -98,7 +98,7 @@ class BagOfVisualWords:
         return out
 
 
-def linear_svm(c: float = 1.0, seed: int = 0, epochs: int = 30):
+def linear_svm(c: float = 1.0, seed: int = 0, epochs: int = 15):
     """Standardise, then a linear SVM (hinge loss, one-vs-rest) trained by averaged SGD.
 
     LiblinearSVC did not converge in minutes on 1764-d HOG features here; SGD on the same

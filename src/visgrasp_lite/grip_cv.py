@@ -84,6 +84,21 @@ def load_grip_data(config: Config, dataset: str, data: Mapping[str, Any], progre
     return ds
 
 
+def stored_cnn_metrics(config: Config, dataset: str, ds: GraspDataset) -> tuple[dict, str] | None:
+    """The ``cnn-cv`` record of the same profile, seed, sizes and data, if one was written:
+    (its metrics, a line saying where and when).  Other chapters reuse its CNN accuracies,
+    which were computed on the same folds, instead of training the networks again."""
+    from .results import load_record
+
+    try:
+        rec = load_record("cnn-cv", dataset, config.profile)
+    except (OSError, ValueError):
+        return None
+    same = (rec.data_fingerprint == ds.fingerprint() and rec.seed == config.seed
+            and rec.config.get("cnn") == config.to_dict()["cnn"] and "21RMN" in rec.metrics)
+    return (rec.metrics, f"cnn-cv record of {rec.created} (commit {rec.commit})") if same else None
+
+
 def preprocess_for(dataset: str) -> Preprocess:
     """32 x 32 for COIL-100 (3.3.1), 36 x 48 for the ALOI-like data (3.4.1)."""
     return Preprocess(size=(32, 32)) if dataset == "coil100" else Preprocess(size=(36, 48))

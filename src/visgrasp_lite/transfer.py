@@ -22,7 +22,9 @@ from tqdm.auto import tqdm
 from .baselines import run_classical
 from .config import Config
 from .experiments import Outcome, experiment
-from .grip_cv import CVResult, cv_splits, latency_ms, load_grip_data, preprocess_for, run_cv, thesis_numbers
+from .grip_cv import (CVResult, cv_splits, latency_ms, load_grip_data, preprocess_for, run_cv, stored_cnn_metrics,
+                      thesis_numbers)
+from .models.cnn import GripCNN
 from .metrics import accuracy, chance_levels, per_class_accuracy
 from .models.pretrained import LiteClassifier, to_input
 from .models.resnet import ResNet18
@@ -79,7 +81,8 @@ def _ms_per_image(model, images: np.ndarray, size: int, repeats: int = 10) -> fl
 
 @experiment("transfer", "ImageNet EfficientNet-Lite0 (probe, fine-tuned) and ResNet-18 from scratch against the 2-layer CNN",
             datasets=("synthetic", "coil100", "aloi"))
-def transfer(config: Config, dataset: str, data: Mapping[str, Any], progress: bool = True) -> Outcome:
+def transfer(config: Config, dataset: str, data: Mapping[str, Any], progress: bool = True,
+             reuse_cnn: bool = True) -> Outcome:
     """Metrics per method: ``woc`` and ``boc`` summaries, ``per_class`` (between-object) and ``ms_per_image``."""
     tc = config.transfer
     ds = load_grip_data(config, dataset, data, progress)
@@ -113,17 +116,26 @@ def transfer(config: Config, dataset: str, data: Mapping[str, Any], progress: bo
         if tc.finetune_woc:
             results[name]["woc"] = _deep_cv(ds, woc_ft, make, size, st, tc.view_step, config.seed, name, progress)[0]
         timing[name] = _ms_per_image(model, ds.images, size)
-    # 4. the two-layer CNN on the same folds (one initialisation)
+    # 4. the two-layer CNN on the same folds: from the cnn-cv record when there is one
     prep = preprocess_for(dataset)
-    X = prep(ds.images)
     cs = TrainSettings.from_config(config.cnn)
     name = METHODS[3]
-    results[name] = {"woc": run_cv(X, ds, "21RMN", woc, 1, cs, config.seed, progress=progress),
-                     "boc": run_cv(X, ds, "21RMN", boc, 1, cs, config.seed, progress=progress, keep_model=True)}
-    lat = latency_ms(results[name]["boc"].model, prep, ds.images[0], repeats=30)
+    stored = stored_cnn_metrics(config, dataset, ds) if reuse_cnn else None
+    if stored is None:
+        X = prep(ds.images)
+        results[name] = {"woc": run_cv(X, ds, "21RMN", woc, 1, cs, config.seed, progress=progress),
+                         "boc": run_cv(X, ds, "21RMN", boc, 1, cs, config.seed, progress=progress, keep_model=True)}
+        model = results[name]["boc"].model
+    else:
+        model = GripCNN("21RMN", prep.size, len(ds.classes))
+    lat = latency_ms(model, prep, ds.images[0], repeats=30)
     timing[name] = lat["preprocess"] + lat["classify"]
     metrics: dict[str, Any] = {}
     for name in METHODS:
+        if name == METHODS[3] and stored is not None:
+            s = {cv: dict(stored[0]["21RMN"][cv]) for cv in ("woc", "boc")}
+            metrics[name] = {**s, "per_class": s["boc"]["per_class"], "ms_per_image": timing[name]}
+            continue
         s = {cv: results[name][cv].summary() if cv in results[name] else
              {"accuracy_mean": None, "note": "not run in this profile (transfer.finetune_woc is off)"}
              for cv in ("woc", "boc")}
@@ -131,7 +143,8 @@ def transfer(config: Config, dataset: str, data: Mapping[str, Any], progress: bo
     metrics["protocol"] = {"image_size": tc.image_size, "scratch_size": scratch_size, "probe_folds": len(boc),
                            "finetune_folds": nf, "finetune_epochs": tc.finetune_epochs, "view_step": tc.view_step,
                            "finetune_woc": tc.finetune_woc, "lr": tc.lr, "batch_size": tc.batch_size,
-                           "cnn_epochs": cs.epochs, "images": len(ds), "backbone": "EfficientNet-Lite0, ImageNet weights"}
+                           "cnn_epochs": cs.epochs, "images": len(ds), "backbone": "EfficientNet-Lite0, ImageNet weights",
+                           "cnn_source": stored[1] if stored else "trained in this run"}
     th = thesis_numbers(dataset)
     thesis: dict[str, Any] = {"CNN 2-layer": {k: v for k, v in th.get("21RMN", {}).items() if k == "boc"}}
     if dataset != "coil100":
