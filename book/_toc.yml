@@ -14,6 +14,9 @@ parts:
       - file: chapters/03_sift_vs_cnn
       - file: chapters/04_transfer
       - file: chapters/05_realtime
+  - caption: Grasp detection (thesis chapter 4)
+    chapters:
+      - file: chapters/06_beliefmaps
   - caption: Back matter
     chapters:
       - file: book/bibliography

@@ -169,3 +169,11 @@ def test_realtime_and_control_records(smoke_control):
     assert len(trials) == 6 * 24
     assert all(t["t_snapshot"] <= t["t_preshape"] <= t["t_end"] for t in trials)
     assert all(t["corrections"] == 0 for t in trials if t["block"] < 6)
+
+
+def test_snapshot_ignores_a_horizon_that_crosses_the_frame():
+    frame = np.full((120, 160, 3), 60, np.uint8)
+    frame[:50] = 200  # a wall above a table: a long edge across the whole frame
+    frame[70:90, 70:85] = (250, 250, 30)  # a small object on the table
+    res = SnapshotPipeline(out_size=64)(frame)
+    assert res.found and 60 <= res.bbox[0] <= 75 and res.bbox[2] < 40

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 import json
+
+import numpy as np
 import platform
 import sys
 from typing import Sequence
@@ -41,6 +43,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=int, help="seed (default: $VISGRASP_SEED or 0)")
     run.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                      help="experiment-specific parameter (repeatable; values are read as JSON when they parse)")
+    run.add_argument("--hypotheses", type=int, nargs="+", help="fcrn: number(s) of grasp hypotheses M")
+    run.add_argument("--split", choices=("image", "object", "shape"), help="fcrn: image-, object- or shape-wise folds")
     run.add_argument("--no-progress", action="store_true", help="no progress bars")
 
     data = sub.add_parser("data", help="check a dataset folder or prepare the synthetic data")
@@ -51,6 +55,12 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--json", action="store_true", help="print the report as JSON")
     prep = dsub.add_parser("prepare", help="generate and cache the synthetic data of a profile")
     prep.add_argument("--profile", choices=PROFILES)
+
+    pg = sub.add_parser("predict-grasp", help="ranked grasp rectangles of an image from a trained FCRN, as JSON")
+    pg.add_argument("image", help="an RGB image (PNG or JPEG)")
+    pg.add_argument("--model", required=True, help="a model saved by 'visgrasp run fcrn --param save_model_to=PATH'")
+    pg.add_argument("--depth", help="optional depth TIFF (metres) to centre the crop on the object")
+    pg.add_argument("--draw", help="write the image with the ranked rectangles drawn to this PNG")
     return parser
 
 
@@ -117,7 +127,8 @@ def cmd_run(args) -> int:
         return 0 if args.list else 2
     record, _ = experiments.run(args.experiment, profile=args.profile, dataset=args.dataset,
                                 data=parse_data_flags(args.data), out=args.out, seed=args.seed,
-                                progress=not args.no_progress, **_params(args.param))
+                                progress=not args.no_progress, **_params(args.param),
+                                **{k: v for k, v in (("hypotheses", args.hypotheses), ("split", args.split)) if v is not None})
     with __import__("pandas").option_context("display.max_rows", 200, "display.width", 160):
         print(side_by_side(record).to_string())
     print(describe(record))
@@ -145,6 +156,27 @@ def cmd_data(args) -> int:
     return 0
 
 
+def cmd_predict_grasp(args) -> int:
+    import cv2
+
+    from .data.io import read_depth_tiff, read_rgb
+    from .grasp_detection import load_model, predict_grasps
+
+    img = read_rgb(args.image)
+    depth = read_depth_tiff(args.depth) if args.depth else None
+    model, cfg = load_model(args.model)
+    ranked = predict_grasps(model, cfg, img, depth)
+    print(json.dumps({"image": args.image, "grasps": ranked}, indent=2))
+    if args.draw:
+        out = cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
+        for g in ranked[::-1]:
+            if g["corners"] is not None:
+                color = (0, 200, 0) if g["rank"] == 0 else (0, 165, 255)
+                cv2.polylines(out, [np.round(np.array(g["corners"])).astype(np.int32)], True, color, 2)
+        cv2.imwrite(args.draw, out)
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     from .data.io import DataError
 
@@ -154,6 +186,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return cmd_info(args)
         if args.command == "run":
             return cmd_run(args)
+        if args.command == "predict-grasp":
+            return cmd_predict_grasp(args)
         return cmd_data(args)
     except (DataError, ValueError) as e:
         print(f"visgrasp: error: {e}", file=sys.stderr)

@@ -92,6 +92,20 @@ class TransferConfig:
 
 
 @dataclass(frozen=True)
+class FCRNConfig:
+    """Grasp belief maps and the multi-hypothesis FCRN (thesis chapter 4)."""
+
+    input_size: int  # crop resized to this (the thesis: 256); maps are half of it
+    epochs: int
+    folds: int  # folds evaluated (the thesis: 5 image- / object-wise, 2 between-shape)
+    hypotheses: tuple[int, ...] = (1, 5)
+    batch_size: int = 8
+    lr: float = 1e-3
+    augment: bool = True
+    encoder: str = "lite0"
+
+
+@dataclass(frozen=True)
 class Config:
     """All sizes of one profile plus the seed.  Build it with :func:`get_config`."""
 
@@ -103,6 +117,7 @@ class Config:
     cnn: CNNConfig
     classical: ClassicalConfig
     transfer: TransferConfig
+    fcrn: FCRNConfig
     extra: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
@@ -122,6 +137,7 @@ _SIZES: dict[str, dict[str, Any]] = {
         cnn=CNNConfig(folds=2, inits=2, epochs=2, table33_folds=1, table33_epochs=1, real_view_step=6),
         classical=ClassicalConfig(n_words=32, sift_step=16, max_descriptors=4000),
         transfer=TransferConfig(image_size=64, finetune_folds=1, finetune_epochs=1, view_step=2),
+        fcrn=FCRNConfig(input_size=64, epochs=1, folds=1, batch_size=8),
     ),
     "fast": dict(
         turntable=TurntableConfig(objects_per_family=8, n_views=24, image_size=128),
@@ -131,6 +147,7 @@ _SIZES: dict[str, dict[str, Any]] = {
         classical=ClassicalConfig(n_words=200, sift_step=12),
         transfer=TransferConfig(image_size=96, finetune_folds=1, finetune_epochs=3, view_step=4, batch_size=16,
                                 finetune_woc=False),
+        fcrn=FCRNConfig(input_size=96, epochs=6, folds=1),
     ),
     "full": dict(
         turntable=TurntableConfig(objects_per_family=36, n_views=72, image_size=128),
@@ -139,6 +156,7 @@ _SIZES: dict[str, dict[str, Any]] = {
         cnn=CNNConfig(folds=10, inits=10, epochs=30, table33_folds=10, table33_epochs=30),
         classical=ClassicalConfig(n_words=500, max_descriptors=100000),
         transfer=TransferConfig(image_size=224, finetune_folds=10, finetune_epochs=30, batch_size=50),
+        fcrn=FCRNConfig(input_size=256, epochs=50, folds=5, hypotheses=(1, 5, 10), batch_size=5),
     ),
 }
 

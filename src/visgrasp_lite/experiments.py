@@ -37,7 +37,7 @@ class Experiment:
 _REGISTRY: dict[str, Experiment] = {}
 # modules that define experiments; imported on first use so that `import visgrasp_lite` stays light
 _MODULES = ("visgrasp_lite.data.summary", "visgrasp_lite.grip_cv", "visgrasp_lite.baselines", "visgrasp_lite.transfer",
-            "visgrasp_lite.realtime")
+            "visgrasp_lite.realtime", "visgrasp_lite.grasp_detection")
 
 
 def experiment(name: str, help: str, datasets: tuple[str, ...] = ("synthetic",)):

@@ -2,8 +2,9 @@
 
 grey -> Sobel edges -> dilation -> hole filling -> erosion and noise filtering -> the mask
 applied to the image -> the object moved to the lower centre -> downsampling.  With several
-blobs the **largest** is kept (the object the user aims at fills most of the view); an empty
-frame gives ``found = False`` and no image.
+blobs the **largest that does not touch the frame's edge** is kept (the object the user aims
+at is inside the view; a table edge or horizon crosses it), or the largest of all when every
+blob touches the edge; an empty frame gives ``found = False`` and no image.
 """
 
 from __future__ import annotations
@@ -36,6 +37,8 @@ class SnapshotPipeline:
     the output, as a fraction of its height (the lower centre)."""
 
     edge_threshold: float = 0.18
+    blur_sigma: float = 1.5  # smooths table texture before the edges
+    line_fraction: float = 0.5  # edge rows or columns longer than this fraction of the frame (a horizon) are dropped
     dilate: int = 5
     erode: int = 5
     min_area_fraction: float = 0.002
@@ -49,13 +52,18 @@ class SnapshotPipeline:
         st: dict[str, np.ndarray] = {"original": frame}
         grey = cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY)
         st["grey"] = grey
-        gx = cv2.Sobel(grey, cv2.CV_32F, 1, 0, ksize=3)
-        gy = cv2.Sobel(grey, cv2.CV_32F, 0, 1, ksize=3)
+        smooth = cv2.GaussianBlur(grey, (0, 0), self.blur_sigma) if self.blur_sigma > 0 else grey
+        gx = cv2.Sobel(smooth, cv2.CV_32F, 1, 0, ksize=3)
+        gy = cv2.Sobel(smooth, cv2.CV_32F, 0, 1, ksize=3)
         mag = cv2.magnitude(gx, gy)
         peak = float(mag.max())
         if peak <= 1e-6:
             return SnapshotResult(False, st, reason="empty frame: no edges")
         edges = (mag > self.edge_threshold * peak).astype(np.uint8) * 255
+        long_rows = (edges > 0).mean(axis=1) > self.line_fraction
+        long_cols = (edges > 0).mean(axis=0) > self.line_fraction
+        edges[long_rows] = 0  # a wall-table horizon or a table edge, not the object
+        edges[:, long_cols] = 0
         st["edges"] = edges
         dil = cv2.dilate(edges, np.ones((self.dilate, self.dilate), np.uint8))
         st["dilated"] = dil
@@ -68,7 +76,10 @@ class SnapshotPipeline:
         if not blobs:
             st["eroded"] = er
             return SnapshotResult(False, st, reason="no object found: no blob larger than the noise threshold")
-        keep = max(blobs, key=lambda i: stats[i, cv2.CC_STAT_AREA])
+        H, W = er.shape
+        inside = [i for i in blobs if stats[i, 0] > 0 and stats[i, 1] > 0 and stats[i, 0] + stats[i, 2] < W
+                  and stats[i, 1] + stats[i, 3] < H]
+        keep = max(inside or blobs, key=lambda i: stats[i, cv2.CC_STAT_AREA])
         mask = lab == keep
         st["eroded"] = (mask * 255).astype(np.uint8)
         masked = frame * mask[..., None]

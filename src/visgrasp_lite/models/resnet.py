@@ -44,3 +44,77 @@ class ResNet18(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.fc(self.forward_features(x))
+
+
+class Bottleneck(nn.Module):
+    """1x1, 3x3, 1x1 convolutions (expansion 4) with a projection shortcut when needed (ResNet-50)."""
+
+    expansion = 4
+
+    def __init__(self, cin: int, width: int, stride: int = 1):
+        super().__init__()
+        cout = width * self.expansion
+        self.body = nn.Sequential(
+            nn.Conv2d(cin, width, 1, bias=False), nn.BatchNorm2d(width), nn.ReLU(inplace=True),
+            nn.Conv2d(width, width, 3, stride, 1, bias=False), nn.BatchNorm2d(width), nn.ReLU(inplace=True),
+            nn.Conv2d(width, cout, 1, bias=False), nn.BatchNorm2d(cout))
+        self.short = nn.Identity() if stride == 1 and cin == cout else nn.Sequential(
+            nn.Conv2d(cin, cout, 1, stride, bias=False), nn.BatchNorm2d(cout))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return torch.relu(self.body(x) + self.short(x))
+
+
+class ResNet(nn.Module):
+    """ResNet-50 (bottleneck blocks 3, 4, 6, 3) with the same interface as :class:`ResNet18`."""
+
+    def __init__(self, layers=(3, 4, 6, 3), n_classes: int = 4):
+        super().__init__()
+        self.n_classes = n_classes
+        self.stem = nn.Sequential(nn.Conv2d(3, 64, 7, 2, 3, bias=False), nn.BatchNorm2d(64), nn.ReLU(inplace=True),
+                                  nn.MaxPool2d(3, 2, 1))
+        stages, cin = [], 64
+        for i, (n, width) in enumerate(zip(layers, (64, 128, 256, 512))):
+            blocks = []
+            for j in range(n):
+                blocks.append(Bottleneck(cin, width, 2 if (j == 0 and i > 0) else 1))
+                cin = width * Bottleneck.expansion
+            stages.append(nn.Sequential(*blocks))
+        self.stages = nn.Sequential(*stages)
+        self.fc = nn.Linear(cin, n_classes)
+
+    def forward_features(self, x):
+        return torch.flatten(nn.functional.adaptive_avg_pool2d(self.stages(self.stem(x)), 1), 1)
+
+    def forward(self, x):
+        return self.fc(self.forward_features(x))
+
+
+def _stage_features(self, x: torch.Tensor) -> list[torch.Tensor]:
+    """The output of each of the four stages (strides 4, 8, 16, 32)."""
+    x = self.stem(x)
+    feats = []
+    if isinstance(self, ResNet18):
+        for i in range(4):
+            x = self.stages[2 * i + 1](self.stages[2 * i](x))
+            feats.append(x)
+    else:
+        for stage in self.stages:
+            x = stage(x)
+            feats.append(x)
+    return feats
+
+
+ResNet18.stage_features = _stage_features
+ResNet.stage_features = _stage_features
+ResNet18.stage_channels = [64, 128, 256, 512]
+ResNet.stage_channels = [256, 512, 1024, 2048]
+
+
+def resnet(depth: int, n_classes: int = 4) -> nn.Module:
+    """ResNet-18 or ResNet-50 from random weights."""
+    if depth == 18:
+        return ResNet18(n_classes)
+    if depth == 50:
+        return ResNet((3, 4, 6, 3), n_classes)
+    raise ValueError("depth must be 18 or 50")

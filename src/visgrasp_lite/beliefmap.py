@@ -1,0 +1,114 @@
+"""Grasp belief maps (thesis 4.3.1, Eq 4.1): a grasp rectangle as a 2-D Gaussian mixture, one
+elliptical Gaussian per gripper plate, and back.
+
+The plates sit at the ends of the opening edge's centre line, ``w`` apart.  Each Gaussian is
+rotated by the grasp angle; its spread along the plate is proportional to the grip height
+``h`` (``sigma_plate = h * plate_factor``) and across the plate a chosen constant
+(``sigma_across``), as the thesis prescribes.  Maps are scaled to a peak of 1 (Eq 4.1's
+normalising constant only rescales the L2 loss).
+
+Decoding finds the two plate modes, takes ``w`` as their distance and ``theta`` as the
+direction between them, and ``h`` from the extent of the half-maximum contour along the plate
+(for a Gaussian the full width at half maximum is 2.355 sigma).  A map without two clear,
+similar, well-separated modes is "deformed" and yields no rectangle (a miss).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .grasp import GraspRectangle
+
+FWHM_PER_SIGMA = 2.0 * np.sqrt(2.0 * np.log(2.0))
+
+
+@dataclass(frozen=True)
+class BeliefMapCodec:
+    """Encode rectangles as belief maps of ``shape`` (rows, cols) and decode them back."""
+
+    shape: tuple[int, int] = (64, 64)
+    plate_factor: float = 0.25  # sigma along the plate = h / 4: the plate spans about +-2 sigma
+    sigma_across: float = 1.5  # px
+    min_peak: float = 0.2  # weaker maps are empty
+    second_mode_ratio: float = 0.35  # the weaker plate must reach this fraction of the stronger
+
+    def encode(self, rect: GraspRectangle) -> np.ndarray:
+        """Eq 4.1 for a parallel gripper (N = 2 plates), scaled to a peak of 1."""
+        h, w = self.shape
+        x, y, theta, width, height = rect.as_params()
+        t = np.deg2rad(theta)
+        u = np.array([np.cos(t), -np.sin(t)])  # opening direction on screen (y down)
+        v = np.array([-u[1], u[0]])  # along the plate
+        ys, xs = np.mgrid[0:h, 0:w].astype(np.float32)
+        s_plate = max(0.5, self.plate_factor * height)
+        out = np.zeros((h, w), np.float32)
+        for sign in (-1.0, 1.0):
+            cx, cy = x + sign * u[0] * width / 2, y + sign * u[1] * width / 2
+            du = (xs - cx) * u[0] + (ys - cy) * u[1]
+            dv = (xs - cx) * v[0] + (ys - cy) * v[1]
+            out = np.maximum(out, np.exp(-0.5 * ((du / self.sigma_across) ** 2 + (dv / s_plate) ** 2)))
+        return out
+
+    def encode_all(self, rects) -> np.ndarray:
+        """(k, rows, cols) maps of several rectangles."""
+        return np.stack([self.encode(r) for r in rects]) if len(rects) else np.zeros((0, *self.shape), np.float32)
+
+    def modes(self, m: np.ndarray) -> list[tuple[float, float, float]] | None:
+        """The two plate modes (x, y, value), sub-pixel by a weighted centroid, or None."""
+        m = np.asarray(m, np.float32)
+        peak = float(m.max())
+        if not np.isfinite(peak) or peak < self.min_peak:
+            return None
+        found = []
+        work = m.copy()
+        ys, xs = np.mgrid[0:m.shape[0], 0:m.shape[1]]
+        radius = max(2.0, 2.5 * self.sigma_across)
+        for _ in range(2):
+            iy, ix = np.unravel_index(int(np.argmax(work)), work.shape)
+            val = float(work[iy, ix])
+            if val < max(self.min_peak, self.second_mode_ratio * peak):
+                return None
+            near = (xs - ix) ** 2 + (ys - iy) ** 2 <= radius ** 2
+            wts = np.where(near, m, 0)
+            found.append((float((wts * xs).sum() / wts.sum()), float((wts * ys).sum() / wts.sum()), val))
+            work[(xs - ix) ** 2 + (ys - iy) ** 2 <= (2 * radius) ** 2] = 0
+        return found
+
+    def decode(self, m: np.ndarray) -> GraspRectangle | None:
+        """The rectangle a map encodes, or None for a deformed or empty map."""
+        md = self.modes(m)
+        if md is None:
+            return None
+        (x1, y1, v1), (x2, y2, v2) = md
+        d = np.array([x2 - x1, y2 - y1])
+        width = float(np.linalg.norm(d))
+        if width < 2.0 * self.sigma_across:
+            return None
+        u = d / width
+        v = np.array([-u[1], u[0]])
+        heights = []
+        for (cx, cy, val) in md:  # extent of the half-maximum contour along the plate
+            s = np.arange(-self.shape[0], self.shape[0] + 1) * 0.5
+            px, py = cx + s * v[0], cy + s * v[1]
+            ok = (px >= 0) & (px <= self.shape[1] - 1) & (py >= 0) & (py <= self.shape[0] - 1)
+            vals = np.zeros_like(s)
+            vals[ok] = _bilinear(m, px[ok], py[ok])
+            above = s[vals >= 0.5 * val]
+            if len(above) < 2:
+                return None
+            heights.append((above.max() - above.min()) / FWHM_PER_SIGMA / self.plate_factor)
+        height = float(np.mean(heights))
+        if height <= 0 or max(heights) > 3 * min(heights):
+            return None  # the two plates disagree: a deformed map
+        theta = float(np.degrees(np.arctan2(-u[1], u[0])))
+        return GraspRectangle.from_params((x1 + x2) / 2, (y1 + y2) / 2, theta, width, height)
+
+
+def _bilinear(img: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    x0, y0 = np.floor(x).astype(int), np.floor(y).astype(int)
+    x1, y1 = np.minimum(x0 + 1, img.shape[1] - 1), np.minimum(y0 + 1, img.shape[0] - 1)
+    fx, fy = x - x0, y - y0
+    return (img[y0, x0] * (1 - fx) * (1 - fy) + img[y0, x1] * fx * (1 - fy) +
+            img[y1, x0] * (1 - fx) * fy + img[y1, x1] * fx * fy)

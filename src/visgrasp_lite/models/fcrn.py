@@ -1,0 +1,128 @@
+"""The fully convolutional residual network of Laina et al. (2016) for grasp belief maps
+(thesis 4.3.2, Fig 4.4): an encoder, then up-projection residual blocks back to half the input
+resolution, and M output maps (the last layer replicated M times, 4.3.3).
+
+Encoders: EfficientNet-Lite0 with ImageNet weights (the default; the thesis used ResNet-50,
+see :mod:`visgrasp_lite.models.pretrained`), or ResNet-18 / ResNet-50 written here, from
+random weights.  ``skips=True`` adds long skip connections from the encoder (the thesis's
+ablation, 4.5.4)."""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+import torch.nn.functional as F
+
+from .resnet import resnet
+
+
+class UpProjection(nn.Module):
+    """Laina's up-projection: unpool x2 (zeros between values), then a residual pair of
+    branches (5x5 conv, ReLU, 3x3 conv) + (5x5 conv), summed and ReLU'd."""
+
+    def __init__(self, cin: int, cout: int):
+        super().__init__()
+        self.a1 = nn.Conv2d(cin, cout, 5, padding=2, bias=False)
+        self.bn_a1 = nn.BatchNorm2d(cout)
+        self.a2 = nn.Conv2d(cout, cout, 3, padding=1, bias=False)
+        self.bn_a2 = nn.BatchNorm2d(cout)
+        self.b = nn.Conv2d(cin, cout, 5, padding=2, bias=False)
+        self.bn_b = nn.BatchNorm2d(cout)
+
+    @staticmethod
+    def unpool(x: torch.Tensor) -> torch.Tensor:
+        n, c, h, w = x.shape
+        out = x.new_zeros(n, c, 2 * h, 2 * w)
+        out[:, :, ::2, ::2] = x
+        return out
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        x = self.unpool(x)
+        a = self.bn_a2(self.a2(torch.relu(self.bn_a1(self.a1(x)))))
+        return torch.relu(a + self.bn_b(self.b(x)))
+
+
+class LiteEncoderFeatures(nn.Module):
+    """EfficientNet-Lite0 trunk; returns the last feature of each resolution (strides 4, 8, 16, 32)."""
+
+    def __init__(self, pretrained: bool = True):
+        super().__init__()
+        from .pretrained import efficientnet_lite0
+
+        self.net = efficientnet_lite0(pretrained)
+
+    def forward(self, x: torch.Tensor) -> list[torch.Tensor]:
+        n = self.net
+        h_in = x.shape[-1]
+        x = n._swish(n._bn0(n._conv_stem(x)))
+        by_stride: dict[int, torch.Tensor] = {}
+        for block in n._blocks:
+            x = block(x)
+            by_stride[h_in // x.shape[-1]] = x
+        x = n._swish(n._bn1(n._conv_head(x)))
+        by_stride[h_in // x.shape[-1]] = x
+        return [by_stride[s] for s in (4, 8, 16, 32)]
+
+
+LITE_CHANNELS = [24, 40, 112, 1280]
+
+
+class ResNetEncoder(nn.Module):
+    """A hand-written ResNet returning its four stages (strides 4, 8, 16, 32)."""
+
+    def __init__(self, depth: int = 18):
+        super().__init__()
+        self.net = resnet(depth, n_classes=1)
+        self.channels = self.net.stage_channels
+
+    def forward(self, x: torch.Tensor) -> list[torch.Tensor]:
+        return self.net.stage_features(x)
+
+
+class FCRN(nn.Module):
+    """Encoder, a 1x1 bottleneck, four up-projections to half the input resolution, M maps."""
+
+    def __init__(self, hypotheses: int = 1, encoder: str = "lite0", pretrained: bool = True, skips: bool = False,
+                 width: int = 256):
+        super().__init__()
+        self.hypotheses, self.encoder_name, self.skips = hypotheses, encoder, skips
+        if encoder == "lite0":
+            self.encoder, chans = LiteEncoderFeatures(pretrained), LITE_CHANNELS
+        elif encoder in ("resnet18", "resnet50"):
+            self.encoder = ResNetEncoder(int(encoder[6:]))
+            chans = self.encoder.channels
+        else:
+            raise ValueError(f"unknown encoder {encoder!r}; choose lite0, resnet18 or resnet50")
+        widths = [width, width // 2, width // 4, width // 8, width // 16]
+        self.bottleneck = nn.Sequential(nn.Conv2d(chans[3], widths[0], 1, bias=False), nn.BatchNorm2d(widths[0]))
+        self.up = nn.ModuleList([UpProjection(widths[i], widths[i + 1]) for i in range(4)])
+        self.skip_proj = nn.ModuleList([nn.Conv2d(c, widths[i + 1], 1) for i, c in enumerate(chans[2::-1])]) if skips else None
+        self.head = nn.Conv2d(widths[4], hypotheses, 3, padding=1)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        f4, f8, f16, f32 = self.encoder(x)
+        y = self.bottleneck(f32)
+        skips = [f16, f8, f4]
+        for i, up in enumerate(self.up):
+            y = up(y)
+            if self.skip_proj is not None and i < 3:
+                y = y + self.skip_proj[i](skips[i])
+        return self.head(y)  # (N, M, H/2, W/2)
+
+
+def map_loss(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """Eq 4.2: squared L2 distance of each hypothesis map to the target, per sample: (N, M)."""
+    return ((pred - target[:, None]) ** 2).flatten(2).sum(-1)
+
+
+def meta_loss(pred: torch.Tensor, target: torch.Tensor, eps: float = 0.05) -> torch.Tensor:
+    """Eq 4.4, the soft hindsight loss: (1 - eps) times the best hypothesis's loss plus
+    eps / (M - 1) times each other's, averaged over the batch; the plain L2 loss for M = 1."""
+    losses = map_loss(pred, target)
+    m = losses.shape[1]
+    if m == 1:
+        return losses[:, 0].mean()
+    best = losses.argmin(dim=1, keepdim=True)
+    w = torch.full_like(losses, eps / (m - 1))
+    w.scatter_(1, best, 1.0 - eps)
+    return (w * losses).sum(1).mean()

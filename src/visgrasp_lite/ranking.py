@@ -1,0 +1,72 @@
+"""Ranking grasp hypotheses (thesis 4.3.4): fit a two-component Gaussian mixture to each
+predicted map, treating the map as a density over pixel positions, and rank the maps by the
+fit's likelihood.  The EM is written out (weighted points, which scikit-learn's
+GaussianMixture does not take); a test checks it against scikit-learn on points sampled from
+the map."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class GMMFit:
+    weights: np.ndarray  # (K,)
+    means: np.ndarray  # (K, 2) as (x, y)
+    covs: np.ndarray  # (K, 2, 2)
+    log_likelihood: float  # map-weighted mean log-likelihood per unit of mass
+
+
+def _log_gauss(x: np.ndarray, mean: np.ndarray, cov: np.ndarray) -> np.ndarray:
+    d = x - mean
+    inv = np.linalg.inv(cov)
+    _, logdet = np.linalg.slogdet(cov)
+    return -0.5 * (np.einsum("ni,ij,nj->n", d, inv, d) + logdet + 2 * np.log(2 * np.pi))
+
+
+def fit_gmm(m: np.ndarray, k: int = 2, iters: int = 30, reg: float = 0.25, floor: float = 0.0) -> GMMFit:
+    """Weighted EM on pixel coordinates with weights ``max(map - floor, 0)``."""
+    m = np.asarray(m, np.float64)
+    ys, xs = np.nonzero(m > floor)
+    w = m[ys, xs] - floor
+    if w.sum() <= 0 or len(w) < k:
+        return GMMFit(np.full(k, 1 / k), np.zeros((k, 2)), np.tile(np.eye(2), (k, 1, 1)), -np.inf)
+    x = np.stack([xs, ys], 1).astype(np.float64)
+    w = w / w.sum()
+    # initialise at the strongest pixel and the weighted point farthest from it
+    first = x[np.argmax(w)]
+    second = x[np.argmax(w * ((x - first) ** 2).sum(1))]
+    means = np.stack([first, second])[:k] if k == 2 else x[np.random.default_rng(0).choice(len(x), k, p=w)]
+    covs = np.tile(np.eye(2) * 4.0, (k, 1, 1))
+    pis = np.full(k, 1 / k)
+    for _ in range(iters):
+        logp = np.stack([np.log(pis[j] + 1e-300) + _log_gauss(x, means[j], covs[j]) for j in range(k)], 1)
+        mx = logp.max(1, keepdims=True)
+        resp = np.exp(logp - mx)
+        resp /= resp.sum(1, keepdims=True)
+        r = resp * w[:, None]
+        nk = r.sum(0) + 1e-12
+        pis = nk / nk.sum()
+        means = (r.T @ x) / nk[:, None]
+        for j in range(k):
+            d = x - means[j]
+            covs[j] = (r[:, j, None] * d).T @ d / nk[j] + reg * np.eye(2)
+    logp = np.stack([np.log(pis[j] + 1e-300) + _log_gauss(x, means[j], covs[j]) for j in range(k)], 1)
+    mx = logp.max(1)
+    ll = float((w * (mx + np.log(np.exp(logp - mx[:, None]).sum(1)))).sum())
+    return GMMFit(pis, means, covs, ll)
+
+
+def rank_hypotheses(maps: np.ndarray) -> tuple[np.ndarray, list[GMMFit]]:
+    """Order (best first) of M maps (M, H, W) by their two-component fit's likelihood, and the fits.
+
+    Each map is first clipped to its values above 10 % of its own peak, so that the fit sees
+    the shape of the map, not its floor."""
+    fits = []
+    for m in maps:
+        peak = float(np.max(m))
+        fits.append(fit_gmm(m, floor=0.1 * peak) if peak > 0 else fit_gmm(np.zeros_like(m)))
+    scores = np.array([f.log_likelihood for f in fits])
+    return np.argsort(-scores, kind="stable"), fits

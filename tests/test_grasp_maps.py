@@ -1,0 +1,142 @@
+import json
+
+import numpy as np
+import pytest
+import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from visgrasp_lite.beliefmap import BeliefMapCodec
+from visgrasp_lite.grasp import GraspRectangle, cornell_match
+from visgrasp_lite.grasp_detection import augment, crop, object_centre
+from visgrasp_lite.models.fcrn import FCRN, meta_loss
+from visgrasp_lite.ranking import fit_gmm, rank_hypotheses
+
+CODEC = BeliefMapCodec((128, 128))
+
+
+@given(st.floats(30, 98), st.floats(30, 98), st.floats(-90, 90), st.floats(7, 35), st.floats(3, 15))
+@settings(max_examples=120, deadline=None)
+def test_round_trip_passes_the_cornell_metric(x, y, theta, w, h):
+    r = GraspRectangle.from_params(x, y, theta, w, h)
+    d = CODEC.decode(CODEC.encode(r))
+    assert d is not None and cornell_match(d, [r])
+
+
+def test_deformed_or_empty_maps_give_no_rectangle():
+    assert CODEC.decode(np.zeros((128, 128))) is None
+    ys, xs = np.mgrid[0:128, 0:128]
+    one_blob = np.exp(-((xs - 64) ** 2 + (ys - 64) ** 2) / (2 * 3.0 ** 2))
+    assert CODEC.decode(one_blob) is None  # one plate only
+    r = GraspRectangle.from_params(64, 64, 0, 40, 10)
+    m = CODEC.encode(r)
+    m[:, 64:] *= 0.1  # one plate nearly gone
+    assert CODEC.decode(m) is None
+
+
+def test_meta_loss_is_l2_for_one_hypothesis_and_feeds_every_hypothesis():
+    torch.manual_seed(0)
+    target = torch.rand(3, 8, 8)
+    pred1 = torch.rand(3, 1, 8, 8, requires_grad=True)
+    assert torch.isclose(meta_loss(pred1, target), ((pred1[:, 0] - target) ** 2).sum((1, 2)).mean())
+    pred = torch.rand(3, 5, 8, 8, requires_grad=True)
+    loss = meta_loss(pred, target)
+    loss.backward()
+    assert (pred.grad.flatten(2).abs().sum(-1) > 0).all()  # every hypothesis of every sample gets a gradient
+    losses = ((pred - target[:, None]) ** 2).flatten(2).sum(-1)
+    best = losses.min(1).values
+    rest = (losses.sum(1) - best) / 4
+    assert torch.isclose(loss, (0.95 * best + 0.05 * rest).mean())
+
+
+def test_ranking_prefers_the_clean_map():
+    import cv2
+
+    clean = CODEC.encode(GraspRectangle.from_params(64, 64, 20, 40, 16))
+    noisy = np.clip(0.7 * clean + np.random.default_rng(0).uniform(0, 0.45, clean.shape), 0, None)
+    blurred = cv2.GaussianBlur(clean, (0, 0), 6)
+    order, _ = rank_hypotheses(np.stack([noisy, blurred / blurred.max(), clean]))
+    assert order[0] == 2
+
+
+def test_hand_written_em_agrees_with_scikit_learn():
+    from sklearn.mixture import GaussianMixture
+
+    m = CODEC.encode(GraspRectangle.from_params(50, 70, -35, 36, 14))
+    fit = fit_gmm(m)
+    rng = np.random.default_rng(1)
+    p = m.ravel() / m.sum()
+    idx = rng.choice(p.size, 6000, p=p)
+    pts = np.stack([idx % 128, idx // 128], 1) + rng.uniform(-0.5, 0.5, (6000, 2))
+    sk = GaussianMixture(2, random_state=0).fit(pts)
+    ours = np.array(sorted(fit.means.tolist()))
+    theirs = np.array(sorted(sk.means_.tolist()))
+    assert np.abs(ours - theirs).max() < 0.5
+
+
+def test_augmentation_keeps_rectangles_on_the_object(tiny_scenes):
+    ds = tiny_scenes
+    rng = np.random.default_rng(0)
+    for i in range(len(ds)):
+        c = object_centre(ds.depth[i], ds.images.shape[1:3])
+        img, rects = crop(ds.images[i], ds.rectangles[i], c, 96)
+        mask, _ = crop((ds.masks[i][..., None] * 255).repeat(3, 2).astype(np.uint8), np.zeros((0, 4, 2)), c, 96)
+        stacked = np.concatenate([img, mask], axis=2)
+        for _ in range(3):
+            aug, r2 = augment(stacked, rects, rng, 20 * 96 / 350)
+            obj = aug[..., 3] > 127
+            near = np.zeros_like(obj)
+            ys, xs = np.nonzero(obj)
+            for rr in r2:
+                cx, cy = np.round(rr.mean(0)).astype(int)
+                assert 0 <= cx < 96 and 0 <= cy < 96
+                window = obj[max(0, cy - 3):cy + 4, max(0, cx - 3):cx + 4]
+                assert window.any(), "an augmented grasp centre left the object"
+
+
+def test_object_centre_uses_depth_not_rectangles(tiny_scenes):
+    ds = tiny_scenes
+    for i in range(len(ds)):
+        cx, cy = object_centre(ds.depth[i], ds.images.shape[1:3])
+        ys, xs = np.nonzero(ds.masks[i])
+        assert abs(cx - xs.mean()) < 12 and abs(cy - ys.mean()) < 12
+    assert object_centre(None, (100, 200)) == (100, 50)
+
+
+def test_fcrn_shapes_and_save_load(tmp_path):
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.grasp_detection import load_model, predict_grasps, save_model
+
+    for enc in ("lite0", "resnet18"):
+        net = FCRN(3, enc, pretrained=False, skips=enc == "resnet18").eval()
+        assert net(torch.zeros(1, 3, 64, 64)).shape == (1, 3, 32, 32)
+    cfg = get_config("smoke").fcrn
+    net = FCRN(2, "lite0", pretrained=False).eval()
+    path = save_model(net, tmp_path / "m.pt", cfg)
+    back, cfg2 = load_model(path)
+    x = torch.rand(1, 3, 64, 64)
+    with torch.no_grad():
+        assert torch.allclose(net(x), back(x))
+    ranked = predict_grasps(back, cfg2, np.random.default_rng(0).integers(0, 255, (120, 160, 3), dtype=np.uint8))
+    assert [g["rank"] for g in ranked] == [0, 1]
+
+
+def test_fcrn_experiment_and_predict_cli(tmp_path, capsys):
+    from visgrasp_lite import experiments
+    from visgrasp_lite.cli import main
+    from visgrasp_lite.config import get_config
+
+    model = tmp_path / "fcrn.pt"
+    rec, _ = experiments.run("fcrn", config=get_config("smoke"), progress=False, out=tmp_path, hypotheses=[1, 2],
+                             split="image", save_model_to=str(model))
+    for m in ("M1", "M2"):
+        cell = rec.metrics["image"][m]
+        assert {"accuracy_top", "accuracy_lower", "accuracy_upper", "ms_per_image"} <= set(cell)
+        assert cell["accuracy_lower"] <= cell["accuracy_top"] <= cell["accuracy_upper"]
+    import cv2
+
+    img = tmp_path / "scene.png"
+    cv2.imwrite(str(img), np.random.default_rng(0).integers(0, 255, (120, 160, 3), dtype=np.uint8))
+    assert main(["predict-grasp", str(img), "--model", str(model), "--draw", str(tmp_path / "out.png")]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert len(out["grasps"]) == 2 and (tmp_path / "out.png").exists()
