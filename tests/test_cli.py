@@ -2,7 +2,6 @@ import json
 import subprocess
 import sys
 
-import pytest
 
 from visgrasp_lite.cli import main
 

@@ -160,7 +160,8 @@ def test_realtime_and_control_records(smoke_control):
     assert 0 <= m["accuracy"] <= 100 and m["latency_ms"]["preprocess"] > 0 and m["latency_ms"]["classify"] > 0
     assert m["objects"] == 24 and m["frames"] == sum(v["no_object"] + sum(v["predictions"].values()) for v in m["per_object"].values())
     setup = out.artifacts["setup"]
-    tt = experiments.available()  # the network never trained on the novel objects
+    assert setup.novel and not setup.novel & setup.train_objects  # the network never trained on the novel objects
+    assert set(setup.objects) - setup.novel <= setup.train_objects  # the seen ones it did
     c, cout = smoke_control
     for key in ("success_rate", "trial_time_s", "error_subtype_1", "error_subtype_2"):
         assert set(c.metrics[key]) == {str(b) for b in range(1, 7)}

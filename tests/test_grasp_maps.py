@@ -1,7 +1,6 @@
 import json
 
 import numpy as np
-import pytest
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -85,8 +84,6 @@ def test_augmentation_keeps_rectangles_on_the_object(tiny_scenes):
         for _ in range(3):
             aug, r2 = augment(stacked, rects, rng, 20 * 96 / 350)
             obj = aug[..., 3] > 127
-            near = np.zeros_like(obj)
-            ys, xs = np.nonzero(obj)
             for rr in r2:
                 cx, cy = np.round(rr.mean(0)).astype(int)
                 assert 0 <= cx < 96 and 0 <= cy < 96

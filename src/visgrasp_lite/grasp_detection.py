@@ -11,7 +11,6 @@ upper limits of Table 4.2).
 
 from __future__ import annotations
 
-import json
 import os
 import time
 from dataclasses import asdict, dataclass

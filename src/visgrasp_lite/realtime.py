@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from .config import Config
-from .control import (Calibration, Controller, ControllerConfig, EMGSimulator, FS, activation_profile,
+from .control import (Calibration, Controller, ControllerConfig, EMGSimulator, activation_profile,
                       control_signal, run_controller)
 from .data import load_dataset
 from .data.base import GraspDataset
@@ -27,7 +27,7 @@ from .grip_cv import preprocess_for
 from .models.cnn import GripCNN
 from .preprocess import Preprocess
 from .snapshot import SnapshotPipeline
-from .training import TrainSettings, fit, predict_proba
+from .training import TrainSettings, fit
 
 N_OBJECTS, N_NOVEL = 24, 16
 THESIS_REALTIME = {"accuracy": 84.0, "latency_ms": {"preprocess": 110.0, "classify": 40.0}}
@@ -61,6 +61,7 @@ class RealtimeSetup:
     objects: list[int]
     novel: set[int]
     frames: dict[int, np.ndarray] = field(default_factory=dict)  # object -> webcam frame indices
+    train_objects: set[int] = field(default_factory=set)  # objects whose turntable views trained the network
 
     def classify(self, frame: np.ndarray) -> tuple[np.ndarray | None, dict[str, float], Any]:
         """Grip probabilities of one frame (None when no object is found), timings in ms, and the snapshot."""
@@ -104,7 +105,8 @@ def prepare_realtime(config: Config, progress: bool = True) -> RealtimeSetup:
     fit(model, X, tt.labels[train], TrainSettings.from_config(config.cnn), seed=config.seed, progress=progress,
         desc="two-layer CNN for the real-time tests")
     frames = {o: np.flatnonzero(webcam.object_ids == o) for o in objects}
-    return RealtimeSetup(model, prep, pipeline_for(config), webcam, objects, novel, frames)
+    return RealtimeSetup(model, prep, pipeline_for(config), webcam, objects, novel, frames,
+                         {int(o) for o in np.unique(tt.object_ids[train])})
 
 
 @experiment("realtime", "computer-based real-time test: 24 objects x views of webcam frames through the snapshot pipeline",

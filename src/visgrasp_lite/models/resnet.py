@@ -39,6 +39,17 @@ class ResNet18(nn.Module):
         self.stages = nn.Sequential(*stages)
         self.fc = nn.Linear(512, n_classes)
 
+    stage_channels = [64, 128, 256, 512]
+
+    def stage_features(self, x: torch.Tensor) -> list[torch.Tensor]:
+        """The output of each of the four stages (strides 4, 8, 16, 32)."""
+        x = self.stem(x)
+        feats = []
+        for i in range(4):
+            x = self.stages[2 * i + 1](self.stages[2 * i](x))
+            feats.append(x)
+        return feats
+
     def forward_features(self, x: torch.Tensor) -> torch.Tensor:
         return torch.flatten(nn.functional.adaptive_avg_pool2d(self.stages(self.stem(x)), 1), 1)
 
@@ -83,32 +94,22 @@ class ResNet(nn.Module):
         self.stages = nn.Sequential(*stages)
         self.fc = nn.Linear(cin, n_classes)
 
+    stage_channels = [256, 512, 1024, 2048]
+
+    def stage_features(self, x: torch.Tensor) -> list[torch.Tensor]:
+        """The output of each of the four stages (strides 4, 8, 16, 32)."""
+        x = self.stem(x)
+        feats = []
+        for stage in self.stages:
+            x = stage(x)
+            feats.append(x)
+        return feats
+
     def forward_features(self, x):
         return torch.flatten(nn.functional.adaptive_avg_pool2d(self.stages(self.stem(x)), 1), 1)
 
     def forward(self, x):
         return self.fc(self.forward_features(x))
-
-
-def _stage_features(self, x: torch.Tensor) -> list[torch.Tensor]:
-    """The output of each of the four stages (strides 4, 8, 16, 32)."""
-    x = self.stem(x)
-    feats = []
-    if isinstance(self, ResNet18):
-        for i in range(4):
-            x = self.stages[2 * i + 1](self.stages[2 * i](x))
-            feats.append(x)
-    else:
-        for stage in self.stages:
-            x = stage(x)
-            feats.append(x)
-    return feats
-
-
-ResNet18.stage_features = _stage_features
-ResNet.stage_features = _stage_features
-ResNet18.stage_channels = [64, 128, 256, 512]
-ResNet.stage_channels = [256, 512, 1024, 2048]
 
 
 def resnet(depth: int, n_classes: int = 4) -> nn.Module:
