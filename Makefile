@@ -36,7 +36,7 @@ book: $(STAMP)
 test: unit notebooks
 
 unit: $(STAMP)
-	VISGRASP_PROFILE=smoke $(BIN)/python -m pytest -q tests
+	VISGRASP_PROFILE=smoke $(BIN)/python -m pytest -q -p no:cacheprovider tests
 
 notebooks: $(STAMP)
 	VISGRASP_PROFILE=smoke PATH=$(abspath $(BIN)):$$PATH $(BIN)/python -m pytest -q \

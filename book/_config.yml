@@ -4,7 +4,7 @@ title: "visgrasp-lite: Deep Vision for Prosthetic Grasp, executed"
 author: visgrasp-lite contributors
 copyright: "2026"
 only_build_toc_files: true
-exclude_patterns: [".venv/*", "_build/*", "results/*", "tests/*", "benchmarks/*", "README.md", "**/.ipynb_checkpoints"]
+exclude_patterns: [".venv/*", "_build/*", "results/*", "tests/*", "benchmarks/*", "README.md", "**/.ipynb_checkpoints", ".pytest_cache/*", "**/.pytest_cache", ".hypothesis/*", ".cache/*", "chapters/results/*", "book/drafts/*"]
 
 execute:
   execute_notebooks: force
