@@ -158,7 +158,7 @@ def test_realtime_and_control_records(smoke_control):
     rec, out = experiments.run("realtime", config=get_config("smoke"), progress=False, save=False)
     m = rec.metrics
     assert 0 <= m["accuracy"] <= 100 and m["latency_ms"]["preprocess"] > 0 and m["latency_ms"]["classify"] > 0
-    assert m["objects"] == 24 and m["frames"] == sum(v["no_object"] + sum(v["predictions"].values()) for v in m["per_object"].values())
+    assert m["objects"] == 24 and m["novel_objects"] == 16 and m["frames"] == sum(v["no_object"] + sum(v["predictions"].values()) for v in m["per_object"].values())
     setup = out.artifacts["setup"]
     assert setup.novel and not setup.novel & setup.train_objects  # the network never trained on the novel objects
     assert set(setup.objects) - setup.novel <= setup.train_objects  # the seen ones it did

@@ -89,6 +89,14 @@ def choose_objects(webcam: GraspDataset, seed: int, n: int = N_OBJECTS, n_novel:
         novel |= set(objs[: max(0, min(len(objs) - 1, n_novel // len(GRIPS4)))])
     rest = [o for o in rng.permutation(list(labels)) if o not in chosen]
     chosen += rest[: max(0, n - len(chosen))]
+    # top up the novel objects to n_novel, keeping at least one seen object of every grip
+    for o in chosen:
+        if len(novel) >= n_novel:
+            break
+        g = labels[o]
+        seen_same = [q for q in chosen if labels[q] == g and q not in novel and q != o]
+        if o not in novel and seen_same:
+            novel.add(o)
     return [int(o) for o in chosen], {int(o) for o in novel}
 
 
