@@ -12,10 +12,10 @@ from .config import Config
 from .data.base import GraspDataset
 from .experiments import Outcome, experiment
 from .features import BagOfVisualWords, hog_features, linear_svm
-from .grip_cv import (CVResult, cv_splits, latency_ms, load_grip_data, preprocess_for, run_cv, stored_cnn_metrics,
-                      thesis_numbers)
+from .grip_cv import (CVResult, cv_splits, grip_row, latency_ms, load_grip_data, preprocess_for, run_cv,
+                      stored_cnn_metrics, targets, thesis_numbers)
 from .models.cnn import GripCNN
-from .metrics import accuracy, chance_levels, per_class_accuracy
+from .metrics import accuracy
 from .splits import Splits
 from .training import TrainSettings
 from tqdm.auto import tqdm
@@ -23,27 +23,18 @@ from tqdm.auto import tqdm
 METHODS = ("SIFT-BoVW", "HOG", "CNN 1-layer", "CNN 2-layer")
 
 
-def _targets(ds: GraspDataset, target: str) -> tuple[np.ndarray, tuple[str, ...]]:
-    if target == "object":
-        index = {o: i for i, o in enumerate(ds.objects)}
-        return np.array([index[o] for o in ds.object_ids]), tuple(map(str, ds.objects))
-    return ds.labels, ds.classes
-
-
 def run_classical(ds: GraspDataset, fit_predict: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray],
                   folds: Splits, name: str, target: str = "grip", progress: bool = True) -> CVResult:
     """Evaluate a ``fit_predict(train_idx, y_train, test_idx) -> predictions`` method on ``folds``."""
-    y, classes = _targets(ds, target)
+    y, classes = targets(ds, target)
     res = CVResult(name, folds.kind if target == "grip" else "object_recognition", classes)
     for f in tqdm(folds.folds, desc=f"{name} {res.cv}", disable=not progress, leave=False):
         pred = fit_predict(f.train, y[f.train], f.test)
-        row = {"code": name, "cv": res.cv, "fold": f.index, "init": 0, "accuracy": 100 * accuracy(y[f.test], pred),
-               "per_class": {}}
         if target == "grip":
-            row["per_class"] = {k: 100 * v for k, v in per_class_accuracy(y[f.test], pred, classes).items()}
-            test_objs = np.unique(ds.object_ids[f.test])
-            labs = np.array([ds.labels[np.flatnonzero(ds.object_ids == o)[0]] for o in test_objs])
-            row["chance"] = {k: 100 * v for k, v in chance_levels(labs, ds.classes).items()}
+            row = grip_row(ds, name, res.cv, f.index, 0, f.test, pred)
+        else:
+            row = {"code": name, "cv": res.cv, "fold": f.index, "init": 0,
+                   "accuracy": 100 * accuracy(y[f.test], pred), "per_class": {}}
         res.rows.append(row)
     return res
 

@@ -134,21 +134,37 @@ class CVResult:
         return out
 
 
+def targets(ds: GraspDataset, target: str = "grip") -> tuple[np.ndarray, tuple[str, ...]]:
+    """Labels and class names for ``target``: the grips, or (object recognition) the object index."""
+    if target == "object":
+        index = {o: i for i, o in enumerate(ds.objects)}
+        return np.array([index[o] for o in ds.object_ids]), tuple(str(o) for o in ds.objects)
+    return ds.labels, ds.classes
+
+
+def chance_of(ds: GraspDataset, test: np.ndarray) -> dict[str, float]:
+    """Chance level (%) of each grip from the test set's objects, as Table 3.2."""
+    objs = np.unique(ds.object_ids[test])
+    labs = np.array([ds.labels[np.flatnonzero(ds.object_ids == o)[0]] for o in objs])
+    return {k: 100 * v for k, v in chance_levels(labs, ds.classes).items()}
+
+
+def grip_row(ds: GraspDataset, name: str, cv: str, fold: int, init: int, test: np.ndarray, pred: np.ndarray) -> dict:
+    """One run's accuracy, per-grip accuracy and chance levels, in %."""
+    y = ds.labels[test]
+    return {"code": name, "cv": cv, "fold": fold, "init": init, "accuracy": 100 * accuracy(y, pred),
+            "per_class": {k: 100 * v for k, v in per_class_accuracy(y, pred, ds.classes).items()},
+            "chance": chance_of(ds, test)}
+
+
 def run_cv(X: np.ndarray, ds: GraspDataset, code: str, folds: splitting.Splits, inits: int,
            settings: TrainSettings, seed: int, target: str = "grip", progress: bool = True,
            keep_model: bool = False) -> CVResult:
     """Train and test ``code`` on every fold, ``inits`` weight initialisations each."""
-    if target == "object":
-        obj_index = {o: i for i, o in enumerate(ds.objects)}
-        y = np.array([obj_index[o] for o in ds.object_ids])
-        classes = tuple(str(o) for o in ds.objects)
-    else:
-        y, classes = ds.labels, ds.classes
+    y, classes = targets(ds, target)
     res = CVResult(code, folds.kind if target == "grip" else "object_recognition", classes)
     total = np.zeros((len(classes), len(classes)), int)
     for f in folds:
-        obj_labels = np.array([ds.labels[np.flatnonzero(ds.object_ids == o)[0]] for o in np.unique(ds.object_ids[f.test])])
-        chance = {k: 100 * v for k, v in chance_levels(obj_labels, ds.classes).items()}
         for r in range(inits):
             s = init_seed(seed, f.index, r)
             torch.manual_seed(s)
@@ -156,14 +172,12 @@ def run_cv(X: np.ndarray, ds: GraspDataset, code: str, folds: splitting.Splits, 
             fit(model, X[f.train], y[f.train], settings, seed=s, progress=progress,
                 desc=f"{code} {res.cv} fold {f.index + 1}/{len(folds)} init {r + 1}/{inits}")
             pred = predict_proba(model, X[f.test]).argmax(1)
-            row = {"code": code, "cv": res.cv, "fold": f.index, "init": r,
-                   "accuracy": 100 * accuracy(y[f.test], pred)}
             if target == "grip":
-                row["per_class"] = {k: 100 * v for k, v in per_class_accuracy(y[f.test], pred, classes).items()}
-                row["chance"] = chance
+                row = grip_row(ds, code, res.cv, f.index, r, f.test, pred)
                 total += confusion(y[f.test], pred, len(classes))
             else:
-                row["per_class"] = {}
+                row = {"code": code, "cv": res.cv, "fold": f.index, "init": r,
+                       "accuracy": 100 * accuracy(y[f.test], pred), "per_class": {}}
             res.rows.append(row)
             if keep_model and f.index == 0 and r == 0:
                 res.model = model

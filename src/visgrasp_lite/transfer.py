@@ -22,10 +22,9 @@ from tqdm.auto import tqdm
 from .baselines import run_classical
 from .config import Config
 from .experiments import Outcome, experiment
-from .grip_cv import (CVResult, cv_splits, latency_ms, load_grip_data, preprocess_for, run_cv, stored_cnn_metrics,
-                      thesis_numbers)
+from .grip_cv import (CVResult, cv_splits, grip_row, latency_ms, load_grip_data, preprocess_for, run_cv,
+                      stored_cnn_metrics, thesis_numbers)
 from .models.cnn import GripCNN
-from .metrics import accuracy, chance_levels, per_class_accuracy
 from .models.pretrained import LiteClassifier, to_input
 from .models.resnet import ResNet18
 from .splits import Splits
@@ -60,12 +59,7 @@ def _deep_cv(ds, folds: Splits, make_model, size: int, settings: TrainSettings, 
         fit(model, ds.images[tr], ds.labels[tr], settings, seed=s, progress=progress,
             desc=f"{name} {folds.kind} fold {f.index + 1}/{len(folds)}", transform=transform)
         pred = predict_proba(model, ds.images[f.test], batch_size=64, transform=transform).argmax(1)
-        objs = np.unique(ds.object_ids[f.test])
-        labs = np.array([ds.labels[np.flatnonzero(ds.object_ids == o)[0]] for o in objs])
-        res.rows.append({"code": name, "cv": folds.kind, "fold": f.index, "init": 0,
-                         "accuracy": 100 * accuracy(ds.labels[f.test], pred),
-                         "per_class": {k: 100 * v for k, v in per_class_accuracy(ds.labels[f.test], pred, ds.classes).items()},
-                         "chance": {k: 100 * v for k, v in chance_levels(labs, ds.classes).items()}, "train_images": len(tr)})
+        res.rows.append({**grip_row(ds, name, folds.kind, f.index, 0, f.test, pred), "train_images": len(tr)})
     return res, model
 
 
