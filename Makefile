@@ -47,6 +47,8 @@ data: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_synthetic.py
+	$(BIN)/python benchmarks/bench_cnn.py
+	$(BIN)/python benchmarks/bench_fcrn.py
 
 clean:
 	rm -rf _build .pytest_cache

@@ -17,6 +17,7 @@ parts:
   - caption: Grasp detection (thesis chapter 4)
     chapters:
       - file: chapters/06_beliefmaps
+      - file: chapters/07_fcrn
   - caption: Back matter
     chapters:
       - file: book/bibliography

@@ -1,6 +1,7 @@
 import json
 
 import numpy as np
+import pytest
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -54,8 +55,14 @@ def test_ranking_prefers_the_clean_map():
     clean = CODEC.encode(GraspRectangle.from_params(64, 64, 20, 40, 16))
     noisy = np.clip(0.7 * clean + np.random.default_rng(0).uniform(0, 0.45, clean.shape), 0, None)
     blurred = cv2.GaussianBlur(clean, (0, 0), 6)
-    order, _ = rank_hypotheses(np.stack([noisy, blurred / blurred.max(), clean]))
+    maps = np.stack([noisy, blurred / blurred.max(), clean])
+    order, _ = rank_hypotheses(maps)
     assert order[0] == 2
+    order, _ = rank_hypotheses(maps, decodable=[True, True, False])  # a map that decodes to nothing goes last
+    assert order[-1] == 2 and sorted(order.tolist()) == [0, 1, 2]
+    from visgrasp_lite.ranking import rank_by_consistency
+
+    assert rank_by_consistency(maps, CODEC)[0] == 2
 
 
 def test_hand_written_em_agrees_with_scikit_learn():
@@ -107,15 +114,34 @@ def test_fcrn_shapes_and_save_load(tmp_path):
     for enc in ("lite0", "resnet18"):
         net = FCRN(3, enc, pretrained=False, skips=enc == "resnet18").eval()
         assert net(torch.zeros(1, 3, 64, 64)).shape == (1, 3, 32, 32)
+    from visgrasp_lite.grasp_detection import build_fcrn
+
     cfg = get_config("smoke").fcrn
-    net = FCRN(2, "lite0", pretrained=False).eval()
+    net = build_fcrn(cfg, 2, pretrained=False).eval()
     path = save_model(net, tmp_path / "m.pt", cfg)
     back, cfg2 = load_model(path)
     x = torch.rand(1, 3, 64, 64)
     with torch.no_grad():
         assert torch.allclose(net(x), back(x))
+    assert cfg2 == cfg
     ranked = predict_grasps(back, cfg2, np.random.default_rng(0).integers(0, 255, (120, 160, 3), dtype=np.uint8))
     assert [g["rank"] for g in ranked] == [0, 1]
+    (tmp_path / "junk.pt").write_bytes(b"not a model")
+    with pytest.raises(ValueError, match="junk.pt"):
+        load_model(tmp_path / "junk.pt")
+    with pytest.raises(FileNotFoundError):
+        load_model(tmp_path / "missing.pt")
+
+
+def test_foreground_weight_is_off_by_default_and_raises_plate_pixels():
+    target = torch.zeros(1, 6, 6)
+    target[0, 2, 2] = 1.0
+    pred = torch.zeros(1, 1, 6, 6)
+    assert torch.isclose(meta_loss(pred, target), torch.tensor(1.0))
+    assert torch.isclose(meta_loss(pred, target, fg_weight=20.0), torch.tensor(21.0))
+    pred_bg = pred.clone()
+    pred_bg[0, 0, 0, 0] = 1.0  # a background error costs the same either way
+    assert torch.isclose(meta_loss(pred_bg, torch.zeros(1, 6, 6), fg_weight=20.0), torch.tensor(1.0))
 
 
 def test_fcrn_experiment_and_predict_cli(tmp_path, capsys):
@@ -128,7 +154,8 @@ def test_fcrn_experiment_and_predict_cli(tmp_path, capsys):
                              split="image", save_model_to=str(model))
     for m in ("M1", "M2"):
         cell = rec.metrics["image"][m]
-        assert {"accuracy_top", "accuracy_lower", "accuracy_upper", "ms_per_image"} <= set(cell)
+        assert {"accuracy_top", "accuracy_lower", "accuracy_upper", "accuracy_ceiling", "ms_per_image"} <= set(cell)
+        assert set(cell["ms_per_image"]) == {"network", "ranking", "conversion", "total"}
         assert cell["accuracy_lower"] <= cell["accuracy_top"] <= cell["accuracy_upper"]
     import cv2
 
@@ -137,3 +164,23 @@ def test_fcrn_experiment_and_predict_cli(tmp_path, capsys):
     assert main(["predict-grasp", str(img), "--model", str(model), "--draw", str(tmp_path / "out.png")]) == 0
     out = json.loads(capsys.readouterr().out)
     assert len(out["grasps"]) == 2 and (tmp_path / "out.png").exists()
+
+
+@given(st.floats(12, 36), st.floats(12, 36), st.floats(-90, 90), st.floats(5, 16), st.floats(2, 8))
+@settings(max_examples=120, deadline=None)
+def test_round_trip_on_the_small_maps_of_the_cpu_profiles(x, y, theta, w, h):
+    """48 x 48 maps (96-px crops): plates 5 px apart (3.3 sigma_across) must still give two modes;
+    closer plates merge into one blob, the resolution limit the FCRN chapter shows."""
+    codec = BeliefMapCodec((48, 48))
+    r = GraspRectangle.from_params(x, y, theta, w, h)
+    d = codec.decode(codec.encode(r))
+    assert d is not None and cornell_match(d, [r])
+
+
+def test_flags_from_the_command_line():
+    from visgrasp_lite.grasp_detection import _as_bool
+
+    assert _as_bool("true") and _as_bool("1") and _as_bool(True)
+    assert not _as_bool("false") and not _as_bool("no") and not _as_bool(0)
+    with pytest.raises(ValueError, match="maybe"):
+        _as_bool("maybe")

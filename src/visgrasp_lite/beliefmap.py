@@ -33,6 +33,7 @@ class BeliefMapCodec:
     sigma_across: float = 1.5  # px
     min_peak: float = 0.2  # weaker maps are empty
     second_mode_ratio: float = 0.35  # the weaker plate must reach this fraction of the stronger
+    min_separation: float = 1.5  # plate modes at least this many sigma_across apart
 
     def encode(self, rect: GraspRectangle) -> np.ndarray:
         """Eq 4.1 for a parallel gripper (N = 2 plates), scaled to a peak of 1."""
@@ -56,24 +57,38 @@ class BeliefMapCodec:
         return np.stack([self.encode(r) for r in rects]) if len(rects) else np.zeros((0, *self.shape), np.float32)
 
     def modes(self, m: np.ndarray) -> list[tuple[float, float, float]] | None:
-        """The two plate modes (x, y, value), sub-pixel by a weighted centroid, or None."""
+        """The two plate modes (x, y, value), or None.
+
+        The modes are the two strongest local maxima (3 x 3) at least ``min_separation`` apart;
+        each is refined to sub-pixel by a weighted centroid over the pixels nearer to it than to
+        the other mode and within ``2.5 sigma_across``, so that close plates (small maps) do not
+        swallow each other."""
+        from scipy import ndimage
+
         m = np.asarray(m, np.float32)
         peak = float(m.max())
         if not np.isfinite(peak) or peak < self.min_peak:
             return None
-        found = []
-        work = m.copy()
+        floor = max(self.min_peak, self.second_mode_ratio * peak)
+        is_max = (m == ndimage.maximum_filter(m, size=3, mode="constant", cval=-np.inf)) & (m >= floor)
+        py, px = np.nonzero(is_max)
+        if len(px) < 2:
+            return None
+        order = np.argsort(-m[py, px], kind="stable")
+        first = (px[order[0]], py[order[0]])
+        sep = self.min_separation * self.sigma_across
+        second = next(((px[j], py[j]) for j in order[1:]
+                       if (px[j] - first[0]) ** 2 + (py[j] - first[1]) ** 2 >= sep ** 2), None)
+        if second is None:
+            return None
         ys, xs = np.mgrid[0:m.shape[0], 0:m.shape[1]]
         radius = max(2.0, 2.5 * self.sigma_across)
-        for _ in range(2):
-            iy, ix = np.unravel_index(int(np.argmax(work)), work.shape)
-            val = float(work[iy, ix])
-            if val < max(self.min_peak, self.second_mode_ratio * peak):
-                return None
-            near = (xs - ix) ** 2 + (ys - iy) ** 2 <= radius ** 2
-            wts = np.where(near, m, 0)
-            found.append((float((wts * xs).sum() / wts.sum()), float((wts * ys).sum() / wts.sum()), val))
-            work[(xs - ix) ** 2 + (ys - iy) ** 2 <= (2 * radius) ** 2] = 0
+        found = []
+        for (ix, iy), (ox, oy) in ((first, second), (second, first)):
+            d_own = (xs - ix) ** 2 + (ys - iy) ** 2
+            near = (d_own <= radius ** 2) & (d_own < (xs - ox) ** 2 + (ys - oy) ** 2)
+            wts = np.where(near, np.clip(m, 0, None), 0)
+            found.append((float((wts * xs).sum() / wts.sum()), float((wts * ys).sum() / wts.sum()), float(m[iy, ix])))
         return found
 
     def decode(self, m: np.ndarray) -> GraspRectangle | None:
@@ -84,7 +99,7 @@ class BeliefMapCodec:
         (x1, y1, v1), (x2, y2, v2) = md
         d = np.array([x2 - x1, y2 - y1])
         width = float(np.linalg.norm(d))
-        if width < 2.0 * self.sigma_across:
+        if width < self.min_separation * self.sigma_across:
             return None
         u = d / width
         v = np.array([-u[1], u[0]])

@@ -189,7 +189,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "predict-grasp":
             return cmd_predict_grasp(args)
         return cmd_data(args)
-    except (DataError, ValueError) as e:
+    except (DataError, ValueError, FileNotFoundError) as e:
         print(f"visgrasp: error: {e}", file=sys.stderr)
         return 1
 

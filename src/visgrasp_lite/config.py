@@ -101,8 +101,12 @@ class FCRNConfig:
     hypotheses: tuple[int, ...] = (1, 5)
     batch_size: int = 8
     lr: float = 1e-3
-    augment: bool = True
+    augment: bool = True  # 4.4.2's rotation, translation and scale
     encoder: str = "lite0"
+    skips: bool = False  # long skip connections from the encoder (the thesis's ablation 4.5.4)
+    freeze_encoder: bool = False  # train the decoder only (keeps the ImageNet encoder as it is)
+    fg_weight: float = 0.0  # per-pixel L2 weight 1 + fg_weight * target; 0 is Eq 4.2's plain L2
+    decoder_width: int = 256  # channels after the bottleneck, halved by each up-projection
 
 
 @dataclass(frozen=True)
@@ -129,6 +133,11 @@ class Config:
         return dataclasses.replace(self, seed=int(seed))
 
 
+# The FCRN recipe measured to learn on a 2-core CPU in minutes (see the FCRN chapter): with
+# the thesis's recipe (plain L2, no skips, full augmentation) 12 to 20 epochs on a few hundred
+# 96-px crops collapse to near-empty maps and 0 % accuracy.
+_CPU_FCRN: dict[str, Any] = dict(skips=True, freeze_encoder=True, fg_weight=20.0, decoder_width=128, augment=False)
+
 _SIZES: dict[str, dict[str, Any]] = {
     "smoke": dict(
         turntable=TurntableConfig(objects_per_family=3, n_views=8, image_size=64),
@@ -137,7 +146,7 @@ _SIZES: dict[str, dict[str, Any]] = {
         cnn=CNNConfig(folds=2, inits=2, epochs=2, table33_folds=1, table33_epochs=1, real_view_step=6),
         classical=ClassicalConfig(n_words=32, sift_step=16, max_descriptors=4000),
         transfer=TransferConfig(image_size=64, finetune_folds=1, finetune_epochs=1, view_step=2),
-        fcrn=FCRNConfig(input_size=64, epochs=1, folds=1, batch_size=8),
+        fcrn=FCRNConfig(input_size=64, epochs=1, folds=1, batch_size=8, **_CPU_FCRN),
     ),
     "fast": dict(
         turntable=TurntableConfig(objects_per_family=8, n_views=24, image_size=128),
@@ -147,7 +156,7 @@ _SIZES: dict[str, dict[str, Any]] = {
         classical=ClassicalConfig(n_words=200, sift_step=12),
         transfer=TransferConfig(image_size=96, finetune_folds=1, finetune_epochs=3, view_step=4, batch_size=16,
                                 finetune_woc=False),
-        fcrn=FCRNConfig(input_size=96, epochs=6, folds=1),
+        fcrn=FCRNConfig(input_size=96, epochs=15, folds=1, **_CPU_FCRN),
     ),
     "full": dict(
         turntable=TurntableConfig(objects_per_family=36, n_views=72, image_size=128),

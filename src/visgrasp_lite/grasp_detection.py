@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import os
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -31,7 +31,7 @@ from .experiments import Outcome, experiment
 from .grasp import GraspRectangle, cornell_match, rectangles_from_array
 from .models.fcrn import FCRN, meta_loss
 from .models.pretrained import LITE_MEAN, LITE_STD
-from .ranking import rank_hypotheses
+from .ranking import rank_by_consistency, rank_hypotheses
 
 CROP_FRACTION = 350 / 640  # the thesis crops 350 x 350 of Cornell's 640 x 480 around the object
 
@@ -42,6 +42,15 @@ THESIS_T42 = {"lower": {"image": {"M5": 80.0, "M10": 76.5}, "object": {"M5": 77.
 PEERS_T41 = {"Jiang et al. 2011": (60.5, 58.3), "Lenz et al. 2015": (73.9, 75.6), "Wang et al. 2016": (85.3, None),
              "Redmon and Angelova 2015": (88.0, 87.1), "Asif et al. 2017": (88.2, 87.5), "Kumra and Kanan 2017 (RGB-D)": (89.2, 89.0),
              "Guo et al. 2017": (93.2, 89.1), "Kumra and Kanan 2017 (RGB)": (88.8, 87.7)}
+
+
+def _as_bool(v: Any) -> bool:
+    """A flag from Python or from ``--param k=v`` text."""
+    if isinstance(v, str):
+        if v.strip().lower() not in ("1", "0", "true", "false", "yes", "no"):
+            raise ValueError(f"expected a true/false flag, got {v!r}")
+        return v.strip().lower() in ("1", "true", "yes")
+    return bool(v)
 
 
 def object_centre(depth: np.ndarray | None, shape: tuple[int, int]) -> tuple[float, float]:
@@ -117,19 +126,34 @@ def largest(rects: np.ndarray) -> int:
     return int(np.argmax([GraspRectangle.from_corners(r).area for r in rects]))
 
 
+def build_fcrn(cfg: FCRNConfig, hypotheses: int, pretrained: bool = True) -> FCRN:
+    """The FCRN a config describes, with M = ``hypotheses`` output maps."""
+    return FCRN(hypotheses, cfg.encoder, pretrained=pretrained, skips=cfg.skips, width=cfg.decoder_width)
+
+
 def train_fcrn(data: Prepared, idx: np.ndarray, cfg: FCRNConfig, hypotheses: int, seed: int, progress: bool = True,
-               random_gt: bool = False, skips: bool = False, pretrained: bool = True) -> FCRN:
-    """Train one FCRN on the images ``idx`` (Adam; see the chapter for why not the thesis's SGD)."""
+               random_gt: bool = False, pretrained: bool = True) -> FCRN:
+    """Train one FCRN on the images ``idx`` with Adam (see the chapter for why not the thesis's SGD).
+
+    Each step draws, per sample, the largest-area ground truth (M = 1) or a random one (M > 1,
+    or ``random_gt``), augments image and rectangles together when ``cfg.augment``, and
+    minimises the meta-loss (Eq 4.4, the L2 loss of Eq 4.2 for M = 1)."""
     rng = np.random.default_rng(seed)
     torch.manual_seed(seed)
-    model = FCRN(hypotheses, cfg.encoder, pretrained=pretrained, skips=skips)
+    model = build_fcrn(cfg, hypotheses, pretrained)
+    if cfg.freeze_encoder:
+        model.encoder.requires_grad_(False)
     codec = BeliefMapCodec((cfg.input_size // 2, cfg.input_size // 2))
-    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=5e-4)
+    opt = torch.optim.Adam([q for q in model.parameters() if q.requires_grad], lr=cfg.lr)
     translate = 20 * cfg.input_size / 350
-    model.train()
     idx = np.array([i for i in idx if len(data.rects[i])])
-    for ep in tqdm(range(cfg.epochs), desc=f"FCRN M={hypotheses}", disable=not progress, leave=False):
+    bar = tqdm(range(cfg.epochs), desc=f"FCRN M={hypotheses}", disable=not progress, leave=False)
+    for _ in bar:
+        model.train()
+        if cfg.freeze_encoder:
+            model.encoder.eval()  # frozen batch-norm statistics too
         order = rng.permutation(idx)
+        losses = []
         for s in range(0, len(order), cfg.batch_size):
             batch, targets = [], []
             for i in order[s:s + cfg.batch_size]:
@@ -142,10 +166,12 @@ def train_fcrn(data: Prepared, idx: np.ndarray, cfg: FCRNConfig, hypotheses: int
                 batch.append(img)
                 targets.append(codec.encode(GraspRectangle.from_corners(r[k] / 2)))  # maps at half resolution
             pred = model(to_tensor(np.stack(batch)))
-            loss = meta_loss(pred, torch.from_numpy(np.stack(targets)))
+            loss = meta_loss(pred, torch.from_numpy(np.stack(targets)), fg_weight=cfg.fg_weight)
             opt.zero_grad()
             loss.backward()
             opt.step()
+            losses.append(loss.item())
+        bar.set_postfix(loss=f"{np.mean(losses):.2f}")
     model.eval()
     return model
 
@@ -160,25 +186,33 @@ def predict(model: FCRN, images: np.ndarray) -> tuple[np.ndarray, float]:
 
 
 def evaluate(model: FCRN, data: Prepared, idx: np.ndarray, codec: BeliefMapCodec) -> dict[str, Any]:
-    """Cornell metric on the top-ranked hypothesis, and the lower (all) and upper (any) limits."""
+    """Cornell metric on the top-ranked hypothesis, and the lower (all) and upper (any) limits.
+
+    ``accuracy_top_consistency`` scores the top hypothesis of :func:`rank_by_consistency`, this
+    book's alternative ranking.  ``accuracy_ceiling`` is the share of images with a ground truth that survives its own round
+    trip through a belief map of this size: no network can beat it."""
     maps, net_ms = predict(model, data.images[idx])
-    top, lower, upper, t_rank, t_conv, per = [], [], [], 0.0, 0.0, []
+    top, lower, upper, ceiling, consistent, t_rank, t_conv, per = [], [], [], [], [], 0.0, 0.0, []
     for k, i in enumerate(idx):
         truths = rectangles_from_array(data.rects[i] / 2)
+        ceiling.append(any((d := codec.decode(codec.encode(t))) is not None and cornell_match(d, truths) for t in truths))
         t0 = time.perf_counter()
-        order, _ = rank_hypotheses(maps[k])
-        t1 = time.perf_counter()
         decoded = [codec.decode(m) for m in maps[k]]
+        t1 = time.perf_counter()
+        order, _ = rank_hypotheses(maps[k], [d is not None for d in decoded])
         t2 = time.perf_counter()
-        t_rank += t1 - t0
-        t_conv += t2 - t1
+        t_conv += t1 - t0
+        t_rank += t2 - t1
         ok = [d is not None and cornell_match(d, truths) for d in decoded]
         top.append(ok[order[0]]); lower.append(all(ok)); upper.append(any(ok))
+        consistent.append(ok[rank_by_consistency(maps[k], codec)[0]])
         per.append({"image": str(data.ids[i]), "order": order.tolist(), "ok": ok,
                     "rects": [None if d is None else d.points.tolist() for d in decoded]})
     n = max(1, len(idx))
     return {"accuracy_top": 100 * float(np.mean(top)), "accuracy_lower": 100 * float(np.mean(lower)),
             "accuracy_upper": 100 * float(np.mean(upper)), "images": len(idx),
+            "accuracy_ceiling": 100 * float(np.mean(ceiling)),
+            "accuracy_top_consistency": 100 * float(np.mean(consistent)),
             "ms_per_image": {"network": net_ms, "ranking": 1000 * t_rank / n, "conversion": 1000 * t_conv / n,
                              "total": net_ms + 1000 * (t_rank + t_conv) / n}, "_per_image": per, "_maps": maps}
 
@@ -196,15 +230,21 @@ def save_model(model: FCRN, path: str | os.PathLike, cfg: FCRNConfig) -> Path:
     """State dict plus the config that built it."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    torch.save({"state_dict": model.state_dict(), "hypotheses": model.hypotheses, "encoder": model.encoder_name,
-                "skips": model.skips, "fcrn": asdict(cfg)}, path)
+    torch.save({"state_dict": model.state_dict(), "hypotheses": model.hypotheses, "fcrn": asdict(cfg)}, path)
     return path
 
 
 def load_model(path: str | os.PathLike) -> tuple[FCRN, FCRNConfig]:
-    blob = torch.load(path, map_location="cpu", weights_only=False)
-    cfg = FCRNConfig(**{**blob["fcrn"], "hypotheses": tuple(blob["fcrn"]["hypotheses"])})
-    model = FCRN(blob["hypotheses"], blob["encoder"], pretrained=False, skips=blob["skips"])
+    """The network and the config it was built with, from :func:`save_model`'s file."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such model file")
+    try:
+        blob = torch.load(path, map_location="cpu", weights_only=False)
+        cfg = FCRNConfig(**{**blob["fcrn"], "hypotheses": tuple(blob["fcrn"]["hypotheses"])})
+    except Exception as exc:  # any failure means the file is not one of ours
+        raise ValueError(f"{path}: not an FCRN model saved by visgrasp_lite ({exc})") from exc
+    model = build_fcrn(cfg, blob["hypotheses"], pretrained=False)
     model.load_state_dict(blob["state_dict"])
     return model.eval(), cfg
 
@@ -214,13 +254,14 @@ def predict_grasps(model: FCRN, cfg: FCRNConfig, image: np.ndarray, depth: np.nd
     centre = object_centre(depth, image.shape[:2])
     img, _ = crop(image, np.zeros((0, 4, 2)), centre, cfg.input_size)
     maps, _ = predict(model, img[None])
-    order, fits = rank_hypotheses(maps[0])
     codec = BeliefMapCodec((cfg.input_size // 2, cfg.input_size // 2))
+    decoded = [codec.decode(m) for m in maps[0]]
+    order, fits = rank_hypotheses(maps[0], [d is not None for d in decoded])
     side = CROP_FRACTION * image.shape[1]
     s = cfg.input_size / side
     out = []
     for rank, m in enumerate(order):
-        r = codec.decode(maps[0][m])
+        r = decoded[m]
         pts = None
         if r is not None:  # map pixels -> crop pixels (x2) -> image pixels
             crop_pts = r.points * 2
@@ -232,10 +273,12 @@ def predict_grasps(model: FCRN, cfg: FCRNConfig, image: np.ndarray, depth: np.nd
 @experiment("fcrn", "grasp belief maps with the multi-hypothesis FCRN: Tables 4.1 and 4.2",
             datasets=("synthetic", "cornell"))
 def fcrn(config: Config, dataset: str, data: Mapping[str, Any], progress: bool = True,
-         hypotheses: Any = None, split: Any = None, random_gt: bool = False, skips: bool = False,
+         hypotheses: Any = None, split: Any = None, random_gt: bool = False, skips: bool | None = None,
          save_model_to: str | None = None) -> Outcome:
-    """Metrics per split and M: ``accuracy_top``, ``accuracy_lower``, ``accuracy_upper``, ``ms_per_image``."""
-    fc = config.fcrn
+    """Metrics per split and M: ``accuracy_top``, ``accuracy_lower``, ``accuracy_upper``, ``ms_per_image``.
+
+    ``skips`` overrides the profile's choice of long skip connections (the 4.5.4 ablation)."""
+    fc = config.fcrn if skips is None else replace(config.fcrn, skips=_as_bool(skips))
     ds = load_dataset("synthetic-scenes" if dataset == "synthetic" else "cornell", config, data, progress=progress)
     hyps = [int(h) for h in (hypotheses if isinstance(hypotheses, (list, tuple)) else [hypotheses])] if hypotheses else list(fc.hypotheses)
     kinds = split if isinstance(split, (list, tuple)) else [split] if split else (["image", "shape"] if dataset == "synthetic" else ["image"])
@@ -249,19 +292,19 @@ def fcrn(config: Config, dataset: str, data: Mapping[str, Any], progress: bool =
         for m in hyps:
             cells = []
             for f in folds:
-                model = train_fcrn(prep, f.train, fc, m, config.seed + f.index, progress, random_gt=random_gt, skips=skips)
+                model = train_fcrn(prep, f.train, fc, m, config.seed + f.index, progress, random_gt=_as_bool(random_gt))
                 cells.append(evaluate(model, prep, f.test, codec))
                 artifacts["cells"][(kind, m, f.index)] = {"model": model, "test": f.test, **cells[-1]}
                 if save_model_to and kind == kinds[0] and f.index == 0 and m == hyps[-1]:
                     save_model(model, save_model_to, fc)
-            agg = {k: float(np.mean([c[k] for c in cells])) for k in ("accuracy_top", "accuracy_lower", "accuracy_upper")}
+            keys = ("accuracy_top", "accuracy_lower", "accuracy_upper", "accuracy_ceiling", "accuracy_top_consistency")
+            agg = {k: float(np.mean([c[k] for c in cells])) for k in keys}
             agg["ms_per_image"] = {k: float(np.mean([c["ms_per_image"][k] for c in cells])) for k in cells[0]["ms_per_image"]}
             agg["folds"] = len(cells)
             agg["test_images"] = int(sum(c["images"] for c in cells))
             metrics[kind][f"M{m}"] = agg
-    metrics["protocol"] = {"input_size": fc.input_size, "map_size": fc.input_size // 2, "epochs": fc.epochs,
-                           "encoder": fc.encoder, "optimiser": f"Adam lr {fc.lr}", "augment": fc.augment,
-                           "random_gt": random_gt, "skips": skips, "images": len(ds)}
+    metrics["protocol"] = {**asdict(fc), "map_size": fc.input_size // 2, "optimiser": f"Adam lr {fc.lr}",
+                           "random_gt": _as_bool(random_gt), "images": len(ds)}
     thesis = {kind: {f"M{m}": {"accuracy_top": THESIS_T41[kind].get(f"M{m}"),
                                **({"accuracy_lower": THESIS_T42["lower"][kind][f"M{m}"],
                                    "accuracy_upper": THESIS_T42["upper"][kind][f"M{m}"]} if m > 1 and f"M{m}" in THESIS_T42["lower"][kind] else {})}

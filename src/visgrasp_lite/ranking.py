@@ -7,8 +7,12 @@ the map."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from .beliefmap import BeliefMapCodec
 
 
 @dataclass
@@ -59,14 +63,29 @@ def fit_gmm(m: np.ndarray, k: int = 2, iters: int = 30, reg: float = 0.25, floor
     return GMMFit(pis, means, covs, ll)
 
 
-def rank_hypotheses(maps: np.ndarray) -> tuple[np.ndarray, list[GMMFit]]:
+def rank_hypotheses(maps: np.ndarray, decodable: Sequence[bool] | None = None) -> tuple[np.ndarray, list[GMMFit]]:
     """Order (best first) of M maps (M, H, W) by their two-component fit's likelihood, and the fits.
 
     Each map is first clipped to its values above 10 % of its own peak, so that the fit sees
-    the shape of the map, not its floor."""
+    the shape of the map, not its floor.  With ``decodable`` (one flag per map: does it decode
+    to a rectangle?), maps that do not decode are ranked after those that do, since a deformed
+    map cannot be the prediction."""
     fits = []
     for m in maps:
         peak = float(np.max(m))
         fits.append(fit_gmm(m, floor=0.1 * peak) if peak > 0 else fit_gmm(np.zeros_like(m)))
     scores = np.array([f.log_likelihood for f in fits])
-    return np.argsort(-scores, kind="stable"), fits
+    order = np.argsort(-scores, kind="stable")
+    if decodable is not None:
+        order = np.array([h for h in order if decodable[h]] + [h for h in order if not decodable[h]])
+    return order, fits
+
+
+def rank_by_consistency(maps: np.ndarray, codec: BeliefMapCodec) -> np.ndarray:
+    """This book's alternative to the thesis's ranking: order maps by how close each is to the
+    belief map of the rectangle it decodes to (squared distance; deformed maps last)."""
+    scores = []
+    for m in maps:
+        r = codec.decode(m)
+        scores.append(-np.inf if r is None else -float(((m - codec.encode(r)) ** 2).sum()))
+    return np.argsort(-np.array(scores), kind="stable")

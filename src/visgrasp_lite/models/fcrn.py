@@ -84,7 +84,7 @@ class FCRN(nn.Module):
     def __init__(self, hypotheses: int = 1, encoder: str = "lite0", pretrained: bool = True, skips: bool = False,
                  width: int = 256):
         super().__init__()
-        self.hypotheses, self.encoder_name, self.skips = hypotheses, encoder, skips
+        self.hypotheses, self.encoder_name, self.skips, self.width = hypotheses, encoder, skips, width
         if encoder == "lite0":
             self.encoder, chans = LiteEncoderFeatures(pretrained), LITE_CHANNELS
         elif encoder in ("resnet18", "resnet50"):
@@ -97,6 +97,8 @@ class FCRN(nn.Module):
         self.up = nn.ModuleList([UpProjection(widths[i], widths[i + 1]) for i in range(4)])
         self.skip_proj = nn.ModuleList([nn.Conv2d(c, widths[i + 1], 1) for i, c in enumerate(chans[2::-1])]) if skips else None
         self.head = nn.Conv2d(widths[4], hypotheses, 3, padding=1)
+        nn.init.normal_(self.head.weight, std=1e-3)  # start near the empty map, not at a loss of hundreds
+        nn.init.zeros_(self.head.bias)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         f4, f8, f16, f32 = self.encoder(x)
@@ -109,15 +111,21 @@ class FCRN(nn.Module):
         return self.head(y)  # (N, M, H/2, W/2)
 
 
-def map_loss(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
-    """Eq 4.2: squared L2 distance of each hypothesis map to the target, per sample: (N, M)."""
-    return ((pred - target[:, None]) ** 2).flatten(2).sum(-1)
+def map_loss(pred: torch.Tensor, target: torch.Tensor, fg_weight: float = 0.0) -> torch.Tensor:
+    """Eq 4.2: squared L2 distance of each hypothesis map to the target, per sample: (N, M).
+
+    ``fg_weight > 0`` weights each pixel by ``1 + fg_weight * target``, so that the few pixels
+    of the plates are not outvoted by the empty background (the CPU profiles' recipe)."""
+    sq = (pred - target[:, None]) ** 2
+    if fg_weight:
+        sq = sq * (1.0 + fg_weight * target[:, None])
+    return sq.flatten(2).sum(-1)
 
 
-def meta_loss(pred: torch.Tensor, target: torch.Tensor, eps: float = 0.05) -> torch.Tensor:
+def meta_loss(pred: torch.Tensor, target: torch.Tensor, eps: float = 0.05, fg_weight: float = 0.0) -> torch.Tensor:
     """Eq 4.4, the soft hindsight loss: (1 - eps) times the best hypothesis's loss plus
     eps / (M - 1) times each other's, averaged over the batch; the plain L2 loss for M = 1."""
-    losses = map_loss(pred, target)
+    losses = map_loss(pred, target, fg_weight)
     m = losses.shape[1]
     if m == 1:
         return losses[:, 0].mean()

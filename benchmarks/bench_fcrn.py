@@ -1,0 +1,57 @@
+"""Inference time of the default grasp network: M = 5 belief maps for one image, ranked by the
+Gaussian-mixture fit and decoded into rectangles (``predict_grasps``: crop, network, ranking,
+conversion).  Issue 8 asks for under 150 ms on this CPU; the thesis reports 56 ms on a Titan Xp.
+
+Run: ``.venv/bin/python benchmarks/bench_fcrn.py [--model PATH]`` (``make bench``).  Without
+``--model`` the default profile's network is built with its ImageNet encoder and an untrained
+decoder, whose noisy maps cost the ranking *more* than a trained network's clean ones.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import torch
+
+from visgrasp_lite.config import get_config
+from visgrasp_lite.data import load_dataset
+from visgrasp_lite.grasp_detection import build_fcrn, load_model, predict_grasps
+
+
+def median_ms(fn, repeats: int = 30, warmup: int = 3) -> float:
+    for _ in range(warmup):
+        fn()
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return 1000 * float(np.median(times))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--model", help="a model saved with visgrasp run fcrn --param save_model_to=PATH")
+    ap.add_argument("--hypotheses", type=int, default=5)
+    args = ap.parse_args()
+    cfg = get_config()
+    if args.model:
+        model, fc = load_model(args.model)
+    else:
+        fc = cfg.fcrn
+        model = build_fcrn(fc, args.hypotheses).eval()
+    scenes = load_dataset("synthetic-scenes", get_config("smoke"), {}, progress=False)
+    image, depth = scenes.images[0], scenes.depth[0]
+    print(f"profile {cfg.profile}: {fc.encoder} encoder, {fc.input_size}-px crop, M = {model.hypotheses}, "
+          f"image {image.shape[1]}x{image.shape[0]}")
+    for threads in (torch.get_num_threads(), 1):
+        torch.set_num_threads(threads)
+        ms = median_ms(lambda: predict_grasps(model, fc, image, depth))
+        print(f"{threads} thread(s): {ms:.1f} ms per image (median of 30), "
+              f"{'under' if ms < 150 else 'OVER'} the 150 ms target")
+
+
+if __name__ == "__main__":
+    main()
