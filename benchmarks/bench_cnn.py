@@ -6,24 +6,13 @@ extraction plus 3 ms classification in MATLAB on a desktop CPU (3.5.2).
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import torch
 
 from visgrasp_lite.models.cnn import TABLE33_CODES, GripCNN
 from visgrasp_lite.preprocess import Preprocess
 
-
-def median_ms(fn, repeats: int = 500, warmup: int = 20) -> float:
-    for _ in range(warmup):
-        fn()
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return 1000 * float(np.median(times))
+from timing import median_ms  # benchmarks/timing.py, beside this script
 
 
 def main() -> None:

@@ -10,25 +10,14 @@ decoder, whose noisy maps cost the ranking *more* than a trained network's clean
 from __future__ import annotations
 
 import argparse
-import time
 
-import numpy as np
 import torch
 
 from visgrasp_lite.config import get_config
 from visgrasp_lite.data import load_dataset
 from visgrasp_lite.grasp_detection import build_fcrn, load_model, predict_grasps
 
-
-def median_ms(fn, repeats: int = 30, warmup: int = 3) -> float:
-    for _ in range(warmup):
-        fn()
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return 1000 * float(np.median(times))
+from timing import median_ms  # benchmarks/timing.py, beside this script
 
 
 def main() -> None:
@@ -48,7 +37,7 @@ def main() -> None:
           f"image {image.shape[1]}x{image.shape[0]}")
     for threads in (torch.get_num_threads(), 1):
         torch.set_num_threads(threads)
-        ms = median_ms(lambda: predict_grasps(model, fc, image, depth))
+        ms = median_ms(lambda: predict_grasps(model, fc, image, depth), repeats=30, warmup=3)
         print(f"{threads} thread(s): {ms:.1f} ms per image (median of 30), "
               f"{'under' if ms < 150 else 'OVER'} the 150 ms target")
 
