@@ -116,6 +116,10 @@ def test_fcrn_shapes_and_save_load(tmp_path):
         assert net(torch.zeros(1, 3, 64, 64)).shape == (1, 3, 32, 32)
     from visgrasp_lite.grasp_detection import build_fcrn
 
+    full = get_config("full").fcrn  # the thesis's recipe: 256-px crops, no skips, all layers trained, plain L2
+    assert (full.skips, full.freeze_encoder, full.fg_weight, full.augment) == (False, False, 0.0, True)
+    with torch.no_grad():
+        assert build_fcrn(full, 10, pretrained=False).eval()(torch.zeros(1, 3, 256, 256)).shape == (1, 10, 128, 128)
     cfg = get_config("smoke").fcrn
     net = build_fcrn(cfg, 2, pretrained=False).eval()
     path = save_model(net, tmp_path / "m.pt", cfg)

@@ -133,7 +133,7 @@ def build_fcrn(cfg: FCRNConfig, hypotheses: int, pretrained: bool = True) -> FCR
 
 def train_fcrn(data: Prepared, idx: np.ndarray, cfg: FCRNConfig, hypotheses: int, seed: int, progress: bool = True,
                random_gt: bool = False, pretrained: bool = True) -> FCRN:
-    """Train one FCRN on the images ``idx`` with Adam (see the chapter for why not the thesis's SGD).
+    """Train one FCRN on the images ``idx`` with Adam (the thesis used SGD; Adam needs far fewer steps).
 
     Each step draws, per sample, the largest-area ground truth (M = 1) or a random one (M > 1,
     or ``random_gt``), augments image and rectangles together when ``cfg.augment``, and
