@@ -146,7 +146,7 @@ _SIZES: dict[str, dict[str, Any]] = {
         cnn=CNNConfig(folds=2, inits=2, epochs=2, table33_folds=1, table33_epochs=1, real_view_step=6),
         classical=ClassicalConfig(n_words=32, sift_step=16, max_descriptors=4000),
         transfer=TransferConfig(image_size=64, finetune_folds=1, finetune_epochs=1, view_step=2),
-        fcrn=FCRNConfig(input_size=64, epochs=1, folds=1, batch_size=8, **_CPU_FCRN),
+        fcrn=FCRNConfig(input_size=64, epochs=1, folds=1, hypotheses=(1, 3), batch_size=8, **_CPU_FCRN),
     ),
     "fast": dict(
         turntable=TurntableConfig(objects_per_family=8, n_views=24, image_size=128),
