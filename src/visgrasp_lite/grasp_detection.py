@@ -126,6 +126,11 @@ def largest(rects: np.ndarray) -> int:
     return int(np.argmax([GraspRectangle.from_corners(r).area for r in rects]))
 
 
+def map_codec(cfg: FCRNConfig) -> BeliefMapCodec:
+    """The belief-map codec of a config: maps at half the crop's resolution."""
+    return BeliefMapCodec((cfg.input_size // 2, cfg.input_size // 2))
+
+
 def build_fcrn(cfg: FCRNConfig, hypotheses: int, pretrained: bool = True) -> FCRN:
     """The FCRN a config describes, with M = ``hypotheses`` output maps."""
     return FCRN(hypotheses, cfg.encoder, pretrained=pretrained, skips=cfg.skips, width=cfg.decoder_width)
@@ -143,7 +148,7 @@ def train_fcrn(data: Prepared, idx: np.ndarray, cfg: FCRNConfig, hypotheses: int
     model = build_fcrn(cfg, hypotheses, pretrained)
     if cfg.freeze_encoder:
         model.encoder.requires_grad_(False)
-    codec = BeliefMapCodec((cfg.input_size // 2, cfg.input_size // 2))
+    codec = map_codec(cfg)
     opt = torch.optim.Adam([q for q in model.parameters() if q.requires_grad], lr=cfg.lr)
     translate = 20 * cfg.input_size / 350
     idx = np.array([i for i in idx if len(data.rects[i])])
@@ -205,7 +210,7 @@ def evaluate(model: FCRN, data: Prepared, idx: np.ndarray, codec: BeliefMapCodec
         t_rank += t2 - t1
         ok = [d is not None and cornell_match(d, truths) for d in decoded]
         top.append(ok[order[0]]); lower.append(all(ok)); upper.append(any(ok))
-        consistent.append(ok[rank_by_consistency(maps[k], codec)[0]])
+        consistent.append(ok[rank_by_consistency(maps[k], codec, decoded)[0]])
         per.append({"image": str(data.ids[i]), "order": order.tolist(), "ok": ok,
                     "rects": [None if d is None else d.points.tolist() for d in decoded]})
     n = max(1, len(idx))
@@ -254,7 +259,7 @@ def predict_grasps(model: FCRN, cfg: FCRNConfig, image: np.ndarray, depth: np.nd
     centre = object_centre(depth, image.shape[:2])
     img, _ = crop(image, np.zeros((0, 4, 2)), centre, cfg.input_size)
     maps, _ = predict(model, img[None])
-    codec = BeliefMapCodec((cfg.input_size // 2, cfg.input_size // 2))
+    codec = map_codec(cfg)
     decoded = [codec.decode(m) for m in maps[0]]
     order, fits = rank_hypotheses(maps[0], [d is not None for d in decoded])
     side = CROP_FRACTION * image.shape[1]
@@ -283,7 +288,7 @@ def fcrn(config: Config, dataset: str, data: Mapping[str, Any], progress: bool =
     hyps = [int(h) for h in (hypotheses if isinstance(hypotheses, (list, tuple)) else [hypotheses])] if hypotheses else list(fc.hypotheses)
     kinds = split if isinstance(split, (list, tuple)) else [split] if split else (["image", "shape"] if dataset == "synthetic" else ["image"])
     prep = prepare(ds, fc.input_size)
-    codec = BeliefMapCodec((fc.input_size // 2, fc.input_size // 2))
+    codec = map_codec(fc)
     metrics: dict[str, Any] = {}
     artifacts: dict[str, Any] = {"dataset": ds, "prepared": prep, "cells": {}}
     for kind in kinds:

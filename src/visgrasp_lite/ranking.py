@@ -13,6 +13,7 @@ import numpy as np
 
 if TYPE_CHECKING:
     from .beliefmap import BeliefMapCodec
+    from .grasp import GraspRectangle
 
 
 @dataclass
@@ -81,11 +82,11 @@ def rank_hypotheses(maps: np.ndarray, decodable: Sequence[bool] | None = None) -
     return order, fits
 
 
-def rank_by_consistency(maps: np.ndarray, codec: BeliefMapCodec) -> np.ndarray:
+def rank_by_consistency(maps: np.ndarray, codec: BeliefMapCodec,
+                        decoded: Sequence[GraspRectangle | None] | None = None) -> np.ndarray:
     """This book's alternative to the thesis's ranking: order maps by how close each is to the
-    belief map of the rectangle it decodes to (squared distance; deformed maps last)."""
-    scores = []
-    for m in maps:
-        r = codec.decode(m)
-        scores.append(-np.inf if r is None else -float(((m - codec.encode(r)) ** 2).sum()))
+    belief map of the rectangle it decodes to (squared distance; deformed maps last).
+    ``decoded`` passes rectangles already decoded from ``maps``."""
+    rects = decoded if decoded is not None else [codec.decode(m) for m in maps]
+    scores = [-np.inf if r is None else -float(((m - codec.encode(r)) ** 2).sum()) for m, r in zip(maps, rects)]
     return np.argsort(-np.array(scores), kind="stable")
