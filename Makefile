@@ -13,6 +13,8 @@ endif
 STAMP  := $(VENV)/.installed
 # results records of every run (notebooks execute in chapters/, so give an absolute path)
 export VISGRASP_RESULTS ?= $(abspath results)
+# torch threads of every run (numbers depend on it; each record stores it)
+export VISGRASP_THREADS ?= 2
 
 .PHONY: book test venv unit notebooks clean data bench
 

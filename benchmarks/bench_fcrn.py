@@ -1,6 +1,6 @@
 """Inference time of the default grasp network: M = 5 belief maps for one image, ranked by the
-Gaussian-mixture fit and decoded into rectangles (``predict_grasps``: crop, network, ranking,
-conversion).  Issue 8 asks for under 150 ms on this CPU; the thesis reports 56 ms on a Titan Xp.
+Gaussian-mixture fit and decoded into rectangles (``GraspDetector.predict``: crop, network,
+ranking, conversion; one image, batch of one).  The thesis reports 56 ms on a Titan Xp.
 
 Run: ``.venv/bin/python benchmarks/bench_fcrn.py [--model PATH]`` (``make bench``).  Without
 ``--model`` the default profile's network is built with its ImageNet encoder and an untrained
@@ -15,9 +15,8 @@ import torch
 
 from visgrasp_lite.config import get_config
 from visgrasp_lite.data import load_dataset
-from visgrasp_lite.grasp_detection import build_fcrn, load_model, predict_grasps
-
-from timing import median_ms  # benchmarks/timing.py, beside this script
+from visgrasp_lite.grasp.detector import GraspDetector, build_fcrn
+from visgrasp_lite.timing import median_ms
 
 
 def main() -> None:
@@ -27,17 +26,17 @@ def main() -> None:
     args = ap.parse_args()
     cfg = get_config()
     if args.model:
-        model, fc = load_model(args.model)
+        det = GraspDetector.load(args.model)
     else:
-        fc = cfg.fcrn
-        model = build_fcrn(fc, args.hypotheses).eval()
+        det = GraspDetector(cfg.fcrn, args.hypotheses, build_fcrn(cfg.fcrn, args.hypotheses).eval())
+    fc = det.cfg
     scenes = load_dataset("synthetic-scenes", get_config("smoke"), {}, progress=False)
     image, depth = scenes.images[0], scenes.depth[0]
-    print(f"profile {cfg.profile}: {fc.encoder} encoder, {fc.input_size}-px crop, M = {model.hypotheses}, "
+    print(f"profile {cfg.profile}: {fc.encoder} encoder, {fc.input_size}-px crop, M = {det.hypotheses}, "
           f"image {image.shape[1]}x{image.shape[0]}")
     for threads in (torch.get_num_threads(), 1):
         torch.set_num_threads(threads)
-        ms = median_ms(lambda: predict_grasps(model, fc, image, depth), repeats=30, warmup=3)
+        ms = median_ms(lambda: det.predict(image, depth), repeats=30, warmup=3)
         print(f"{threads} thread(s): {ms:.1f} ms per image (median of 30), "
               f"{'under' if ms < 150 else 'OVER'} the 150 ms target")
 

@@ -1,16 +1,15 @@
-"""The ``visgrasp`` command line: ``info``, ``run EXPERIMENT``, ``data check`` and ``data prepare``."""
+"""The ``visgrasp`` command line: ``info``, ``run EXPERIMENT``, ``data check``, ``data prepare``,
+and the commands the parts contribute (``predict-grasp`` ...), found by the registry."""
 
 from __future__ import annotations
 
 import argparse
 import json
-
-import numpy as np
 import platform
 import sys
 from typing import Sequence
 
-from . import __version__
+from . import __version__, registry
 from .config import PROFILES, get_config
 from .paths import ENV_VARS, cache_dir, locate_all, parse_data_flags
 from .results import describe, results_dir, side_by_side
@@ -38,13 +37,14 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("experiment", nargs="?", help="experiment name")
     run.add_argument("--list", action="store_true", help="list the experiments and exit")
     _add_common(run)
-    run.add_argument("--dataset", help="which data to run on (default: the experiment's first, usually synthetic)")
+    run.add_argument("--dataset", help="which data to run on (default: synthetic, which means the experiment's own "
+                                       "synthetic set: synthetic-turntable, synthetic-webcam or synthetic-scenes)")
     run.add_argument("--out", help="folder for the record (default: $VISGRASP_RESULTS or results/)")
     run.add_argument("--seed", type=int, help="seed (default: $VISGRASP_SEED or 0)")
+    run.add_argument("--threads", type=int, help="torch threads (default: $VISGRASP_THREADS or torch's own)")
     run.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
-                     help="experiment-specific parameter (repeatable; values are read as JSON when they parse)")
-    run.add_argument("--hypotheses", type=int, nargs="+", help="fcrn: number(s) of grasp hypotheses M")
-    run.add_argument("--split", choices=("image", "object", "shape"), help="fcrn: image-, object- or shape-wise folds")
+                     help="an experiment's parameter (repeatable; 'visgrasp run --list' shows each experiment's; "
+                          "lists are written 1,5)")
     run.add_argument("--no-progress", action="store_true", help="no progress bars")
 
     data = sub.add_parser("data", help="check a dataset folder or prepare the synthetic data")
@@ -56,24 +56,19 @@ def build_parser() -> argparse.ArgumentParser:
     prep = dsub.add_parser("prepare", help="generate and cache the synthetic data of a profile")
     prep.add_argument("--profile", choices=PROFILES)
 
-    pg = sub.add_parser("predict-grasp", help="ranked grasp rectangles of an image from a trained FCRN, as JSON")
-    pg.add_argument("image", help="an RGB image (PNG or JPEG)")
-    pg.add_argument("--model", required=True, help="a model saved by 'visgrasp run fcrn --param save_model_to=PATH'")
-    pg.add_argument("--depth", help="optional depth TIFF (metres) to centre the crop on the object")
-    pg.add_argument("--draw", help="write the image with the ranked rectangles drawn to this PNG")
+    for cmd in registry.commands().values():
+        cmd.configure(sub.add_parser(cmd.name, help=cmd.help))
     return parser
 
 
-def _params(items: Sequence[str]) -> dict:
+def _params(items: Sequence[str]) -> dict[str, str]:
+    """``KEY=VALUE`` texts; the experiment converts and checks the values."""
     out = {}
     for item in items:
         key, sep, val = item.partition("=")
-        if not sep:
-            raise SystemExit(f"visgrasp: --param expects KEY=VALUE, got {item!r}")
-        try:
-            out[key] = json.loads(val)
-        except json.JSONDecodeError:
-            out[key] = val
+        if not sep or not key.strip():
+            raise registry.ParamError(f"--param expects KEY=VALUE, got {item!r}")
+        out[key.strip()] = val
     return out
 
 
@@ -118,17 +113,17 @@ def _probe(name: str, path) -> str:
 
 
 def cmd_run(args) -> int:
-    from . import experiments
-
-    exps = experiments.available()
+    exps = registry.available()
     if args.list or not args.experiment:
         for e in exps.values():
-            print(f"{e.name:20s} {e.help} (datasets: {', '.join(e.datasets)})")
+            print(f"{e.name:16s} {e.help}")
+            print(f"{'':16s}   datasets: {', '.join(e.datasets)} (synthetic: {e.synthetic})")
+            for p in e.params:
+                print(f"{'':16s}   --param {p.describe()}: {p.help}")
         return 0 if args.list else 2
-    record, _ = experiments.run(args.experiment, profile=args.profile, dataset=args.dataset,
-                                data=parse_data_flags(args.data), out=args.out, seed=args.seed,
-                                progress=not args.no_progress, **_params(args.param),
-                                **{k: v for k, v in (("hypotheses", args.hypotheses), ("split", args.split)) if v is not None})
+    record, _ = registry.run(args.experiment, profile=args.profile, dataset=args.dataset,
+                             data=parse_data_flags(args.data), out=args.out, seed=args.seed, threads=args.threads,
+                             progress=not args.no_progress, **_params(args.param))
     with __import__("pandas").option_context("display.max_rows", 200, "display.width", 160):
         print(side_by_side(record).to_string())
     print(describe(record))
@@ -141,7 +136,9 @@ def cmd_data(args) -> int:
         from .data import load_dataset
 
         cfg = get_config(args.profile)
-        for name in ("synthetic", "synthetic-webcam", "synthetic-scenes"):
+        from .data import SYNTHETIC
+
+        for name in SYNTHETIC:
             ds = load_dataset(name, cfg)
             print(f"{name}: {len(ds)} images, {len(ds.objects)} objects -> {ds.meta.get('cache')}")
         return 0
@@ -156,27 +153,6 @@ def cmd_data(args) -> int:
     return 0
 
 
-def cmd_predict_grasp(args) -> int:
-    import cv2
-
-    from .data.io import read_depth_tiff, read_rgb
-    from .grasp_detection import load_model, predict_grasps
-
-    img = read_rgb(args.image)
-    depth = read_depth_tiff(args.depth) if args.depth else None
-    model, cfg = load_model(args.model)
-    ranked = predict_grasps(model, cfg, img, depth)
-    print(json.dumps({"image": args.image, "grasps": ranked}, indent=2))
-    if args.draw:
-        out = cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
-        for g in ranked[::-1]:
-            if g["corners"] is not None:
-                color = (0, 200, 0) if g["rank"] == 0 else (0, 165, 255)
-                cv2.polylines(out, [np.round(np.array(g["corners"])).astype(np.int32)], True, color, 2)
-        cv2.imwrite(args.draw, out)
-    return 0
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     from .data.io import DataError
 
@@ -186,9 +162,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             return cmd_info(args)
         if args.command == "run":
             return cmd_run(args)
-        if args.command == "predict-grasp":
-            return cmd_predict_grasp(args)
-        return cmd_data(args)
+        if args.command == "data":
+            return cmd_data(args)
+        return registry.commands()[args.command].func(args)
     except (DataError, ValueError, FileNotFoundError) as e:
         print(f"visgrasp: error: {e}", file=sys.stderr)
         return 1

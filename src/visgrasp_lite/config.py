@@ -64,6 +64,9 @@ class CNNConfig:
     lr: float = 0.05
     momentum: float = 0.9
     weight_decay: float = 5e-4
+    schedule: str = "cosine"  # learning rate over the epochs: "cosine" (annealed to 0) or "constant"
+    filters: int = 5  # first-layer filters (3.4.1: five 5 x 5 filters)
+    coil100_one_layer_filters: int = 15  # the COIL-100 one-layer network of Fig 3.4 has 15
 
 
 @dataclass(frozen=True)
@@ -87,6 +90,7 @@ class TransferConfig:
     view_step: int = 1  # keep every n-th view for fine-tuning and scratch training
     batch_size: int = 32
     lr: float = 0.003
+    momentum: float = 0.9
     scratch_lr: float = 0.05
     finetune_woc: bool = True  # also fine-tune / train from scratch on within-object folds
 
@@ -107,6 +111,10 @@ class FCRNConfig:
     freeze_encoder: bool = False  # train the decoder only (keeps the ImageNet encoder as it is)
     fg_weight: float = 0.0  # per-pixel L2 weight 1 + fg_weight * target; 0 is Eq 4.2's plain L2
     decoder_width: int = 256  # channels after the bottleneck, halved by each up-projection
+    optimizer: str = "adam"  # "adam" or "sgd" (with momentum 0.9)
+    weight_decay: float = 0.0
+    dropout: float = 0.0  # dropout before the output layer
+    recipe_steps: int = 200  # training steps of each variant in the fcrn-recipe ablation (8 crops, one batch)
 
 
 @dataclass(frozen=True)
@@ -146,7 +154,7 @@ _SIZES: dict[str, dict[str, Any]] = {
         cnn=CNNConfig(folds=2, inits=2, epochs=2, table33_folds=1, table33_epochs=1, real_view_step=6),
         classical=ClassicalConfig(n_words=32, sift_step=16, max_descriptors=4000),
         transfer=TransferConfig(image_size=64, finetune_folds=1, finetune_epochs=1, view_step=2),
-        fcrn=FCRNConfig(input_size=64, epochs=1, folds=1, hypotheses=(1, 3), batch_size=8, **_CPU_FCRN),
+        fcrn=FCRNConfig(input_size=64, epochs=1, folds=1, hypotheses=(1, 3), batch_size=8, recipe_steps=15, **_CPU_FCRN),
     ),
     "fast": dict(
         turntable=TurntableConfig(objects_per_family=8, n_views=24, image_size=128),
@@ -165,9 +173,123 @@ _SIZES: dict[str, dict[str, Any]] = {
         cnn=CNNConfig(folds=10, inits=10, epochs=30, table33_folds=10, table33_epochs=30),
         classical=ClassicalConfig(n_words=500, max_descriptors=100000),
         transfer=TransferConfig(image_size=224, finetune_folds=10, finetune_epochs=30, batch_size=50),
-        fcrn=FCRNConfig(input_size=256, epochs=50, folds=5, hypotheses=(1, 5, 10), batch_size=5),
+        fcrn=FCRNConfig(input_size=256, epochs=50, folds=5, hypotheses=(1, 5, 10), batch_size=5, weight_decay=5e-4,
+                        dropout=0.5),
     ),
 }
+
+
+# ----------------------------------------------------------------------------- the thesis's settings
+
+NOT_STATED = "not stated"
+
+
+@dataclass(frozen=True)
+class ThesisSetting:
+    """The thesis's value of one setting, where it says so (``NOT_STATED`` where it is silent)."""
+
+    value: Any
+    section: str
+    note: str = ""
+
+
+# Keyed by the setting's dotted path in Config.to_dict().  Chapter 3: 3.3 (COIL-100), 3.4 (ALOI
+# and the Newcastle library), 3.6 (transfer); chapter 4: 4.4.2.
+THESIS_SETTINGS: dict[str, ThesisSetting] = {
+    "turntable.n_views": ThesisSetting(72, "3.3, 3.4", "ALOI and COIL-100: every 5 degrees"),
+    "turntable.objects_per_family": ThesisSetting(NOT_STATED, "Table 3.1",
+                                                  "544 real objects (ALOI 473 + Newcastle 71), not families"),
+    "cnn.folds": ThesisSetting(10, "3.3.3"),
+    "cnn.inits": ThesisSetting(10, "3.3.3"),
+    "cnn.epochs": ThesisSetting(NOT_STATED, "3.4.3"),
+    "cnn.table33_folds": ThesisSetting(10, "3.3.4", "every Table 3.3 variant: 10 folds x 10 initialisations"),
+    "cnn.table33_epochs": ThesisSetting(NOT_STATED, "3.3.4"),
+    "cnn.real_view_step": ThesisSetting(1, "3.3", "every view of COIL-100"),
+    "cnn.batch_size": ThesisSetting(NOT_STATED, "3.4.3", "mini-batch momentum gradient descent"),
+    "cnn.lr": ThesisSetting(NOT_STATED, "3.4.3"),
+    "cnn.momentum": ThesisSetting(NOT_STATED, "3.4.3"),
+    "cnn.weight_decay": ThesisSetting(NOT_STATED, "3.4.3", "a Tikhonov term, weight not given"),
+    "cnn.schedule": ThesisSetting(NOT_STATED, "3.4.3"),
+    "cnn.filters": ThesisSetting(5, "3.4.1"),
+    "cnn.coil100_one_layer_filters": ThesisSetting(15, "Fig 3.4"),
+    "transfer.image_size": ThesisSetting(224, "Table 3.8"),
+    "transfer.finetune_epochs": ThesisSetting(30, "3.6.2"),
+    "transfer.finetune_folds": ThesisSetting(1, "3.6.2", "one test set of seen and unseen objects"),
+    "transfer.batch_size": ThesisSetting(50, "Table 3.8"),
+    "transfer.lr": ThesisSetting(0.2, "Table 3.8"),
+    "transfer.momentum": ThesisSetting(0.9, "Table 3.8"),
+    "transfer.view_step": ThesisSetting(1, "3.6.1", "every training view"),
+    "webcam.width": ThesisSetting(640, "3.4.6"),
+    "webcam.height": ThesisSetting(480, "3.4.6"),
+    "webcam.views_per_object": ThesisSetting(7, "3.5.2"),
+    "scenes.width": ThesisSetting(640, "4.4.1", "Cornell"),
+    "scenes.height": ThesisSetting(480, "4.4.1", "Cornell"),
+    "fcrn.input_size": ThesisSetting(256, "4.4.2", "350-px crop resized to 256, maps 128"),
+    "fcrn.epochs": ThesisSetting(50, "4.4.2"),
+    "fcrn.folds": ThesisSetting(5, "4.4.3", "5 image- and object-wise folds, 2 between-shape"),
+    "fcrn.hypotheses": ThesisSetting((1, 5, 10), "Table 4.1"),
+    "fcrn.batch_size": ThesisSetting(5, "4.4.2", "5 for M > 1, 20 for M = 1"),
+    "fcrn.lr": ThesisSetting(5e-4, "4.4.2"),
+    "fcrn.optimizer": ThesisSetting("sgd", "4.4.2", "momentum 0.9"),
+    "fcrn.weight_decay": ThesisSetting(5e-4, "4.4.2"),
+    "fcrn.dropout": ThesisSetting(0.5, "4.4.2"),
+    "fcrn.augment": ThesisSetting(True, "4.4.2"),
+    "fcrn.encoder": ThesisSetting("resnet50", "4.3.2", "ImageNet-pretrained"),
+    "fcrn.skips": ThesisSetting(False, "4.5.4", "skips are the ablation, 3 % worse"),
+    "fcrn.freeze_encoder": ThesisSetting(False, "4.4.2", "all layers trained"),
+    "fcrn.fg_weight": ThesisSetting(0.0, "Eq 4.2", "plain L2"),
+    "fcrn.decoder_width": ThesisSetting(1024, "4.3.2", "Laina et al.'s decoder after ResNet-50's 2048 channels"),
+}
+
+# Differences that no setting of the config can undo (the same in every profile): the config
+# sections they concern, the setting, the thesis's choice, this book's, and where and why.
+FIXED_DIFFERENCES: tuple[tuple[tuple[str, ...], str, str, str, str], ...] = (
+    (("transfer", "fcrn"), "pretrained backbone", "ResNet-50, ImageNet weights", "EfficientNet-Lite0, ImageNet weights",
+     "3.6, 4.3.2: no ImageNet ResNet-50 weights install offline"),
+    (("fcrn",), "FCRN augmentation", "6 augmented copies per image, drawn once (5310 images)",
+     "a fresh draw for every image at every step", "4.4.2"),
+    (("cnn", "transfer", "classical"), "grip-classifier data", "ALOI + Newcastle photographs (Table 3.1)",
+     "the synthetic turntable library (real sets when given)",
+     "3.4: the ALOI grip labels and the Newcastle library are not public"),
+    (("fcrn",), "grasp data", "Cornell, 885 images of 240 objects (4.4.1)",
+     "synthetic grasp scenes (Cornell when given)", "4.4.1"),
+)
+
+
+def _lookup(d: dict[str, Any], dotted: str) -> Any:
+    for part in dotted.split("."):
+        d = d[part]
+    return d
+
+
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return list(a) == list(b)
+    return a == b
+
+
+def differences(prefixes: tuple[str, ...] = (), profiles: tuple[str, ...] = PROFILES, seed: int = 0):
+    """A table (pandas DataFrame) of every setting under ``prefixes`` (e.g. ``("cnn", "transfer")``;
+    all when empty) where some profile differs from the thesis or the thesis gives no value,
+    with the thesis's value, each profile's and the section; then the fixed differences."""
+    import pandas as pd
+
+    cfgs = {p: get_config(p, seed).to_dict() for p in profiles}
+    rows = []
+    for key, th in THESIS_SETTINGS.items():
+        if prefixes and key.split(".")[0] not in prefixes:
+            continue
+        values = {p: _lookup(c, key) for p, c in cfgs.items()}
+        if th.value != NOT_STATED and all(_same(v, th.value) for v in values.values()):
+            continue
+        shown = {p: (list(v) if isinstance(v, tuple) else v) for p, v in values.items()}
+        rows.append({"setting": key, "thesis": "not stated (this book's choice)" if th.value == NOT_STATED else th.value,
+                     **shown, "thesis section": th.section + (f": {th.note}" if th.note else "")})
+    for concerns, name, thesis, ours, where in FIXED_DIFFERENCES:
+        if prefixes and not set(concerns) & set(prefixes):
+            continue
+        rows.append({"setting": name, "thesis": thesis, **{p: ours for p in profiles}, "thesis section": where})
+    return pd.DataFrame(rows).set_index("setting")
 
 
 def profile_name(profile: str | None = None) -> str:

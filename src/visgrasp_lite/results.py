@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import dataclasses
 import datetime as _dt
-import hashlib
 import json
 import math
 import os
@@ -44,20 +43,15 @@ def git_commit(start: str | os.PathLike | None = None) -> str | None:
     return sha + ("+dirty" if dirty else "") if sha else None
 
 
-def fingerprint(*parts: Any) -> str:
-    """A short stable hash of JSON-able parts or bytes (used for data fingerprints)."""
-    h = hashlib.sha256()
-    for p in parts:
-        if isinstance(p, (bytes, bytearray, memoryview)):
-            h.update(bytes(p))
-        else:
-            h.update(json.dumps(p, sort_keys=True, default=str).encode())
-    return h.hexdigest()[:16]
-
-
 @dataclass
 class ResultRecord:
-    """One experiment run.  ``metrics`` and ``thesis`` are nested dicts of numbers."""
+    """One experiment run.  ``metrics`` and ``thesis`` are nested dicts of numbers.
+
+    ``params`` are the experiment's parameters that differ from their defaults and change its
+    results (they are part of the file name); ``config["params"]`` holds all of them.
+    ``code`` is :func:`~visgrasp_lite.hashing.source_fingerprint` of the package that ran;
+    ``depends_on`` lists the other experiments' records this one used, each saying whether it
+    was computed in this run or reused, and from which file."""
 
     experiment: str
     profile: str
@@ -72,15 +66,18 @@ class ResultRecord:
     wall_s: float = float("nan")
     created: str = ""
     notes: str = ""
+    params: dict[str, Any] = field(default_factory=dict)
+    code: str = ""
+    threads: int | None = None
+    depends_on: list[dict[str, Any]] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
 
     @property
     def filename(self) -> str:
-        """``{experiment}__{dataset}__{profile}.json``: the newest run of a cell replaces the last."""
-        safe = lambda s: "".join(c if c.isalnum() or c in "-_." else "-" for c in str(s))  # noqa: E731
-        return f"{safe(self.experiment)}__{safe(self.dataset)}__{safe(self.profile)}.json"
+        """:func:`record_filename` of this record."""
+        return record_filename(self.experiment, self.dataset, self.profile, self.params)
 
     def save(self, directory: str | os.PathLike | None = None) -> Path:
         """Write the record atomically to ``directory`` (default :func:`results_dir`)."""
@@ -109,6 +106,24 @@ class ResultRecord:
         return cls(**{k: v for k, v in data.items() if k in known})
 
 
+def record_filename(experiment: str, dataset: str, profile: str, params: Mapping[str, Any] | None = None) -> str:
+    """``{experiment}__{dataset}__{profile}[__{key}={value}...].json``: one file per experiment,
+    dataset, profile and set of non-default parameters; the newest run of a cell replaces the
+    last, and ``--param split=shape`` does not overwrite the ``split=image`` record."""
+    def safe(s: Any) -> str:
+        return "".join(c if c.isalnum() or c in "-_.=" else "-" for c in str(s))
+
+    def value(v: Any) -> str:
+        if isinstance(v, (list, tuple)):
+            return "-".join(value(x) for x in v)
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        return str(v)
+
+    tail = "".join(f"__{safe(k)}={safe(value(v))}" for k, v in sorted((params or {}).items()))
+    return f"{safe(experiment)}__{safe(dataset)}__{safe(profile)}{tail}.json"
+
+
 def _json_default(o: Any) -> Any:
     try:
         import numpy as np
@@ -124,10 +139,9 @@ def _json_default(o: Any) -> Any:
 
 
 def load_record(experiment: str, dataset: str, profile: str,
-                directory: str | os.PathLike | None = None) -> ResultRecord:
+                directory: str | os.PathLike | None = None, params: Mapping[str, Any] | None = None) -> ResultRecord:
     """The stored record of one experiment cell."""
-    probe = ResultRecord(experiment=experiment, dataset=dataset, profile=profile, metrics={})
-    return ResultRecord.load(results_dir(directory) / probe.filename)
+    return ResultRecord.load(results_dir(directory) / record_filename(experiment, dataset, profile, params))
 
 
 def flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -170,9 +184,13 @@ def side_by_side(record: ResultRecord, keys: Iterable[str] | None = None,
 
 def describe(record: ResultRecord) -> str:
     """One line saying how and when a record was made, to print under its table."""
-    return (f"{record.experiment} on {record.dataset}, profile {record.profile}, seed {record.seed}, "
-            f"data {record.data_fingerprint or '-'}, {record.wall_s:.1f} s, {record.created}, "
-            f"visgrasp-lite {record.version} ({record.commit or 'no git commit'})")
+    params = "".join(f", {k}={v}" for k, v in sorted(record.params.items()))
+    threads = f", {record.threads} torch thread(s)" if record.threads else ""
+    deps = "".join(f"; {d['experiment']} {'reused from ' + d['file'] if d.get('reused') else 'computed in this run'}"
+                   for d in record.depends_on)
+    return (f"{record.experiment} on {record.dataset}{params}, profile {record.profile}, seed {record.seed}, "
+            f"data {record.data_fingerprint or '-'}, {record.wall_s:.1f} s{threads}, {record.created}, "
+            f"visgrasp-lite {record.version} ({record.commit or 'no git commit'}, code {record.code or '-'}){deps}")
 
 
 def _is_number(x: Any) -> bool:

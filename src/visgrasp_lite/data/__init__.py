@@ -13,25 +13,27 @@ from ..paths import locate
 from .base import GraspDataset
 from .io import DataError, LayoutError
 
-SYNTHETIC = ("synthetic", "synthetic-webcam", "synthetic-scenes")
+SYNTHETIC = ("synthetic-turntable", "synthetic-webcam", "synthetic-scenes")
 REAL = ("coil100", "aloi", "cornell")
 
 
 def load_dataset(name: str, config: Config, data: Mapping[str, os.PathLike | str] | None = None,
                  progress: bool = True, **kwargs: Any) -> GraspDataset:
-    """A dataset by name: ``synthetic`` (turntable library), ``synthetic-webcam``,
-    ``synthetic-scenes``, or a real one (``coil100``, ``aloi``, ``cornell``) at the path given
-    in ``data`` or the environment (``VISGRASP_COIL100`` ...)."""
+    """A dataset by name: the embedded ``synthetic-turntable`` library, its ``synthetic-webcam``
+    frames and the ``synthetic-scenes`` for grasping (generated for the config's profile and
+    seed, and cached), or a real one (``coil100``, ``aloi``, ``cornell``) at the path given in
+    ``data`` or the environment (``VISGRASP_COIL100`` ...)."""
     from . import synthetic
 
-    if name == "synthetic":
+    if name == "synthetic-turntable":
         return synthetic.turntable(config.turntable, config.seed, progress=progress)
     if name == "synthetic-webcam":
         return synthetic.webcam(config.webcam, config.turntable, config.seed, progress=progress)
     if name == "synthetic-scenes":
         return synthetic.scenes(config.scenes, config.seed, progress=progress)
     if name not in REAL:
-        raise ValueError(f"unknown dataset {name!r}; known: {', '.join(SYNTHETIC + REAL)}")
+        hint = " ('synthetic' alone is each experiment's default; name one here)" if name == "synthetic" else ""
+        raise ValueError(f"unknown dataset {name!r}{hint}; known: {', '.join(SYNTHETIC + REAL)}")
     loc = locate(name, data)
     if loc.path is None:
         raise DataError(f"dataset {name!r} not configured: pass --data {name}=PATH or set VISGRASP_{name.upper()}")

@@ -7,7 +7,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..results import fingerprint
+from ..hashing import fingerprint
 
 
 @dataclass

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from ..grasp import read_cornell_rectangles
+from .rectangles import read_cornell_rectangles
 from .base import GraspDataset
 from .io import DataError, LayoutError, read_depth_tiff, read_rgb
 from .labels import GRIPS3, GRIPS_DEGOL, degol_to_grip3, normalize_degol

@@ -21,7 +21,7 @@ from tqdm.auto import tqdm
 
 from ..config import SceneConfig, TurntableConfig, WebcamConfig
 from ..paths import cache_dir
-from ..results import fingerprint
+from ..hashing import fingerprint
 from . import shapes
 from .base import GraspDataset
 from .labels import GRIPS4, grip_from_dimensions

@@ -14,7 +14,6 @@ from dataclasses import dataclass
 
 import torch
 from torch import nn
-import torch.nn.functional as F
 
 ACTIVATIONS = {"T": nn.Tanh, "S": nn.Sigmoid, "R": nn.ReLU}
 TABLE33_CODES = ("11TAN", "11RMN", "22TAN", "22RMN", "21RMN", "22RML")
@@ -123,8 +122,3 @@ class GripCNN(nn.Module):
         convs = [i for i, m in enumerate(self.features) if isinstance(m, nn.Conv2d)]
         stop = convs[-1] + 2 if after == "conv2" else convs[0] + 2
         return self.features[:stop](x)
-
-    @torch.no_grad()
-    def predict_proba(self, x: torch.Tensor) -> torch.Tensor:
-        self.eval()
-        return F.softmax(self(x), dim=1)

@@ -82,9 +82,10 @@ class FCRN(nn.Module):
     """Encoder, a 1x1 bottleneck, four up-projections to half the input resolution, M maps."""
 
     def __init__(self, hypotheses: int = 1, encoder: str = "lite0", pretrained: bool = True, skips: bool = False,
-                 width: int = 256):
+                 width: int = 256, dropout: float = 0.0):
         super().__init__()
         self.hypotheses, self.encoder_name, self.skips, self.width = hypotheses, encoder, skips, width
+        self.encoder_frozen = False
         if encoder == "lite0":
             self.encoder, chans = LiteEncoderFeatures(pretrained), LITE_CHANNELS
         elif encoder in ("resnet18", "resnet50"):
@@ -96,9 +97,23 @@ class FCRN(nn.Module):
         self.bottleneck = nn.Sequential(nn.Conv2d(chans[3], widths[0], 1, bias=False), nn.BatchNorm2d(widths[0]))
         self.up = nn.ModuleList([UpProjection(widths[i], widths[i + 1]) for i in range(4)])
         self.skip_proj = nn.ModuleList([nn.Conv2d(c, widths[i + 1], 1) for i, c in enumerate(chans[2::-1])]) if skips else None
+        self.dropout = nn.Dropout2d(dropout) if dropout > 0 else nn.Identity()
         self.head = nn.Conv2d(widths[4], hypotheses, 3, padding=1)
         nn.init.normal_(self.head.weight, std=1e-3)  # start near the empty map, not at a loss of hundreds
         nn.init.zeros_(self.head.bias)
+
+    def freeze_encoder(self) -> "FCRN":
+        """Keep the encoder's weights and batch-norm statistics as they are: only the decoder learns."""
+        self.encoder.requires_grad_(False)
+        self.encoder_frozen = True
+        self.encoder.eval()
+        return self
+
+    def train(self, mode: bool = True) -> "FCRN":
+        super().train(mode)
+        if self.encoder_frozen:
+            self.encoder.eval()
+        return self
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         f4, f8, f16, f32 = self.encoder(x)
@@ -108,28 +123,4 @@ class FCRN(nn.Module):
             y = up(y)
             if self.skip_proj is not None and i < 3:
                 y = y + self.skip_proj[i](skips[i])
-        return self.head(y)  # (N, M, H/2, W/2)
-
-
-def map_loss(pred: torch.Tensor, target: torch.Tensor, fg_weight: float = 0.0) -> torch.Tensor:
-    """Eq 4.2: squared L2 distance of each hypothesis map to the target, per sample: (N, M).
-
-    ``fg_weight > 0`` weights each pixel by ``1 + fg_weight * target``, so that the few pixels
-    of the plates are not outvoted by the empty background (the CPU profiles' recipe)."""
-    sq = (pred - target[:, None]) ** 2
-    if fg_weight:
-        sq = sq * (1.0 + fg_weight * target[:, None])
-    return sq.flatten(2).sum(-1)
-
-
-def meta_loss(pred: torch.Tensor, target: torch.Tensor, eps: float = 0.05, fg_weight: float = 0.0) -> torch.Tensor:
-    """Eq 4.4, the soft hindsight loss: (1 - eps) times the best hypothesis's loss plus
-    eps / (M - 1) times each other's, averaged over the batch; the plain L2 loss for M = 1."""
-    losses = map_loss(pred, target, fg_weight)
-    m = losses.shape[1]
-    if m == 1:
-        return losses[:, 0].mean()
-    best = losses.argmin(dim=1, keepdim=True)
-    w = torch.full_like(losses, eps / (m - 1))
-    w.scatter_(1, best, 1.0 - eps)
-    return (w * losses).sum(1).mean()
+        return self.head(self.dropout(y))  # (N, M, H/2, W/2)

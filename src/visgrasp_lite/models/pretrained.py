@@ -37,16 +37,25 @@ def efficientnet_lite0(pretrained: bool = True, num_classes: int = 1000) -> nn.M
         return EfficientNet.from_pretrained("efficientnet-lite0", weights_path=weights_path(), num_classes=num_classes)
 
 
+def normalize(images: np.ndarray) -> torch.Tensor:
+    """(N, H, W, 3) uint8 RGB to the (N, 3, H, W) float tensor EfficientNet-Lite expects:
+    the one input normalisation of this backbone, for classifiers and grasp networks alike."""
+    x = (np.asarray(images, np.float32) - LITE_MEAN) / LITE_STD
+    if x.ndim == 3:
+        x = x[None]
+    return torch.from_numpy(x.transpose(0, 3, 1, 2).copy())
+
+
 def to_input(images: np.ndarray, size: int) -> torch.Tensor:
-    """(N, H, W, 3) uint8 RGB to a normalised (N, 3, size, size) float tensor."""
+    """(N, H, W, 3) uint8 RGB resized to ``size`` x ``size`` and :func:`normalize`-d."""
     import cv2
 
     images = np.asarray(images)
     if images.ndim == 3:
         images = images[None]
     out = np.stack([cv2.resize(im, (size, size), interpolation=cv2.INTER_AREA if im.shape[0] > size else cv2.INTER_CUBIC)
-                    for im in images]).astype(np.float32)
-    return torch.from_numpy(((out - LITE_MEAN) / LITE_STD).transpose(0, 3, 1, 2).copy())
+                    for im in images])
+    return normalize(out)
 
 
 class LiteClassifier(nn.Module):

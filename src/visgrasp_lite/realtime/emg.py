@@ -1,5 +1,5 @@
-"""Semi-autonomous prosthesis control (thesis 3.4.7 to 3.4.9): a two-channel EMG simulator,
-the thesis's EMG processing (Eq 3.1), threshold calibration and the controller's state machine.
+"""The muscles of the control loop (thesis 3.4.7, 3.4.8): a two-channel surface-EMG simulator,
+the thesis's EMG processing (Eq 3.1) and threshold calibration.
 
 Muscle activations in [0, 1] (0 rest, 1 the comfortable contraction level, about 10 to 15 % of
 the maximum voluntary contraction) drive band-limited noise whose amplitude follows them, as
@@ -9,7 +9,7 @@ rectified, a 500 ms rectangular window every 100 ms, normalised by the comfortab
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import signal
@@ -18,6 +18,10 @@ FS = 2000.0  # Hz, Trigno sampling rate
 WINDOW_S = 0.5  # Eq 3.1: 500 ms rectangular window
 STEP_S = 0.1  # a control value every 100 ms
 CHANNELS = ("flexor", "extensor")
+# standard deviation of unit white noise after the simulator's 30-300 Hz band-pass at 2 kHz
+# (measured on 2 million samples: 0.523), a constant, so that the
+# amplitude of a sample does not depend on how long the simulated signal is
+NOISE_STD = 0.523
 
 
 @dataclass
@@ -27,7 +31,9 @@ class EMGSimulator:
     Each channel is Gaussian noise band-limited to 30-300 Hz (the bulk of surface EMG power),
     scaled by ``rest + gain * activation``; ``crosstalk`` mixes a fraction of each channel
     into the other; ``fatigue`` (per second of activity) lowers the amplitude over a trial;
-    ``electrode_shift`` multiplies a channel's gain (a displaced electrode)."""
+    ``electrode_shift`` multiplies a channel's gain (a displaced electrode).  Each channel's
+    noise comes from its own random stream, so the first seconds of a longer simulation are the
+    same as those of a shorter one (a signal can be extended as a trial goes on)."""
 
     fs: float = FS
     gain: tuple[float, float] = (1.0, 0.8)  # mV at the comfortable level
@@ -42,10 +48,9 @@ class EMGSimulator:
         a = np.clip(np.asarray(activation, float), 0, None)
         if a.ndim != 2 or a.shape[0] != 2:
             raise ValueError(f"activation must be (2, n) for flexor and extensor, got {a.shape}")
-        rng = np.random.default_rng(self.seed)
         sos = signal.butter(4, [30, 300], btype="bandpass", fs=self.fs, output="sos")
-        noise = signal.sosfilt(sos, rng.normal(size=a.shape), axis=1)
-        noise /= noise.std(axis=1, keepdims=True) + 1e-12
+        white = np.stack([np.random.default_rng([self.seed, k]).normal(size=a.shape[1]) for k in range(2)])
+        noise = signal.sosfilt(sos, white, axis=1) / NOISE_STD
         effort = np.cumsum(a, axis=1) / self.fs
         fatigue = 1.0 / (1.0 + self.fatigue * effort)
         g = np.asarray(self.gain)[:, None] * np.asarray(self.electrode_shift)[:, None]
@@ -112,98 +117,3 @@ class Calibration:
         alpha = 1.0 / level
         thresholds = np.clip(alpha * (rest + threshold_fraction * (level - rest)), 0.05, 0.95)
         return cls(alpha=alpha, thresholds=thresholds)
-
-
-@dataclass
-class ControllerConfig:
-    """The thesis's timings (3.4.7)."""
-
-    snapshot_s: float = 0.3  # short flexion, extensor quiet: take a snapshot and preshape
-    reset_s: float = 3.0  # long extension: reset and open
-    correction_s: float = 2.0  # long flexion (error correction on, block 6): re-open and new snapshot
-    closing_rate: float = 1.0  # hand closure per second at full differential activation
-    error_correction: bool = False
-    automatic_correction: bool = False  # 3.7.4: take the second most probable grip instead of a new snapshot
-
-
-@dataclass
-class Controller:
-    """The state machine driven by the two control signals.
-
-    States: ``open`` (waiting for a snapshot) and ``preshaped`` (a grip chosen; proportional
-    closing and opening).  Events it emits: ``snapshot``, ``reset``, ``correction``.  The
-    ``classify`` callback returns grip probabilities for a new snapshot."""
-
-    thresholds: tuple[float, float]
-    config: ControllerConfig = field(default_factory=ControllerConfig)
-    classify: object = None  # callable () -> np.ndarray of grip probabilities
-    state: str = "open"
-    grip: int | None = None
-    probs: np.ndarray | None = None
-    closure: float = 0.0
-    flex_only_s: float = 0.0
-    ext_only_s: float = 0.0
-    snapshot_armed: bool = True
-    events: list[tuple[float, str]] = field(default_factory=list)
-    time: float = 0.0
-    rejected: list[int] = field(default_factory=list)
-
-    def update(self, flex: float, ext: float, dt: float) -> str | None:
-        """Advance by ``dt`` seconds with control values ``flex``, ``ext`` in [0, 1]; return an event or None."""
-        self.time += dt
-        f_on, e_on = flex > self.thresholds[0], ext > self.thresholds[1]
-        self.flex_only_s = self.flex_only_s + dt if (f_on and not e_on) else 0.0
-        self.ext_only_s = self.ext_only_s + dt if (e_on and not f_on) else 0.0
-        if not f_on:
-            self.snapshot_armed = True
-        event = None
-        cfg = self.config
-        if self.ext_only_s >= cfg.reset_s and (self.state != "open" or self.closure > 0):
-            self._open()
-            event = "reset"
-        elif self.state == "open":
-            if self.snapshot_armed and self.flex_only_s >= cfg.snapshot_s - 1e-9:
-                self._snapshot()
-                self.snapshot_armed = False
-                event = "snapshot"
-        else:
-            if cfg.error_correction and self.flex_only_s >= cfg.correction_s - 1e-9:
-                self._correct()
-                self.flex_only_s = 0.0
-                event = "correction"
-            else:
-                diff = (flex - self.thresholds[0] if f_on else 0.0) - (ext - self.thresholds[1] if e_on else 0.0)
-                self.closure = float(np.clip(self.closure + cfg.closing_rate * diff * dt, 0, 1))
-        if event:
-            self.events.append((round(self.time, 4), event))
-        return event
-
-    def _open(self) -> None:
-        self.state, self.grip, self.probs, self.closure = "open", None, None, 0.0
-        self.rejected = []
-
-    def _snapshot(self) -> None:
-        probs = np.asarray(self.classify() if self.classify is not None else [1.0, 0, 0, 0], float)
-        self.probs = probs
-        self.grip = int(np.argmax(probs))
-        self.state = "preshaped"
-        self.closure = 0.0
-
-    def _correct(self) -> None:
-        """Re-open and choose again: a new snapshot, or (automatic) the next most probable grip."""
-        self.closure = 0.0
-        if self.config.automatic_correction and self.probs is not None:
-            self.rejected.append(self.grip)
-            order = [int(g) for g in np.argsort(self.probs)[::-1] if int(g) not in self.rejected]
-            self.grip = order[0] if order else int(np.argmax(self.probs))
-        else:
-            self._snapshot()
-
-
-def run_controller(controller: Controller, times: np.ndarray, c: np.ndarray) -> list[tuple[float, str]]:
-    """Drive ``controller`` with control values ``c`` (2, m) at ``times``; return its events."""
-    prev = 0.0
-    for t, (f, e) in zip(times, c.T):
-        controller.update(float(f), float(e), float(t - prev))
-        prev = t
-    return controller.events

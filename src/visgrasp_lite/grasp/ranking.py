@@ -13,7 +13,7 @@ import numpy as np
 
 if TYPE_CHECKING:
     from .beliefmap import BeliefMapCodec
-    from .grasp import GraspRectangle
+    from .geometry import GraspRectangle
 
 
 @dataclass

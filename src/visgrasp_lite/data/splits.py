@@ -14,13 +14,13 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 from sklearn.model_selection import GroupKFold, KFold
 
-from .data.base import GraspDataset
+from .base import GraspDataset
 
 KINDS = ("within_object", "between_object", "between_shape", "image", "object")
 
@@ -54,6 +54,11 @@ class Splits:
 
     def __len__(self) -> int:
         return len(self.folds)
+
+    def head(self, n: int) -> "Splits":
+        """The first ``n`` folds (at least one), with the same kind, seed, data and parameters:
+        what a profile that evaluates fewer folds than it makes uses."""
+        return replace(self, folds=self.folds[:max(1, int(n))], params={**self.params, "evaluated": max(1, int(n))})
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write the folds as JSON (indices, kind, seed, data fingerprint)."""

@@ -4,46 +4,13 @@ probabilities and the hand.  Every callback is a plain method, so tests can driv
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .control import Calibration, Controller, ControllerConfig, EMGSimulator, FS, control_signal
-from .data.labels import GRIPS4, SHORT
+from ..data.labels import GRIPS4, SHORT
+from .controller import ControllerConfig, MuscleLoop, new_loop
+from .emg import FS, Calibration, EMGSimulator
 from .hand import draw_hand
-
-
-@dataclass
-class LoopState:
-    """The simulated signals so far and the controller they drive."""
-
-    controller: Controller
-    calib: Calibration
-    emg: EMGSimulator
-    activation: list[np.ndarray] = field(default_factory=list)  # chunks of (2, n)
-    snapshots: list[np.ndarray] = field(default_factory=list)
-
-    def advance(self, flex: float, ext: float, seconds: float) -> list[str]:
-        """Hold the two activations for ``seconds``; return the controller's new events."""
-        n = int(round(seconds * FS))
-        self.activation.append(np.tile(np.array([[flex], [ext]], float), (1, n)))
-        a = np.concatenate(self.activation, axis=1)
-        times, c = control_signal(self.emg.simulate(a), self.calib.alpha)
-        done = getattr(self, "_done", 0)
-        before = len(self.controller.events)
-        prev = times[done - 1] if done else 0.0
-        for t, (f, e) in zip(times[done:], c.T[done:]):
-            self.controller.update(float(f), float(e), float(t - prev))
-            prev = t
-        self._done = len(times)
-        return [e for _, e in self.controller.events[before:]]
-
-    def signals(self):
-        a = np.concatenate(self.activation, axis=1) if self.activation else np.zeros((2, int(FS)))
-        raw = self.emg.simulate(a)
-        times, c = control_signal(raw, self.calib.alpha)
-        return raw, times, c
 
 
 class ControlPanel:
@@ -62,8 +29,7 @@ class ControlPanel:
             self.last_snapshot = img
             return p
 
-        ctrl = Controller(tuple(calib.thresholds), ControllerConfig(error_correction=error_correction), classify=classify)
-        self.state = LoopState(ctrl, calib, emg)
+        self.state: MuscleLoop = new_loop(calib, emg, ControllerConfig(error_correction=error_correction), classify)
         self.flex = w.FloatSlider(0.0, min=0, max=1.2, step=0.05, description="flexor")
         self.ext = w.FloatSlider(0.0, min=0, max=1.2, step=0.05, description="extensor")
         self.hold = w.FloatSlider(0.5, min=0.1, max=3.5, step=0.1, description="hold (s)")
@@ -79,7 +45,7 @@ class ControlPanel:
                               w.HBox([self.step_button, self.trial_button, self.reset_button]), self.log, self.out])
 
     def on_step(self) -> list[str]:
-        events = self.state.advance(self.flex.value, self.ext.value, self.hold.value)
+        events = [e for _, e in self.state.hold(self.flex.value, self.ext.value, self.hold.value)]
         self.refresh(events)
         return events
 
@@ -87,18 +53,18 @@ class ControlPanel:
         """Rest, a short flexion (snapshot), wait, close proportionally, a long extension (reset)."""
         events = []
         for f, e, s in ((0.0, 0.0, 1.0), (0.9, 0.0, 0.5), (0.0, 0.0, 1.5), (0.7, 0.0, 1.2), (0.0, 0.0, 1.0), (0.0, 0.9, 3.4)):
-            events += self.state.advance(f, e, s)
+            events += [ev for _, ev in self.state.hold(f, e, s)]
         self.refresh(events)
         return events
 
     def on_reset(self) -> None:
         c = self.state.controller
-        self.state = LoopState(Controller(c.thresholds, c.config, classify=c.classify), self.state.calib, self.state.emg)
+        self.state = new_loop(self.state.calib, self.state.emg, c.config, c.classify)
         self.last_snapshot = None
         self.refresh([])
 
     def figure(self):
-        raw, times, c = self.state.signals()
+        raw, times, c = self.state.signals() if self.state.chunks else (np.zeros((2, int(FS))), np.zeros(0), np.zeros((2, 0)))
         ctrl = self.state.controller
         fig = plt.figure(figsize=(11, 5.2))
         g = fig.add_gridspec(2, 4)

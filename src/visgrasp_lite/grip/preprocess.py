@@ -51,3 +51,8 @@ class Preprocess:
         if images.ndim == 3:
             images = images[None]
         return np.stack([self.one(im) for im in images])[:, None]
+
+
+def preprocess_for(dataset: str) -> Preprocess:
+    """32 x 32 for COIL-100 (3.3.1), 36 x 48 for the ALOI-like data (3.4.1)."""
+    return Preprocess(size=(32, 32)) if dataset == "coil100" else Preprocess(size=(36, 48))

@@ -19,14 +19,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .grasp import GraspRectangle
+from .geometry import GraspRectangle
 
 FWHM_PER_SIGMA = 2.0 * np.sqrt(2.0 * np.log(2.0))
 
 
 @dataclass(frozen=True)
 class BeliefMapCodec:
-    """Encode rectangles as belief maps of ``shape`` (rows, cols) and decode them back."""
+    """Encode rectangles as belief maps of ``shape`` (rows, cols) and decode them back.
+
+    ``scale`` is the number of map pixels per pixel of the image the rectangles live in (the
+    network's input crop): the thesis's maps have half the input's resolution (4.3.2), so
+    :meth:`for_crop` uses 0.5.  :meth:`encode_crop` and :meth:`decode_crop` take and give
+    rectangles in crop pixels; :meth:`encode` and :meth:`decode` work in map pixels."""
 
     shape: tuple[int, int] = (64, 64)
     plate_factor: float = 0.25  # sigma along the plate = h / 4: the plate spans about +-2 sigma
@@ -34,6 +39,30 @@ class BeliefMapCodec:
     min_peak: float = 0.2  # weaker maps are empty
     second_mode_ratio: float = 0.35  # the weaker plate must reach this fraction of the stronger
     min_separation: float = 1.5  # plate modes at least this many sigma_across apart
+    scale: float = 1.0  # map pixels per crop pixel
+
+    @classmethod
+    def for_crop(cls, input_size: int, **kwargs) -> "BeliefMapCodec":
+        """The codec of a network whose input is an ``input_size`` square crop: maps at half
+        its resolution (4.3.2)."""
+        return cls((input_size // 2, input_size // 2), scale=0.5, **kwargs)
+
+    def to_map(self, rect: GraspRectangle) -> GraspRectangle:
+        """A rectangle in crop pixels, in map pixels."""
+        return GraspRectangle(rect.points * self.scale)
+
+    def to_crop(self, rect: GraspRectangle) -> GraspRectangle:
+        """A rectangle in map pixels, in crop pixels."""
+        return GraspRectangle(rect.points / self.scale)
+
+    def encode_crop(self, rect: GraspRectangle) -> np.ndarray:
+        """The belief map of a rectangle given in crop pixels."""
+        return self.encode(self.to_map(rect))
+
+    def decode_crop(self, m: np.ndarray) -> GraspRectangle | None:
+        """The rectangle (in crop pixels) a map encodes, or None for a deformed or empty map."""
+        r = self.decode(m)
+        return None if r is None else self.to_crop(r)
 
     def encode(self, rect: GraspRectangle) -> np.ndarray:
         """Eq 4.1 for a parallel gripper (N = 2 plates), scaled to a peak of 1."""

@@ -1,0 +1,170 @@
+"""The grasp detector of thesis 4.3: the multi-hypothesis FCRN with its crop, belief maps and
+ranking, as one object with ``fit`` / ``predict`` / ``save`` / ``load``.
+
+``fit`` trains a fresh network with the package's one training loop: each step draws, per
+sample, the largest-area ground truth (M = 1) or a random one (M > 1, or ``random_gt`` as in
+4.5.3), augments image and rectangles together when the config says so, and minimises the
+meta-loss (Eq 4.4; the L2 loss of Eq 4.2 for M = 1).  ``predict`` crops one image around the
+object found from depth, predicts M maps, ranks them by the Gaussian-mixture fit (4.3.4) and
+returns the rectangles in the image's own pixels, best first.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any, Iterable
+
+import numpy as np
+import torch
+
+from ..config import FCRNConfig
+from ..data.base import GraspDataset
+from ..models.fcrn import FCRN
+from ..models.pretrained import normalize
+from ..training import TrainSettings, fit, predict
+from .beliefmap import BeliefMapCodec
+from .crop import Crop, augment, object_centre
+from .geometry import GraspRectangle
+from .loss import meta_loss
+from .ranking import rank_hypotheses
+
+MODEL_FORMAT = "visgrasp-lite fcrn 1"
+
+
+@dataclass
+class Prepared:
+    """The crops a detector sees (N, S, S, 3), their ground-truth rectangles in crop pixels,
+    the image ids and each image's :class:`Crop` (to map predictions back)."""
+
+    images: np.ndarray
+    rects: list[np.ndarray]
+    ids: np.ndarray
+    crops: list[Crop]
+
+
+def prepare(ds: GraspDataset, size: int) -> Prepared:
+    """Crop every image of ``ds`` around its object (from depth) to ``size`` pixels."""
+    imgs, rects, crops = [], [], []
+    for i in range(len(ds)):
+        c = Crop(object_centre(None if ds.depth is None else ds.depth[i], ds.images.shape[1:3]), size, ds.images.shape[2])
+        im, r = c.apply(ds.images[i], ds.rectangles[i])
+        imgs.append(im)
+        rects.append(r)
+        crops.append(c)
+    return Prepared(np.stack(imgs), rects, ds.image_ids, crops)
+
+
+def largest(rects: np.ndarray) -> int:
+    """The index of the largest-area rectangle (the thesis's single ground truth, 4.4.2)."""
+    return int(np.argmax([GraspRectangle.from_corners(r).area for r in rects]))
+
+
+def build_fcrn(cfg: FCRNConfig, hypotheses: int, pretrained: bool = True) -> FCRN:
+    """The FCRN a config describes, with M = ``hypotheses`` output maps."""
+    net = FCRN(hypotheses, cfg.encoder, pretrained=pretrained, skips=cfg.skips, width=cfg.decoder_width,
+               dropout=cfg.dropout)
+    return net.freeze_encoder() if cfg.freeze_encoder else net
+
+
+def train_settings(cfg: FCRNConfig) -> TrainSettings:
+    """The optimiser of a config (no learning-rate schedule)."""
+    return TrainSettings(cfg.epochs, cfg.batch_size, cfg.lr, 0.9, cfg.weight_decay, cfg.optimizer, "constant")
+
+
+class GraspDetector:
+    """Multi-hypothesis grasp detection: ``GraspDetector(cfg, M).fit(prepared, train_idx, seed)``,
+    then ``predict(image, depth)`` or :meth:`predict_maps` on crops."""
+
+    def __init__(self, cfg: FCRNConfig, hypotheses: int, model: FCRN | None = None):
+        self.cfg, self.hypotheses, self.model = cfg, int(hypotheses), model
+        self.codec = BeliefMapCodec.for_crop(cfg.input_size)
+        self.history: dict[str, list[float]] = {}
+
+    def _net(self) -> FCRN:
+        if self.model is None:
+            raise RuntimeError("the detector has no network yet: fit or load it first")
+        return self.model
+
+    def fit(self, data: Prepared, idx: np.ndarray, seed: int, progress: bool = True, random_gt: bool = False,
+            pretrained: bool = True, epochs: int | None = None) -> "GraspDetector":
+        """Train a fresh network on the crops ``idx`` of ``data`` (those with a rectangle)."""
+        cfg, m = self.cfg, self.hypotheses
+        rng = np.random.default_rng(seed)
+        torch.manual_seed(seed)
+        self.model = build_fcrn(cfg, m, pretrained)
+        translate = 20 * cfg.input_size / 350
+        idx = np.array([i for i in idx if len(data.rects[i])])
+
+        def batches(_epoch: int) -> Iterable[tuple[torch.Tensor, torch.Tensor]]:
+            order = rng.permutation(idx)
+            for s in range(0, len(order), cfg.batch_size):
+                images, targets = [], []
+                for i in order[s:s + cfg.batch_size]:
+                    img, r = data.images[i], data.rects[i]
+                    if cfg.augment:
+                        img2, r2 = augment(img, r, rng, translate)
+                        if len(r2):
+                            img, r = img2, r2
+                    k = int(rng.integers(len(r))) if (m > 1 or random_gt) else largest(r)
+                    images.append(img)
+                    targets.append(self.codec.encode_crop(GraspRectangle.from_corners(r[k])))
+                yield normalize(np.stack(images)), torch.from_numpy(np.stack(targets))
+
+        settings = train_settings(cfg) if epochs is None else replace(train_settings(cfg), epochs=epochs)
+        self.history = fit(self.model, batches, lambda p, t: meta_loss(p, t, fg_weight=cfg.fg_weight), settings,
+                           progress, desc=f"FCRN M={m}")
+        return self
+
+    def predict_maps(self, crops: np.ndarray, batch_size: int = 8) -> np.ndarray:
+        """Belief maps (N, M, S/2, S/2) of crops (N, S, S, 3)."""
+        return predict(self._net(), crops, batch_size, transform=normalize, channels_last=False).numpy()
+
+    def rank(self, maps: np.ndarray) -> tuple[np.ndarray, list, list[GraspRectangle | None]]:
+        """For one image's M maps: the ranking (best first), the mixture fits and the rectangle
+        each map decodes to (crop pixels; None for a deformed map, ranked last)."""
+        decoded = [self.codec.decode_crop(mp) for mp in maps]
+        order, fits = rank_hypotheses(maps, [d is not None for d in decoded])
+        return order, fits, decoded
+
+    def predict(self, image: np.ndarray, depth: np.ndarray | None = None) -> list[dict[str, Any]]:
+        """Ranked rectangles (best first) in the original image's pixels for one RGB image."""
+        c = Crop(object_centre(depth, image.shape[:2]), self.cfg.input_size, image.shape[1])
+        img, _ = c.apply(image)
+        maps = self.predict_maps(img[None])[0]
+        order, fits, decoded = self.rank(maps)
+        return [{"rank": rank, "hypothesis": int(h), "log_likelihood": fits[h].log_likelihood,
+                 "corners": None if decoded[h] is None else c.to_image(decoded[h].points).tolist()}
+                for rank, h in enumerate(order)]
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """The network's weights, M and the config that built it, in one file of tensors and
+        plain values (loaded with ``weights_only=True``: opening it runs no code)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        blob = {"format": MODEL_FORMAT, "state_dict": self._net().state_dict(), "hypotheses": self.hypotheses,
+                "fcrn": asdict(self.cfg)}
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        torch.save(blob, tmp)
+        os.replace(tmp, path)
+        return path
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "GraspDetector":
+        """A detector from :meth:`save`'s file; a clear error naming the file if it is not one."""
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"{path}: no such model file")
+        try:
+            blob = torch.load(path, map_location="cpu", weights_only=True)
+            if not isinstance(blob, dict) or blob.get("format") != MODEL_FORMAT:
+                raise ValueError(f"format {blob.get('format') if isinstance(blob, dict) else type(blob).__name__!r}, "
+                                 f"expected {MODEL_FORMAT!r}")
+            cfg = FCRNConfig(**{**blob["fcrn"], "hypotheses": tuple(blob["fcrn"]["hypotheses"])})
+            det = cls(cfg, blob["hypotheses"], build_fcrn(cfg, blob["hypotheses"], pretrained=False))
+            det.model.load_state_dict(blob["state_dict"])
+        except Exception as exc:  # any failure means the file is not one of ours
+            raise ValueError(f"{path}: not an FCRN model saved by visgrasp-lite ({exc})") from exc
+        det.model.eval()
+        return det

@@ -1,0 +1,110 @@
+"""Scoring a grasp detector (thesis 4.4.3 to 4.5): the folds, the Cornell metric on the
+top-ranked hypothesis, the lower and upper limits of Table 4.2, and the time per image."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..config import FCRNConfig
+from ..data import splits as splitting
+from ..data.base import GraspDataset
+from ..timing import Stopwatch, median_ms
+from .detector import GraspDetector, Prepared
+from .geometry import GraspRectangle, cornell_match, rectangles_from_array
+from .ranking import rank_by_consistency, rank_hypotheses
+
+METRIC_KEYS = ("accuracy_top", "accuracy_lower", "accuracy_upper", "accuracy_mean_hypothesis", "accuracy_ceiling",
+               "accuracy_top_consistency")
+
+
+def grasp_splits(ds: GraspDataset, kind: str, cfg: FCRNConfig, seed: int) -> splitting.Splits:
+    """Image-wise and object-wise 5-fold, or the two between-shape folds (4.4.3); the first
+    ``cfg.folds`` are evaluated."""
+    if kind == "shape":
+        s = splitting.between_shape(ds, seed=seed)
+    else:
+        s = splitting.make_splits(ds, "image" if kind == "image" else "object", k=5, seed=seed)
+    return s.head(cfg.folds)
+
+
+@dataclass
+class ImageResult:
+    """One test image: the ranking of its M maps (best first), whether each map's rectangle
+    passes the metric, and the rectangles (crop pixels; None for a deformed map)."""
+
+    image: str
+    order: list[int]
+    ok: list[bool]
+    rects: list[GraspRectangle | None]
+
+
+@dataclass
+class CellResult:
+    """One (split, M, fold) cell: its metrics, per-image results, the maps and the test indices."""
+
+    metrics: dict[str, Any]
+    per_image: list[ImageResult]
+    maps: np.ndarray
+    test: np.ndarray
+    detector: GraspDetector | None = field(default=None, repr=False)
+
+
+def evaluate(detector: GraspDetector, data: Prepared, idx: np.ndarray, timing_images: int = 10) -> CellResult:
+    """The Cornell metric on the top-ranked hypothesis (Table 4.1), and, over the M hypotheses:
+    all right (``accuracy_lower``), any right (``accuracy_upper``), and the mean success of a
+    hypothesis (``accuracy_mean_hypothesis``: what picking one at random would score).
+
+    ``accuracy_top_consistency`` scores the top hypothesis of
+    :func:`~visgrasp_lite.grasp.ranking.rank_by_consistency`, this book's alternative ranking.
+    ``accuracy_ceiling`` is the share of images with a ground truth that survives its own round
+    trip through a belief map of this size: no network can beat it.
+
+    ``ms_per_image``: ``network`` is one image at a time (a user's snapshot; median over
+    ``timing_images`` test crops), ``network_batched`` the per-image time in batches of 8,
+    then the ranking and the conversion to rectangles; ``total`` adds the first three."""
+    codec = detector.codec
+    sw = Stopwatch()
+    with sw("network_batched"):
+        maps = detector.predict_maps(data.images[idx])
+    probe = data.images[idx[:max(1, timing_images)]]
+    single = [median_ms(lambda im=im: detector.predict_maps(im[None]), repeats=3, warmup=1) for im in probe]
+    top, lower, upper, mean_h, ceiling, consistent, per = [], [], [], [], [], [], []
+    for k, i in enumerate(idx):
+        truths = rectangles_from_array(data.rects[i])
+        ceiling.append(any((d := codec.decode_crop(codec.encode_crop(t))) is not None and cornell_match(d, truths)
+                           for t in truths))
+        with sw("conversion"):
+            decoded = [codec.decode_crop(m) for m in maps[k]]
+        with sw("ranking"):
+            order, _ = rank_hypotheses(maps[k], [d is not None for d in decoded])
+        ok = [d is not None and cornell_match(d, truths) for d in decoded]
+        top.append(ok[order[0]])
+        lower.append(all(ok))
+        upper.append(any(ok))
+        mean_h.append(np.mean(ok))
+        consistent.append(ok[rank_by_consistency(maps[k], codec, [None if d is None else codec.to_map(d) for d in decoded])[0]])
+        per.append(ImageResult(str(data.ids[i]), order.tolist(), ok, decoded))
+    n = max(1, len(idx))
+    ms = sw.per(n)
+    net = float(np.median(single))
+    metrics = {"accuracy_top": 100 * float(np.mean(top)), "accuracy_lower": 100 * float(np.mean(lower)),
+               "accuracy_upper": 100 * float(np.mean(upper)), "accuracy_mean_hypothesis": 100 * float(np.mean(mean_h)),
+               "images": len(idx), "accuracy_ceiling": 100 * float(np.mean(ceiling)),
+               "accuracy_top_consistency": 100 * float(np.mean(consistent)),
+               "ms_per_image": {"network": net, "network_batched": ms["network_batched"], "ranking": ms["ranking"],
+                                "conversion": ms["conversion"], "total": net + ms["ranking"] + ms["conversion"]}}
+    return CellResult(metrics, per, maps, np.asarray(idx), detector)
+
+
+def aggregate(cells: list[CellResult]) -> dict[str, Any]:
+    """Mean of each metric over folds, with the spread (standard deviation) of the top accuracy."""
+    agg: dict[str, Any] = {k: float(np.mean([c.metrics[k] for c in cells])) for k in METRIC_KEYS}
+    agg["accuracy_top_std"] = float(np.std([c.metrics["accuracy_top"] for c in cells], ddof=1)) if len(cells) > 1 else None
+    agg["ms_per_image"] = {k: float(np.mean([c.metrics["ms_per_image"][k] for c in cells]))
+                           for k in cells[0].metrics["ms_per_image"]}
+    agg["folds"] = len(cells)
+    agg["test_images"] = int(sum(c.metrics["images"] for c in cells))
+    return agg

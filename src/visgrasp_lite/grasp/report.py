@@ -1,0 +1,106 @@
+"""Tables and verdicts of the grasp-detection chapter, built from ``fcrn`` and ``fcrn-recipe``
+records."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from ..results import ResultRecord
+from ..verdicts import Verdict, fmt, higher
+from . import thesis
+
+
+def _cells(rec: ResultRecord) -> dict[str, dict]:
+    return {k: v for k, v in rec.metrics.items() if k != "protocol"}
+
+
+def fcrn_table(rec: ResultRecord) -> pd.DataFrame:
+    """Tables 4.1 and 4.2 side by side with the thesis (its numbers are for Cornell): the
+    top-ranked hypothesis, the lower (all right) and upper (any right) limits, the mean success
+    of one hypothesis, this book's consistency ranking, the round-trip ceiling, and the time."""
+    rows = []
+    for kind, cells in _cells(rec).items():
+        for mm, v in cells.items():
+            th = rec.thesis.get(kind, {}).get(mm, {})
+            rows.append({"split": kind, "M": int(mm[1:]), "folds": v["folds"], "top (thesis)": th.get("accuracy_top"),
+                         "top": v["accuracy_top"], "top s.d. over folds": v.get("accuracy_top_std"),
+                         "lower (thesis)": th.get("accuracy_lower"), "lower: all right": v["accuracy_lower"],
+                         "mean of one hypothesis": v["accuracy_mean_hypothesis"],
+                         "upper (thesis)": th.get("accuracy_upper"), "upper: any right": v["accuracy_upper"],
+                         "top, consistency ranking": v["accuracy_top_consistency"], "ceiling": v["accuracy_ceiling"],
+                         "ms/image (one image)": v["ms_per_image"]["total"], "test images": v["test_images"]})
+    return pd.DataFrame(rows).set_index(["split", "M"]).round(1)
+
+
+def timing_table(rec: ResultRecord) -> pd.DataFrame:
+    """Milliseconds per image: the network one image at a time (the headline), batched by 8
+    (labelled), the ranking and the conversion of maps to rectangles."""
+    return pd.DataFrame({f"{k} M={mm[1:]}": v["ms_per_image"] for k, c in _cells(rec).items()
+                         for mm, v in c.items()}).T.round(1)
+
+
+def peers_table() -> pd.DataFrame:
+    """Table 4.1's other methods on Cornell, quoted from the thesis (not rerun)."""
+    return pd.DataFrame([{"method (quoted, not rerun)": k, "image-wise (%)": v[0], "object-wise (%)": v[1]}
+                         for k, v in thesis.PEERS_T41.items()]).set_index("method (quoted, not rerun)")
+
+
+def fcrn_verdicts(rec: ResultRecord, random_gt: ResultRecord | None = None) -> list[Verdict]:
+    """The thesis's claims about Tables 4.1 and 4.2 (and 4.5.3 with a ``random_gt`` record),
+    decided by this run: several hypotheses ranked beat one; the ranking beats a random pick
+    among its own hypotheses; any-right rises above one hypothesis; unseen shapes are harder;
+    a random ground truth is worse."""
+    out = []
+    cells = _cells(rec)
+    for kind, c in cells.items():
+        if "M1" not in c or len(c) < 2:
+            continue
+        mk = max((k for k in c if k != "M1"), key=lambda k: int(k[1:]))
+        v = c[mk]
+        out.append(higher(f"{kind}-wise: the ranked choice of M = {mk[1:]} above one hypothesis (Table 4.1)",
+                          f"M = {mk[1:]}", v["accuracy_top"], "M = 1", c["M1"]["accuracy_top"]))
+        out.append(higher(f"{kind}-wise: the ranking picks better than chance among its {mk[1:]} hypotheses",
+                          "the ranked choice", v["accuracy_top"], "a random hypothesis (mean success)",
+                          v["accuracy_mean_hypothesis"]))
+        out.append(higher(f"{kind}-wise: at least one of {mk[1:]} hypotheses right more often than one network "
+                          "(Table 4.2's upper limit)", "any right", v["accuracy_upper"], "M = 1", c["M1"]["accuracy_top"]))
+    if "image" in cells and "shape" in cells:
+        out.append(higher("Unseen shapes are harder (Table 4.1: 73.7 against 83.3 % for M = 1)", "image-wise",
+                          cells["image"]["M1"]["accuracy_top"], "between-shape", cells["shape"]["M1"]["accuracy_top"]))
+    if random_gt is not None and "image" in cells and "M1" in cells["image"]:
+        out.append(higher(f"A random ground truth each step is worse (4.5.3: {thesis.RANDOM_GT['random']:.0f} against "
+                          f"{thesis.RANDOM_GT['largest']:.0f} %)", "largest-area ground truth",
+                          cells["image"]["M1"]["accuracy_top"], "random ground truth",
+                          random_gt.metrics["image"]["M1"]["accuracy_top"]))
+    return out
+
+
+def recipe_table(rec: ResultRecord) -> pd.DataFrame:
+    """``fcrn-recipe``: each variant's fit of the 8 crops, map peak and loss."""
+    rows = {name: {"skips": v["settings"]["skips"], "foreground weight": v["settings"]["fg_weight"],
+                   f"crops fitted (of {v['of']})": v["fitted"], "median map peak": v["map_peak_median"],
+                   "first loss": v["first_loss"], "last loss": v["final_loss"], "seconds": v["seconds"]}
+            for name, v in rec.metrics["variants"].items()}
+    return pd.DataFrame(rows).T
+
+
+def recipe_verdicts(rec: ResultRecord) -> list[Verdict]:
+    """What the CPU profiles' choices buy, on this run's 8 crops: the skip connections and the
+    foreground weight each fit more crops than the recipe without them; freezing the encoder
+    makes a step faster."""
+    v = rec.metrics["variants"]
+    base = v["profile recipe"]["fitted"]
+    steps, ms = rec.metrics["steps"], rec.metrics["step_ms"]
+    return [higher(f"Skip connections help fit 8 crops in {steps} steps", "with skips", base,
+                   "without", v["without skip connections"]["fitted"], unit=" crops", ours=True),
+            higher(f"The foreground weight helps fit 8 crops in {steps} steps", "with the weight", base,
+                   "plain L2", v["plain L2 (no foreground weight)"]["fitted"], unit=" crops", ours=True),
+            Verdict("Freezing the encoder makes training faster", ms["ratio"] > 1,
+                    f"one step takes {ms['encoder trained']:.0f} ms with the encoder trained and "
+                    f"{ms['encoder frozen']:.0f} ms frozen ({ms['ratio']:.1f} times).", dict(ms))]
+
+
+def peak_sentence(rec: ResultRecord) -> str:
+    """The median peak of the maps of each variant, from the record."""
+    v = rec.metrics["variants"]
+    return "; ".join(f"{name}: {fmt(x['map_peak_median'], '', 2)}" for name, x in v.items())

@@ -1,0 +1,187 @@
+"""The grip-classification protocol of thesis 3.3 to 3.5: object recognition as the baseline,
+grip classification under within- and between-object cross-validation with k folds x r weight
+initialisations, per-grip accuracy beside chance levels, the stability analysis, and the
+one-image latency.  Every method of chapters 2.3 and 3.6 (hand-made features, pretrained
+networks) is scored by the same functions on the same folds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping
+
+import numpy as np
+import pandas as pd
+import torch
+
+from ..config import CNNConfig, Config
+from ..data import load_dataset
+from ..data import splits as splitting
+from ..data.base import GraspDataset
+from ..models.cnn import GripCNN
+from ..timing import median_ms, torch_threads
+from ..training import TrainSettings, fit_classifier, init_seed, predict_proba
+from .metrics import accuracy, chance_levels, confusion, per_class_accuracy
+from .preprocess import Preprocess
+
+WOC_TEST_FRACTION = 0.1  # 65 of 72 views train (3.3.3)
+BOC_TEST_FRACTION = 0.1  # about 10 % of each grip's objects test (Table 3.4)
+
+
+def cv_splits(ds: GraspDataset, config: Config) -> tuple[splitting.Splits, splitting.Splits]:
+    """The WOC and BOC folds of a profile: every chapter comparing methods uses these."""
+    k, seed = config.cnn.folds, config.seed
+    return (splitting.within_object(ds, k=k, seed=seed, test_fraction=WOC_TEST_FRACTION),
+            splitting.between_object(ds, k=k, seed=seed + 1, test_fraction=BOC_TEST_FRACTION))
+
+
+def load_grip_data(config: Config, dataset: str, data: Mapping[str, Any], progress: bool = True) -> GraspDataset:
+    """A labelled turntable dataset for grip classification; on real sets the profile's
+    ``real_view_step`` keeps every n-th view."""
+    ds = load_dataset(dataset, config, data, progress=progress)
+    if (ds.labels < 0).any():
+        raise ValueError(f"{dataset}: grip labels are needed (pass a labels CSV for ALOI)")
+    step = config.cnn.real_view_step
+    if not dataset.startswith("synthetic") and step > 1:
+        ds = ds.subset(np.flatnonzero(np.round(ds.view_angles) % (5 * step) == 0))
+    return ds
+
+
+def network(code: str, dataset: str, cnn: CNNConfig, in_shape: tuple[int, int], n_classes: int) -> GripCNN:
+    """The grip CNN ``code`` as the thesis built it for ``dataset``: five 5 x 5 filters (3.4.1),
+    except COIL-100's one-layer network, which has 15 (Fig 3.4)."""
+    one_layer = code.startswith("1")
+    filters = cnn.coil100_one_layer_filters if (dataset == "coil100" and one_layer) else cnn.filters
+    return GripCNN(code, in_shape=in_shape, n_classes=n_classes, filters=filters)
+
+
+@dataclass
+class CVResult:
+    """Every (fold, initialisation) run of one method under one split kind."""
+
+    code: str
+    cv: str
+    classes: tuple[str, ...]
+    rows: list[dict] = field(default_factory=list)
+    confusion: np.ndarray | None = None
+    model: torch.nn.Module | None = None  # the fold-0, init-0 model, for feature maps
+
+    def frame(self) -> pd.DataFrame:
+        return pd.DataFrame([{k: v for k, v in r.items() if k not in ("per_class", "chance")} for r in self.rows])
+
+    def fold_means(self) -> pd.Series:
+        """Mean accuracy of each fold over its initialisations."""
+        return self.frame().groupby("fold")["accuracy"].mean()
+
+    def summary(self) -> dict[str, Any]:
+        """Mean accuracy (%), per class, chance, and the stability analysis (3.3.3)."""
+        df = self.frame()
+        fold_means = self.fold_means()
+        per_class = pd.DataFrame([r["per_class"] for r in self.rows]).mean().to_dict()
+        chance = pd.DataFrame([r["chance"] for r in self.rows]).mean().to_dict() if "chance" in self.rows[0] else {}
+        sizes = df.groupby("fold").size()
+        init_std = df.groupby("fold")["accuracy"].std(ddof=1).mean() if sizes.min() > 1 else float("nan")
+        out = {"accuracy_mean": float(df["accuracy"].mean()),
+               "accuracy_std": float(df["accuracy"].std(ddof=1)) if len(df) > 1 else float("nan"),
+               "per_class": {k: float(v) for k, v in per_class.items()},
+               "std_across_selection": float(fold_means.std(ddof=1)) if len(fold_means) > 1 else float("nan"),
+               "std_across_init": float(init_std), "runs": int(len(df)), "folds": int(df["fold"].nunique())}
+        if chance:
+            out["chance"] = {k: float(v) for k, v in chance.items()}
+        return out
+
+
+def targets(ds: GraspDataset, target: str = "grip") -> tuple[np.ndarray, tuple[str, ...]]:
+    """Labels and class names for ``target``: the grips, or (object recognition) the object index."""
+    if target == "object":
+        index = {o: i for i, o in enumerate(ds.objects)}
+        return np.array([index[o] for o in ds.object_ids]), tuple(str(o) for o in ds.objects)
+    return ds.labels, ds.classes
+
+
+def chance_of(ds: GraspDataset, test: np.ndarray) -> dict[str, float]:
+    """Chance level (%) of each grip from the test set's objects, as Table 3.2."""
+    objs = np.unique(ds.object_ids[test])
+    labs = np.array([ds.labels[np.flatnonzero(ds.object_ids == o)[0]] for o in objs])
+    return {k: 100 * v for k, v in chance_levels(labs, ds.classes).items()}
+
+
+def score_row(ds: GraspDataset, name: str, cv: str, fold: int, init: int, test: np.ndarray, pred: np.ndarray,
+              target: str = "grip") -> dict:
+    """One run's accuracy (%); for grips also per-grip accuracy and chance levels."""
+    y, _ = targets(ds, target)
+    row = {"code": name, "cv": cv, "fold": fold, "init": init, "accuracy": 100 * accuracy(y[test], pred)}
+    if target == "grip":
+        row["per_class"] = {k: 100 * v for k, v in per_class_accuracy(y[test], pred, ds.classes).items()}
+        row["chance"] = chance_of(ds, test)
+    else:
+        row["per_class"] = {}
+    return row
+
+
+FitPredict = Callable[[np.ndarray, np.ndarray, np.ndarray, int, int], np.ndarray]
+
+
+def evaluate_folds(ds: GraspDataset, fit_predict: FitPredict, folds: splitting.Splits, name: str,
+                   target: str = "grip", inits: int = 1, progress: bool = True,
+                   extra: Callable[[Any], dict] | None = None) -> CVResult:
+    """Score a method on ``folds``: ``fit_predict(train_idx, y_train, test_idx, fold, init) ->
+    predictions`` is called for every fold and initialisation.  The confusion matrix is summed
+    over all runs; ``extra(fold)`` adds columns to each row."""
+    from tqdm.auto import tqdm
+
+    y, classes = targets(ds, target)
+    res = CVResult(name, folds.kind if target == "grip" else "object_recognition", classes)
+    total = np.zeros((len(classes), len(classes)), int)
+    cells = [(f, r) for f in folds for r in range(inits)]
+    for f, r in tqdm(cells, desc=f"{name} {res.cv}", disable=not progress or len(cells) < 2, leave=False):
+        pred = fit_predict(f.train, y[f.train], f.test, f.index, r)
+        row = score_row(ds, name, res.cv, f.index, r, f.test, pred, target)
+        if extra is not None:
+            row.update(extra(f))
+        res.rows.append(row)
+        if target == "grip":
+            total += confusion(y[f.test], pred, len(classes))
+    res.confusion = total if target == "grip" else None
+    return res
+
+
+def run_cv(X: np.ndarray, ds: GraspDataset, code: str, folds: splitting.Splits, inits: int,
+           settings: TrainSettings, seed: int, dataset: str, cnn: CNNConfig, target: str = "grip",
+           progress: bool = True, keep_model: bool = False) -> CVResult:
+    """Train and test the CNN ``code`` on every fold, ``inits`` weight initialisations each
+    (seeded by :func:`~visgrasp_lite.training.init_seed` of the fold and initialisation)."""
+    kept: dict[str, torch.nn.Module] = {}
+    n_classes = len(targets(ds, target)[1])
+    cv = folds.kind if target == "grip" else "object_recognition"
+
+    def fit_predict(train, y_train, test, fold, init):
+        s = init_seed(seed, fold, init)
+        torch.manual_seed(s)
+        model = network(code, dataset, cnn, X.shape[2:], n_classes)
+        fit_classifier(model, X[train], y_train, settings, seed=s, progress=progress,
+                       desc=f"{code} {cv} fold {fold + 1}/{len(folds)} init {init + 1}/{inits}")
+        if keep_model and fold == folds.folds[0].index and init == 0:
+            kept["model"] = model
+        return predict_proba(model, X[test]).argmax(1)
+
+    res = evaluate_folds(ds, fit_predict, folds, code, target, inits, progress=False)
+    res.model = kept.get("model")
+    return res
+
+
+def latency_ms(model: GripCNN, prep: Preprocess, image: np.ndarray, repeats: int = 200) -> dict[str, float]:
+    """Median milliseconds, on one CPU thread, to preprocess one raw image, to extract the
+    CNN's features (its convolutions; the thesis's 78 ms, 3.5.2) and to classify them (the
+    linear layer and softmax; the thesis's 3 ms)."""
+    from ..training import probabilities
+
+    model.eval()
+    x = torch.from_numpy(prep(image))
+    with torch_threads(1), torch.no_grad():
+        feats = model.features(x)
+        out = {"preprocess": median_ms(lambda: prep(image), repeats),
+               "features": median_ms(lambda: model.features(x), repeats),
+               "classify": median_ms(lambda: probabilities(model.classifier(feats.flatten(1))).argmax(1), repeats)}
+    out["total"] = out["preprocess"] + out["features"] + out["classify"]
+    return out

@@ -1,0 +1,207 @@
+"""Tables and verdicts of the grip-classification chapters, built from results records.
+
+Every function takes a :class:`~visgrasp_lite.results.ResultRecord` of ``cnn-cv``,
+``sift-vs-cnn`` or ``transfer`` and returns a pandas DataFrame, a list of
+:class:`~visgrasp_lite.verdicts.Verdict` or a sentence computed from the record's numbers.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from ..config import CNNConfig
+from ..data.labels import GRIPS4, SHORT
+from ..models.cnn import TABLE33_CODES
+from ..results import ResultRecord
+from ..verdicts import Verdict, beyond_spread, fmt, higher, significant
+from .protocol import network
+from .thesis import MAIN_ARCHS
+
+SIFT_METHODS = ("SIFT-BoVW", "HOG", "CNN 1-layer", "CNN 2-layer")
+TRANSFER_METHODS = ("EfficientNet-Lite0 probe", "EfficientNet-Lite0 fine-tuned", "ResNet-18 from scratch", "CNN 2-layer")
+
+
+def _acc(m: dict, cv: str) -> float | None:
+    return m.get(cv, {}).get("accuracy_mean")
+
+
+# ----------------------------------------------------------------------------- chapter 02: cnn-cv
+
+
+def architecture_table(dataset: str, cnn: CNNConfig, in_shape: tuple[int, int]) -> pd.DataFrame:
+    """The layers and parameter count of every Table 3.3 variant as built for ``dataset``."""
+    rows = []
+    for code in TABLE33_CODES:
+        m = network(code, dataset, cnn, in_shape, len(GRIPS4))
+        rows.append({"code": code, "filters": m.features[0].out_channels,
+                     "layers": " -> ".join(type(layer).__name__ for layer in m.features),
+                     "parameters": sum(p.numel() for p in m.parameters())})
+    return pd.DataFrame(rows).set_index("code")
+
+
+MAIN_KEYS = ("pooled.woc.accuracy_mean", "pooled.boc.accuracy_mean", "11RMN.woc.accuracy_mean",
+             "11RMN.boc.accuracy_mean", "11RMN.mean_woc_boc", "21RMN.woc.accuracy_mean", "21RMN.boc.accuracy_mean",
+             "21RMN.mean_woc_boc", "anova.cv.F", "anova.cv.p", "anova.layers.F", "anova.layers.p",
+             "paired_t_boc.t", "paired_t_boc.p", "21RMN.latency_ms.preprocess", "21RMN.latency_ms.features",
+             "21RMN.latency_ms.classify")
+
+
+def stability_table(rec: ResultRecord) -> pd.DataFrame:
+    """The two spreads of the stability analysis (3.3.3), in points, per network and CV type."""
+    m = rec.metrics
+    return pd.DataFrame({f"{cv.upper()} {layers}": {"s.d. across selection": m[code][cv]["std_across_selection"],
+                                                     "s.d. across initialisation": m[code][cv]["std_across_init"]}
+                         for cv in ("woc", "boc") for layers, code in MAIN_ARCHS.items()}).T.round(2)
+
+
+def table33(rec: ResultRecord) -> pd.DataFrame:
+    """Table 3.3: object recognition, WOC and BOC (overall and per grip) of every variant run,
+    with the thesis's object-recognition column beside."""
+    rows = []
+    for code in TABLE33_CODES:
+        mm = rec.metrics.get(code)
+        if mm is None:
+            continue
+        th = rec.thesis.get(code, {})
+        rows.append({"code": code, "folds x inits": f"{mm['protocol']['folds']} x {mm['protocol']['inits']}",
+                     "object rec. (thesis)": th.get("object_recognition", {}).get("accuracy_mean"),
+                     "object rec.": mm["object_recognition"]["accuracy_mean"],
+                     "WOC": mm["woc"]["accuracy_mean"], "BOC": mm["boc"]["accuracy_mean"],
+                     **{f"BOC {SHORT[g]}": mm["boc"]["per_class"][g] for g in GRIPS4},
+                     "ms/image (features + classify)": mm["latency_ms"]["features"] + mm["latency_ms"]["classify"]})
+    return pd.DataFrame(rows).set_index("code").round(2)
+
+
+def cnn_verdicts(rec: ResultRecord) -> list[Verdict]:
+    """The thesis's claims about ``cnn-cv``, each decided by this record's numbers: WOC above BOC
+    and significantly so; one versus two layers not significant (ANOVA and paired t); tanh
+    trailing ReLU (Table 3.3); the thesis's choice, 21RMN, among the best between objects."""
+    m = rec.metrics
+    out = [higher("Within-object above between-object (3.5.1)", "WOC", m["pooled"]["woc"]["accuracy_mean"],
+                  "BOC", m["pooled"]["boc"]["accuracy_mean"])]
+    a = m["anova"]
+    if "cv" in a:
+        out.append(significant("Cross-validation type in the two-way RM-ANOVA", a["cv"]["p"],
+                               f"F({a['cv']['df_num']:.0f},{a['cv']['df_den']:.0f}) = {a['cv']['F']:.2f}", expect=True))
+        out.append(significant("Number of layers in the two-way RM-ANOVA", a["layers"]["p"],
+                               f"F({a['layers']['df_num']:.0f},{a['layers']['df_den']:.0f}) = {a['layers']['F']:.2f}",
+                               expect=False))
+    else:
+        out.append(Verdict("Cross-validation type and number of layers in the two-way RM-ANOVA", None,
+                           f"{a.get('note', 'not computed')}."))
+    t = m["paired_t_boc"]
+    out.append(significant("BOC, one against two layers (post-hoc paired t-test)", t["p"],
+                           f"t({t['df']:.0f}) = {t['t']:.2f} (1-layer {fmt(_acc(m['11RMN'], 'boc'))}, "
+                           f"2-layer {fmt(_acc(m['21RMN'], 'boc'))})", expect=False))
+    tanh = [c for c in TABLE33_CODES if c in m and c[2] == "T"]
+    relu = [c for c in TABLE33_CODES if c in m and c[2] == "R"]
+    if tanh and relu:
+        for cv, label in (("object_recognition", "object recognition"), ("woc", "WOC")):
+            out.append(higher(f"ReLU variants above tanh variants in {label} (Table 3.3)",
+                              f"ReLU ({', '.join(relu)}) mean", float(np.mean([_acc(m[c], cv) for c in relu])),
+                              f"tanh ({', '.join(tanh)}) mean", float(np.mean([_acc(m[c], cv) for c in tanh]))))
+    ran = [c for c in TABLE33_CODES if c in m]
+    if len(ran) > 2:
+        best = max(ran, key=lambda c: _acc(m[c], "boc"))
+        ours, top = _acc(m["21RMN"], "boc"), _acc(m[best], "boc")
+        near = top - ours <= 2.0
+        out.append(Verdict("21RMN, the thesis's choice, among the best variants between objects (within 2 points)",
+                           near, f"the best BOC variant here is {best} ({fmt(top)}); 21RMN has {fmt(ours)}, "
+                                 f"{top - ours:.1f} points behind: {'among the best, as in the thesis' if near else 'not among the best here'}.",
+                           {"21RMN": ours, best: top}))
+    return out
+
+
+def latency_sentence(rec: ResultRecord) -> str:
+    """The two-layer CNN's one-image times of this run beside the thesis's (3.5.2)."""
+    lat, th = rec.metrics["21RMN"]["latency_ms"], rec.thesis.get("21RMN", {}).get("latency_ms", {"features": 78.0,
+                                                                                                  "classify": 3.0})
+    ratio = (th["features"] + th["classify"]) / max(1e-9, lat["features"] + lat["classify"])
+    return (f"One image on one CPU thread here: preprocessing {lat['preprocess']:.3f} ms, the CNN's features "
+            f"{lat['features']:.3f} ms and its classification {lat['classify']:.3f} ms, {lat['total']:.2f} ms in all. "
+            f"The thesis measured {th['features']:.0f} ms of feature extraction and {th['classify']:.0f} ms of "
+            f"classification in MATLAB (3.5.2), {ratio:.0f} times this run's network time.")
+
+
+# ----------------------------------------------------------------------------- chapter 03: sift-vs-cnn
+
+
+def sift_table(rec: ResultRecord) -> pd.DataFrame:
+    """Accuracy (object recognition, WOC, BOC and BOC per grip) and ms per image of each method."""
+    rows = []
+    for name in SIFT_METHODS:
+        mm = rec.metrics[name]
+        rows.append({"method": name, "object rec. (%)": _acc(mm, "object_recognition"),
+                     "WOC (%)": _acc(mm, "woc"), "BOC (%)": _acc(mm, "boc"),
+                     "BOC s.d. across folds": mm["boc"].get("std_across_selection"),
+                     **{f"BOC {SHORT[g]}": mm["per_class"][g] for g in GRIPS4},
+                     "features ms/img": mm["ms_per_image"]["features"], "classify ms/img": mm["ms_per_image"]["classify"],
+                     "total ms/img": mm["ms_per_image"]["total"]})
+    return pd.DataFrame(rows).set_index("method").round(2)
+
+
+def sift_verdicts(rec: ResultRecord) -> list[Verdict]:
+    """The thesis's claim (2.3) that hand-made features are too slow and weaker than learned
+    ones: SIFT's time against the CNN's, and the best hand-made method against the best CNN
+    between objects, with the spread across folds beside the difference."""
+    m = rec.metrics
+    sift, cnn = m["SIFT-BoVW"]["ms_per_image"]["total"], m["CNN 2-layer"]["ms_per_image"]["total"]
+    ratio = sift / max(1e-9, cnn)
+    slow = higher("Hand-made features slower than the CNN (2.3)", "dense SIFT + bag of words, ms per image", sift,
+                  "preprocessing + two-layer CNN", cnn, unit=" ms")
+    slow = Verdict(slow.claim, slow.holds, slow.text[:-1] + f", {ratio:.1f} times"
+                   f"{' (an order of magnitude or more)' if ratio >= 10 else ' (less than an order of magnitude)'}.",
+                   {**slow.numbers, "ratio": ratio})
+    best_hand = max(("SIFT-BoVW", "HOG"), key=lambda k: _acc(m[k], "boc"))
+    best_cnn = max(("CNN 1-layer", "CNN 2-layer"), key=lambda k: _acc(m[k], "boc"))
+    weak = higher("Hand-made features weaker than learned ones on novel objects (2.3)", f"the best CNN ({best_cnn}) BOC",
+                  _acc(m[best_cnn], "boc"), f"the best hand-made method ({best_hand})", _acc(m[best_hand], "boc"))
+    spread = float(np.nanmax([m[best_cnn]["boc"].get("std_across_selection", np.nan),
+                              m[best_hand]["boc"].get("std_across_selection", np.nan)]))
+    noise = beyond_spread("The gap between the best CNN and the best hand-made method exceeds the spread across folds",
+                          _acc(m[best_cnn], "boc") - _acc(m[best_hand], "boc"), spread if np.isfinite(spread) else None,
+                          "the larger of the two methods' standard deviations across BOC folds")
+    return [slow, weak, noise]
+
+
+# ----------------------------------------------------------------------------- chapter 04: transfer
+
+
+def transfer_table(rec: ResultRecord) -> pd.DataFrame:
+    """Table 3.9 beside this run: WOC, BOC and BOC per grip and ms per image of each method,
+    then the thesis's rows."""
+    rows = []
+    for name in TRANSFER_METHODS:
+        mm = rec.metrics[name]
+        rows.append({"method": name, "WOC (%)": _acc(mm, "woc"), "BOC (%)": _acc(mm, "boc"),
+                     **{f"BOC {SHORT[g]}": mm["per_class"][g] for g in GRIPS4}, "ms/image": mm["ms_per_image"]})
+    th = rec.thesis.get("EfficientNet-Lite0 fine-tuned")
+    if th:
+        rows.append({"method": "thesis: ResNet-50 fine-tuned (Table 3.9)", "BOC (%)": th["boc"]["accuracy_mean"],
+                     **{f"BOC {SHORT[g]}": v for g, v in th["per_class"].items()}})
+    cnn = rec.thesis.get("CNN 2-layer", {}).get("boc", {}).get("accuracy_mean")
+    if cnn is not None:
+        rows.append({"method": "thesis: two-layer CNN", "BOC (%)": cnn})
+    return pd.DataFrame(rows).set_index("method").round(2)
+
+
+def transfer_verdicts(rec: ResultRecord) -> list[Verdict]:
+    """The thesis's conclusion (3.6.2): the pretrained network does not beat the small CNN
+    between objects; and this book's control: does depth alone (ResNet-18 from random weights)?"""
+    m = rec.metrics
+    cnn = _acc(m["CNN 2-layer"], "boc")
+    pre = {k: _acc(m[k], "boc") for k in TRANSFER_METHODS[:2]}
+    best = max(pre, key=lambda k: pre[k])
+    return [higher("The pretrained network does not beat the two-layer CNN between objects (3.6.2)",
+                   f"{best} BOC", pre[best], "the two-layer CNN", cnn, expect=False),
+            higher("A deep network from random weights does not beat the two-layer CNN (this book's control)",
+                   "ResNet-18 from scratch BOC", _acc(m["ResNet-18 from scratch"], "boc"), "the two-layer CNN", cnn,
+                   expect=False, ours=True)]
+
+
+def per_class_summaries(rec: ResultRecord, methods: tuple[str, ...], cv: str = "boc") -> dict[str, Any]:
+    """``{method: summary}`` for :func:`~visgrasp_lite.grip.plots.per_class_bars`."""
+    return {k: rec.metrics[k][cv] for k in methods}

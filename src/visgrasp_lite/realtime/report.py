@@ -1,0 +1,141 @@
+"""Tables, sentences and verdicts of the real-time chapter, built from the ``realtime`` and
+``control`` records."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from ..results import ResultRecord
+from ..verdicts import Verdict, at_least, fmt, higher
+
+
+def realtime_verdicts(rec: ResultRecord) -> list[Verdict]:
+    """The computer-based test (3.5.2): 84 % of the 24 objects' views right."""
+    m, th = rec.metrics, rec.thesis
+    return [at_least("The thesis's accuracy on the computer-based test (3.5.2, Fig 3.14)",
+                     f"this run ({m['frames']} frames, {m['novel_objects']} of {m['objects']} objects novel)",
+                     m["accuracy"], "the thesis's", th["accuracy"]),
+            higher("Seen objects easier than novel ones (Fig 3.14)", "seen", m["accuracy_seen"], "novel",
+                   m["accuracy_novel"])]
+
+
+def latency_sentence(rec: ResultRecord, trigger_ms: float) -> str:
+    """What a snapshot costs here: the flexion the controller waits for, and the computation."""
+    lat, th = rec.metrics["latency_ms"], rec.thesis["latency_ms"]
+    return (f"A snapshot costs the {trigger_ms:.0f} ms of flexion over the threshold that the controller waits for, "
+            f"then {lat['preprocess']:.1f} ms for the snapshot pipeline and preprocessing and {lat['classify']:.2f} ms "
+            f"for the network (medians over this run's frames), {lat['preprocess'] + lat['classify']:.1f} ms of "
+            f"computation in all; the thesis measured about {th['preprocess']:.0f} and {th['classify']:.0f} ms on a "
+            f"2014 laptop (3.5.2).")
+
+
+def trigger_table(rec: ResultRecord) -> pd.DataFrame:
+    """The shortest flexion that takes a snapshot, per activation level, for each calibrated seed."""
+    trig = rec.metrics["trigger"]
+    rows = {f"level {level}": {f"seed {s}": ms for s, ms in zip(trig["seeds"], v["shortest_ms"])}
+            for level, v in trig["levels"].items()}
+    return pd.DataFrame(rows).T.round(0)
+
+
+def trigger_sentence(rec: ResultRecord) -> str:
+    """What the 300 ms rule means once Eq 3.1 has smoothed the signal, from this run's sweep."""
+    trig = rec.metrics["trigger"]
+    rule = trig["rule_ms"]
+    parts = [f"at level {lv}: {v['min']:.0f} to {v['max']:.0f} ms" for lv, v in trig["levels"].items()]
+    shorter = [lv for lv, v in trig["levels"].items() if v["max"] < rule]
+    longer = [lv for lv, v in trig["levels"].items() if v["min"] > rule]
+    text = (f"The controller takes a snapshot when the *processed* flexor signal stays over its threshold for "
+            f"{rule:.0f} ms, as the thesis says (3.5.2). The shortest muscle contraction that does so, over "
+            f"{len(trig['seeds'])} calibrated users: " + "; ".join(parts) + ".")
+    if shorter:
+        text += (f" So at level {', '.join(shorter)} a flexion shorter than {rule:.0f} ms fires: the 500 ms window "
+                 "keeps the smoothed signal over the threshold after the muscle has relaxed.")
+    if longer:
+        text += f" At level {', '.join(longer)} it takes longer than {rule:.0f} ms: the window dilutes a weak contraction."
+    return text
+
+
+def blocks_table(rec: ResultRecord) -> pd.DataFrame:
+    """Per-block accuracy, success, error subtypes and times (Fig 3.16 A to C)."""
+    blocks = pd.DataFrame(rec.metrics["per_block"]).T
+    cols = ["accuracy", "success_rate", "success_first_grasp", "success_with_acceptable", "error_subtype_1",
+            "error_subtype_2", "trial_time_s", "snapshot_s", "preshape_s", "corrections"]
+    return blocks[cols].astype(float).round(1)
+
+
+def protocol_summary(rec: ResultRecord) -> pd.DataFrame:
+    """This simulation beside the thesis's two volunteers, M and D (3.5.3)."""
+    m, th = rec.metrics, rec.thesis
+    with_acc = float(np.mean([v["success_with_acceptable"] for v in m["per_block"].values()]))
+    return pd.DataFrame({
+        "this simulation": [m["success_rate_blocks_1_5"], m["success_rate_block_6"], m["success_block_6_first_grasp"],
+                            with_acc, m["per_block"]["1"]["trial_time_s"], m["per_block"]["6"]["trial_time_s"]],
+        "thesis M": [th["success_rate_blocks_1_5"], th["success_rate_block_6"]["M"], None,
+                     th["success_with_acceptable_errors"]["M"], th["trial_time_s"]["M"]["block_1"],
+                     th["trial_time_s"]["M"]["block_6"]],
+        "thesis D": [th["success_rate_blocks_1_5"], th["success_rate_block_6"]["D"], None,
+                     th["success_with_acceptable_errors"]["D"], th["trial_time_s"]["D"]["block_1"],
+                     th["trial_time_s"]["D"]["block_6"]]},
+        index=["success, blocks 1-5 (%)", "success, block 6 with correction, final grasp (%)",
+               "block 6, first grasp right (%)", "success counting acceptable errors (%)",
+               "trial time, block 1 (s)", "trial time, block 6 (s)"]).round(1)
+
+
+def table37(rec: ResultRecord) -> pd.DataFrame:
+    """Table 3.7: success on seen and unseen objects per block, this simulation scored on the
+    final grasp and on the first (the thesis's M in block 6), beside M and D."""
+    m, th = rec.metrics["per_block"], rec.thesis["table_3_7"]
+    t = pd.DataFrame({"seen, final (sim)": [m[str(k)]["success_seen"] for k in range(1, 7)],
+                      "unseen, final (sim)": [m[str(k)]["success_unseen"] for k in range(1, 7)],
+                      "seen, first (sim)": [m[str(k)]["success_seen_first"] for k in range(1, 7)],
+                      "unseen, first (sim)": [m[str(k)]["success_unseen_first"] for k in range(1, 7)],
+                      "seen M (block 6: first)": th["M"]["seen"], "unseen M (block 6: first)": th["M"]["unseen"],
+                      "seen D": th["D"]["seen"], "unseen D": th["D"]["unseen"]}, index=range(1, 7))
+    t.index.name = "block"
+    return t.round(1)
+
+
+def correction_table(rec: ResultRecord) -> pd.DataFrame:
+    """Block 6 with manual re-capture against automatic correction (3.7.4)."""
+    rows = {}
+    for name, c in rec.metrics["correction"].items():
+        rows[name] = {k: c[k] for k in ("success_rate", "trial_time_s", "corrections", "snapshots")}
+        rows[name]["first grip wrong (trials)"] = c["by_aim"]["first_wrong"]
+        for aim in ("misaimed", "well_aimed"):
+            g = c["by_aim"][aim]
+            rows[name][f"{aim.replace('_', ' ')}: fixed / trials"] = f"{g['fixed']} / {g['trials']}"
+    return pd.DataFrame(rows).T
+
+
+def control_verdicts(rec: ResultRecord) -> list[Verdict]:
+    """The thesis's protocol claims (3.5.3) and this book's correction test (3.7.4), decided by
+    this simulation's numbers."""
+    m, th = rec.metrics, rec.thesis
+    b6, b15, t = th["success_rate_block_6"], th["success_rate_blocks_1_5"], th["trial_time_s"]
+    out = [higher(f"Error correction raises the success rate (thesis: block 6 {b6['M']:.0f} % for M and {b6['D']:.0f} % "
+                  f"for D, against {b15:.0f} % in blocks 1-5)", "block 6", m["success_rate_block_6"], "blocks 1-5",
+                  m["success_rate_blocks_1_5"]),
+           higher(f"Trials get faster from block 1 to block 6 (thesis: M {t['M']['block_1']} to {t['M']['block_6']} s, "
+                  f"D {t['D']['block_1']} to {t['D']['block_6']} s)", "block 1", m["per_block"]["1"]["trial_time_s"],
+                  "block 6", m["per_block"]["6"]["trial_time_s"], unit=" s")]
+    a, man = m["correction"]["automatic"], m["correction"]["manual"]
+    out.append(higher("Automatic correction (3.7.4, never tested by the thesis) is faster than manual re-capture",
+                      "manual", man["trial_time_s"], "automatic", a["trial_time_s"], unit=" s", ours=True))
+    out.append(at_least("Automatic correction is as successful as manual re-capture", "automatic correction",
+                        a["success_rate"], "manual re-capture", man["success_rate"]))
+    ma, aa = man["by_aim"]["misaimed"], a["by_aim"]["misaimed"]
+    wa, wm = a["by_aim"]["well_aimed"], man["by_aim"]["well_aimed"]
+    if ma["trials"] and wa["trials"]:
+        text = (f"Of the block-6 trials whose first grip was wrong, {ma['trials']} had a badly aimed first snapshot and "
+                f"{wa['trials']} a well aimed one. Manual re-capture fixed {ma['fixed']} of the badly aimed "
+                f"({fmt(ma['fixed_pct'])}) and {wm['fixed']} of the well aimed ({fmt(wm['fixed_pct'])}); automatic "
+                f"correction {aa['fixed']} ({fmt(aa['fixed_pct'])}) and {wa['fixed']} ({fmt(wa['fixed_pct'])}).")
+        worse = aa["fixed_pct"] < ma["fixed_pct"]
+        out.append(Verdict("A bad picture is what automatic correction cannot fix (this book's explanation)",
+                           worse, text + (" Automatic correction fixes fewer badly aimed snapshots than a new picture "
+                                          "does: the explanation holds." if worse else
+                                          " Automatic correction fixes as many badly aimed snapshots: the explanation "
+                                          "does not hold here."),
+                           {"manual_misaimed_fixed": ma["fixed_pct"], "automatic_misaimed_fixed": aa["fixed_pct"]}))
+    return out
