@@ -56,3 +56,20 @@ def write_png(path: Path, img: np.ndarray) -> None:
 
     path.parent.mkdir(parents=True, exist_ok=True)
     assert cv2.imwrite(str(path), img)
+
+
+SMOKE_EXPERIMENTS = ("cnn-cv", "sift-vs-cnn", "transfer", "realtime", "control", "fcrn", "fcrn-recipe")
+
+
+@pytest.fixture(scope="session")
+def smoke(tmp_path_factory):
+    """Every experiment once in the smoke profile, in one results folder (so sift-vs-cnn and
+    transfer reuse the cnn-cv record): ``{name: (record, outcome)}``, and ``"out"``: the folder."""
+    from visgrasp_lite import registry
+    from visgrasp_lite.config import get_config
+
+    out = tmp_path_factory.mktemp("smoke-results")
+    cfg = get_config("smoke", seed=1)
+    runs = {name: registry.run(name, config=cfg, progress=False, out=out) for name in SMOKE_EXPERIMENTS}
+    runs["out"] = out
+    return runs

@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 import torch
 
-from visgrasp_lite import experiments
+from visgrasp_lite import registry
 from visgrasp_lite.config import get_config
-from visgrasp_lite.features import BagOfVisualWords, dense_sift, hog_features, match_views
+from visgrasp_lite.grip.features import BagOfVisualWords, dense_sift, hog_features, match_views
 from visgrasp_lite.models.resnet import ResNet18
 
 from .conftest import COIL_DIR, needs_coil
@@ -62,15 +62,39 @@ def test_packaged_weights_are_imagenet_weights():
     assert 720 in top[1], f"pill bottle: top-5 {top[1]} lacks 720 (pill bottle)"
 
 
-@pytest.mark.parametrize("name", ["sift-vs-cnn", "transfer"])
-def test_records_carry_the_keys(name, tmp_path):
-    rec, _ = experiments.run(name, config=get_config("smoke", seed=1), progress=False, out=tmp_path)
-    methods = [k for k, v in rec.metrics.items() if isinstance(v, dict) and "woc" in v]
-    assert len(methods) == 4
-    for k in methods:
-        m = rec.metrics[k]
-        assert 0 <= m["boc"]["accuracy_mean"] <= 100
-        assert m["woc"]["accuracy_mean"] is None or 0 <= m["woc"]["accuracy_mean"] <= 100
-        assert set(m["per_class"]) == {"pinch", "tripod", "palmar_wrist_neutral", "palmar_wrist_pronated"}
-        assert "ms_per_image" in m
-    assert (tmp_path / rec.filename).exists()
+@pytest.fixture(scope="module")
+def smoke_records(smoke, tmp_path_factory):
+    """The session's smoke records (sift-vs-cnn and transfer ran after cnn-cv in the same folder),
+    and sift-vs-cnn alone in an empty folder (it computes cnn-cv itself)."""
+    alone = tmp_path_factory.mktemp("alone")
+    recs = {name: smoke[name][0] for name in ("sift-vs-cnn", "transfer")}
+    return (smoke["cnn-cv"][0], recs, registry.run("sift-vs-cnn", config=get_config("smoke", seed=1), progress=False,
+                                                   out=alone)[0], smoke["out"])
+
+
+def test_sift_and_transfer_records_carry_the_keys(smoke_records):
+    _, recs, _, out = smoke_records
+    for rec in recs.values():
+        methods = [k for k, v in rec.metrics.items() if isinstance(v, dict) and "boc" in v]
+        assert len(methods) == 4
+        for k in methods:
+            m = rec.metrics[k]
+            assert m["woc"]["accuracy_mean"] is None or 0 <= m["woc"]["accuracy_mean"] <= 100
+            assert set(m["per_class"]) == {"pinch", "tripod", "palmar_wrist_neutral", "palmar_wrist_pronated"}
+            assert "ms_per_image" in m
+        assert (out / rec.filename).exists()
+
+
+def test_cnn_rows_are_the_cnn_cv_records_and_say_where_they_came_from(smoke_records):
+    cnn, recs, alone, _ = smoke_records
+    for name, rec in recs.items():
+        rows = {"CNN 1-layer": "11RMN", "CNN 2-layer": "21RMN"} if name == "sift-vs-cnn" else {"CNN 2-layer": "21RMN"}
+        for row, code in rows.items():
+            assert rec.metrics[row]["boc"] == cnn.metrics[code]["boc"]
+            assert rec.metrics[row]["woc"] == cnn.metrics[code]["woc"]
+        (dep,) = rec.depends_on
+        assert dep["experiment"] == "cnn-cv" and dep["reused"] is True and dep["file"] == cnn.filename
+        assert dep["created"] == cnn.created
+    (dep,) = alone.depends_on
+    assert dep["reused"] is False and "no stored record" in dep["why_not_reused"]
+    assert alone.metrics["CNN 2-layer"]["boc"] == cnn.metrics["21RMN"]["boc"]  # the same folds, seeds and code

@@ -50,10 +50,33 @@ def test_run_lists_and_writes_a_record(tmp_path, capsys):
     assert main(["run", "--list"]) == 0
     assert "dataset-summary" in capsys.readouterr().out
     assert main(["run", "dataset-summary", "--profile", "smoke", "--out", str(tmp_path), "--no-progress"]) == 0
-    rec = json.loads((tmp_path / "dataset-summary__synthetic__smoke.json").read_text())
+    rec = json.loads((tmp_path / "dataset-summary__synthetic-turntable__smoke.json").read_text())
     assert rec["metrics"]["objects"] == 15 * 3
     assert rec["thesis"]["objects"] == 544
     assert main(["run", "no-such-experiment"]) == 1
+
+
+def test_parameters_are_declared_checked_and_listed(capsys, tmp_path):
+    assert main(["run", "--list"]) == 0
+    listing = capsys.readouterr().out
+    assert "--param hypotheses (ints, default none)" in listing and "synthetic: synthetic-scenes" in listing
+    assert main(["run", "cnn-cv", "--profile", "smoke", "--param", "nope=1"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["visgrasp: error: cnn-cv has no parameter 'nope'; accepted: table33 (bool, default true); "
+                   "codes (strs, default none, one of 11TAN, 11RMN, 22TAN, 22RMN, 21RMN, 22RML)"]
+    assert main(["run", "cnn-cv", "--profile", "smoke", "--param", "table33=maybe"]) == 1
+    assert "table33" in capsys.readouterr().err
+    assert main(["run", "fcrn", "--profile", "smoke", "--param", "split=sideways"]) == 1
+    assert "'sideways' is not one of image, object, shape" in capsys.readouterr().err
+    assert main(["run", "fcrn", "--profile", "smoke", "--dataset", "coil100"]) == 1
+    assert "runs on synthetic-scenes, cornell" in capsys.readouterr().err
+    assert main(["run", "cnn-cv", "--param", "novalue"]) == 1
+    assert "KEY=VALUE" in capsys.readouterr().err
+
+
+def test_part_commands_are_found():
+    out = _run("--help")
+    assert "predict-grasp" in out.stdout
 
 
 def test_data_check_wrong_layout_exits_non_zero(tmp_path):

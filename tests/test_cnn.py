@@ -2,11 +2,12 @@ import numpy as np
 import pytest
 import torch
 
-from visgrasp_lite import experiments, splits
 from visgrasp_lite.config import get_config
+from visgrasp_lite.data import splits
+from visgrasp_lite.grip.preprocess import Preprocess
+from visgrasp_lite.grip.protocol import network
 from visgrasp_lite.models.cnn import TABLE33_CODES, GripCNN, StochasticPool2d, parse_code
-from visgrasp_lite.preprocess import Preprocess
-from visgrasp_lite.training import TrainSettings, fit
+from visgrasp_lite.training import TrainSettings, fit_classifier, predict_proba
 
 
 @pytest.mark.parametrize("code", TABLE33_CODES)
@@ -16,7 +17,7 @@ def test_every_table33_code_builds_and_trains_a_step(code):
     x = torch.randn(8, 1, 36, 48)
     y = torch.randint(0, 4, (8,))
     before = [p.detach().clone() for p in model.parameters()]
-    hist = fit(model, x.numpy(), y.numpy(), TrainSettings(epochs=1, batch_size=8), seed=0)
+    hist = fit_classifier(model, x.numpy(), y.numpy(), TrainSettings(epochs=1, batch_size=8), seed=0)
     assert np.isfinite(hist["loss"]).all()
     assert any(not torch.equal(a, b) for a, b in zip(before, model.parameters()))
     assert model(x).shape == (8, 4)
@@ -74,15 +75,14 @@ def test_training_is_deterministic():
     for _ in range(2):
         torch.manual_seed(3)
         m = GripCNN("21RMN")
-        fit(m, x, y, TrainSettings(epochs=2, batch_size=4), seed=3)
+        fit_classifier(m, x, y, TrainSettings(epochs=2, batch_size=4), seed=3)
         outs.append(m(torch.from_numpy(x)).detach())
     assert torch.equal(outs[0], outs[1])
 
 
 @pytest.fixture(scope="module")
-def smoke_run():
-    cfg = get_config("smoke", seed=2)
-    return experiments.run("cnn-cv", config=cfg, progress=False, save=False, table33=False)
+def smoke_run(smoke):
+    return smoke["cnn-cv"]
 
 
 def test_protocol_never_tests_on_a_training_view_or_object(smoke_run):
@@ -98,14 +98,56 @@ def test_protocol_never_tests_on_a_training_view_or_object(smoke_run):
         splits.check_fold(ds, f)
 
 
-def test_cnn_cv_record_keys(smoke_run):
-    rec, _ = smoke_run
+def test_cnn_cv_record_agrees_with_its_runs(smoke_run):
+    """The summaries are what the runs give: the mean accuracy is the mean of the runs and, with
+    equal test folds, the confusion matrix's diagonal share; the chance levels are the test
+    objects' grip shares; the mean of WOC and BOC is their mean."""
+    rec, out = smoke_run
+    ds, res = out.artifacts["dataset"], out.artifacts["results"]
     for code in ("11RMN", "21RMN"):
         m = rec.metrics[code]
         for cv in ("woc", "boc"):
-            assert 0 <= m[cv]["accuracy_mean"] <= 100
-            assert set(m[cv]["per_class"]) == {"pinch", "tripod", "palmar_wrist_neutral", "palmar_wrist_pronated"}
-        assert "accuracy_mean" in m["object_recognition"]
-        assert m["latency_ms"]["classify"] > 0
+            runs = res[cv][code].frame()["accuracy"]
+            assert m[cv]["accuracy_mean"] == pytest.approx(runs.mean())
+            assert m[cv]["runs"] == len(runs) == m["protocol"]["folds"] * m["protocol"]["inits"]
+            assert set(m[cv]["per_class"]) == set(ds.classes)
+        cm = res["woc"][code].confusion
+        assert 100 * np.trace(cm) / cm.sum() == pytest.approx(m["woc"]["accuracy_mean"])
+        assert m["mean_woc_boc"] == pytest.approx((m["woc"]["accuracy_mean"] + m["boc"]["accuracy_mean"]) / 2)
+        assert set(m["latency_ms"]) == {"preprocess", "features", "classify", "total"}
     assert {"cv", "layers", "interaction"} <= set(rec.metrics["anova"])
-    assert sum(rec.metrics["chance"]["boc"].values()) == pytest.approx(100)
+    boc = out.artifacts["splits"]["boc"]
+    f0 = boc.folds[0]
+    objs = np.unique(ds.object_ids[f0.test])
+    labs = [ds.object_labels()[o] for o in objs]
+    first = res["boc"]["21RMN"].rows[0]["chance"]
+    assert first == {g: pytest.approx(100 * labs.count(k) / len(labs)) for k, g in enumerate(ds.classes)}
+
+
+def _separable(n: int, seed: int):
+    """Four classes, each a bright patch in its own quadrant of noise: any working classifier
+    separates them."""
+    rng = np.random.default_rng(seed)
+    y = rng.integers(0, 4, n)
+    X = rng.normal(0, 0.3, (n, 1, 36, 48)).astype(np.float32)
+    for i, k in enumerate(y):
+        r, c = divmod(int(k), 2)
+        X[i, 0, r * 18 + 4:r * 18 + 14, c * 24 + 6:c * 24 + 18] += 2.0
+    return X, y
+
+
+@pytest.mark.parametrize("code", ["11RMN", "21RMN"])
+def test_grip_cnn_beats_chance_by_far_on_separable_data(code):
+    X, y = _separable(400, 0)
+    Xt, yt = _separable(200, 1)
+    torch.manual_seed(0)
+    model = GripCNN(code)
+    fit_classifier(model, X, y, TrainSettings(epochs=5, batch_size=32, lr=0.05), seed=0)
+    assert (predict_proba(model, Xt).argmax(1) == yt).mean() > 0.9  # chance: 0.25
+
+
+def test_coil100_one_layer_network_has_15_filters():
+    cnn = get_config("fast").cnn
+    assert network("11RMN", "coil100", cnn, (32, 32), 4).features[0].out_channels == 15  # Fig 3.4
+    assert network("21RMN", "coil100", cnn, (32, 32), 4).features[0].out_channels == 5
+    assert network("11RMN", "synthetic-turntable", cnn, (36, 48), 4).features[0].out_channels == 5  # 3.4.1

@@ -37,3 +37,36 @@ def test_seed_from_environment(monkeypatch):
     with pytest.raises(ValueError):
         get_config("smoke")
     assert get_config("smoke", seed=3).seed == 3
+
+
+def test_differences_table_is_generated_from_the_config():
+    from dataclasses import replace
+
+    from visgrasp_lite import config as config_module
+    from visgrasp_lite.config import THESIS_SETTINGS, differences
+
+    d = differences(("cnn", "transfer"))
+    assert d.loc["cnn.folds", "thesis"] == 10 and d.loc["cnn.folds", "fast"] == 3
+    assert "cnn.filters" not in d.index  # five filters everywhere, as the thesis
+    assert d.loc["cnn.lr", "thesis"].startswith("not stated")
+    assert d.loc["transfer.lr", "thesis"] == 0.2 and "pretrained backbone" in d.index
+    assert "fcrn.lr" not in d.index  # only the sections asked for
+    for key in THESIS_SETTINGS:  # every referenced setting exists in the config
+        config_module._lookup(get_config("fast").to_dict(), key)
+    # a profile that matched the thesis would drop the row
+    assert replace(get_config("full").cnn, folds=10).folds == THESIS_SETTINGS["cnn.folds"].value
+
+
+def test_coverage_lists_every_part_and_the_readme_matches():
+    from pathlib import Path
+
+    from visgrasp_lite import coverage
+
+    items = coverage.collect(get_config("fast"))
+    refs = {i.ref for i in items}
+    assert {"Table 3.3", "Table 4.1", "Fig 3.16 D", "Table 5.2"} <= refs
+    assert {i.status for i in items} <= set(coverage.STATUSES)
+    assert [i.status for i in items if i.ref == "Fig 3.16 D"] == ["not reproduced"]
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    block = readme.split(coverage.README_START)[1].split(coverage.README_END)[0].strip()
+    assert block == coverage.markdown(get_config("fast")), "README list is stale: python -m visgrasp_lite.coverage README.md"

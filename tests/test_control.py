@@ -1,20 +1,31 @@
 import numpy as np
 import pytest
 
-from visgrasp_lite.control import (Calibration, Controller, ControllerConfig, EMGSimulator, activation_profile,
-                                   control_signal)
-from visgrasp_lite.hand import PRESHAPES, digit_flexion
-from visgrasp_lite.snapshot import SnapshotPipeline
+from visgrasp_lite.realtime.controller import (Controller, ControllerConfig, drive, fires, new_loop,
+                                               shortest_trigger)
+from visgrasp_lite.realtime.emg import Calibration, EMGSimulator, activation_profile, control_signal
+from visgrasp_lite.realtime.hand import PRESHAPES, digit_flexion
+from visgrasp_lite.realtime.snapshot import SnapshotPipeline
 
-DT = 0.01
+STEP = 0.1  # Eq 3.1 gives a control value every 100 ms
 
 
-def drive(ctrl, segments):
-    """segments: (flex, ext, seconds) held constant; returns the events."""
+def values(segments):
+    """Control values held constant over (flex, ext, seconds) segments, at Eq 3.1's 100 ms steps:
+    the controller's input with the EMG left out, to test the state machine alone."""
+    flex, ext = [], []
     for f, e, secs in segments:
-        for _ in range(int(round(secs / DT))):
-            ctrl.update(f, e, DT)
-    return [e for _, e in ctrl.events]
+        n = int(round(secs / STEP))
+        flex += [f] * n
+        ext += [e] * n
+    times = STEP * np.arange(1, len(flex) + 1)
+    return times, np.array([flex, ext])
+
+
+def run(ctrl, segments):
+    """Feed the controller after its own clock with the package's one drive loop; new events."""
+    times, c = values(segments)
+    return [e for _, e in drive(ctrl, times + ctrl.time, c)]
 
 
 def make(**cfg):
@@ -22,29 +33,29 @@ def make(**cfg):
     return Controller((0.3, 0.3), ControllerConfig(**cfg), classify=lambda: probs)
 
 
-def test_short_flexion_triggers_only_after_300_ms():
+def test_flexion_over_the_threshold_triggers_after_300_ms():
     c = make()
-    assert drive(c, [(0.8, 0.0, 0.25), (0.0, 0.0, 1.0)]) == []
+    assert run(c, [(0.8, 0.0, 0.2), (0.0, 0.0, 1.0)]) == []
     assert c.state == "open"
-    assert drive(c, [(0.8, 0.0, 0.35)]) == ["snapshot"]
+    assert run(c, [(0.8, 0.0, 0.3)]) == ["snapshot"]
     assert c.state == "preshaped" and c.grip == 2
 
 
 def test_co_contraction_does_not_trigger():
     c = make()
-    assert drive(c, [(0.8, 0.8, 1.0)]) == []
+    assert run(c, [(0.8, 0.8, 1.0)]) == []
     assert c.state == "open"
 
 
 def test_proportional_closing_and_long_extension_reset():
     c = make()
-    drive(c, [(0.8, 0.0, 0.35), (0.0, 0.0, 0.2)])
-    drive(c, [(0.8, 0.0, 0.5)])
+    run(c, [(0.8, 0.0, 0.3), (0.0, 0.0, 0.2)])
+    run(c, [(0.8, 0.0, 0.5)])
     closed = c.closure
     assert closed > 0
-    drive(c, [(0.0, 0.6, 1.0)])
+    run(c, [(0.0, 0.6, 1.0)])
     assert 0 <= c.closure < closed  # extension opens proportionally
-    drive(c, [(0.0, 0.6, 2.1)])
+    run(c, [(0.0, 0.6, 2.1)])
     assert c.state == "open" and c.closure == 0 and "reset" in [e for _, e in c.events]
 
 
@@ -56,21 +67,77 @@ def test_error_correction_takes_a_new_snapshot():
         return np.array([0.7, 0.2, 0.05, 0.05]) if len(calls) == 1 else np.array([0.1, 0.1, 0.7, 0.1])
 
     c = Controller((0.3, 0.3), ControllerConfig(error_correction=True), classify=classify)
-    drive(c, [(0.8, 0.0, 0.35), (0.0, 0.0, 0.5)])
+    run(c, [(0.8, 0.0, 0.3), (0.0, 0.0, 0.5)])
     assert c.grip == 0
-    drive(c, [(0.8, 0.0, 1.9)])
+    run(c, [(0.8, 0.0, 1.9)])
     assert c.grip == 0  # not yet two seconds
-    drive(c, [(0.0, 0.0, 0.3), (0.8, 0.0, 2.05)])
+    run(c, [(0.0, 0.0, 0.3), (0.8, 0.0, 2.0)])
     assert "correction" in [e for _, e in c.events] and c.grip == 2 and len(calls) == 2
     off = Controller((0.3, 0.3), ControllerConfig(error_correction=False), classify=classify)
-    drive(off, [(0.8, 0.0, 0.35), (0.0, 0.0, 0.2), (0.8, 0.0, 2.5)])
+    run(off, [(0.8, 0.0, 0.3), (0.0, 0.0, 0.2), (0.8, 0.0, 2.5)])
     assert "correction" not in [e for _, e in off.events]
 
 
 def test_automatic_correction_takes_the_second_most_probable_grip():
     c = make(error_correction=True, automatic_correction=True)
-    drive(c, [(0.8, 0.0, 0.35), (0.0, 0.0, 0.3), (0.8, 0.0, 2.05)])
+    run(c, [(0.8, 0.0, 0.3), (0.0, 0.0, 0.3), (0.8, 0.0, 2.0)])
     assert c.grip == 1  # probabilities 0.1, 0.2, 0.6, 0.1: second best is grip 1
+
+
+def test_drive_follows_the_signal_clock():
+    c = make()
+    times, v = values([(0.0, 0.0, 1.0)])
+    drive(c, times, v)
+    assert c.time == pytest.approx(times[-1])
+    assert drive(c, times, v) == [] and c.time == pytest.approx(times[-1])  # values already seen are not fed again
+
+
+# --------------------------------------------------------------- end to end: muscles -> EMG -> Eq 3.1 -> controller
+
+
+@pytest.fixture(scope="module", params=[0, 1, 2, 3])
+def calibrated(request):
+    emg = EMGSimulator(seed=request.param)
+    return Calibration.from_block(emg), emg
+
+
+def test_what_a_flexion_does_through_eq_3_1(calibrated):
+    """The thesis's rule acts on the processed signal: at the comfortable level a 100 ms blip
+    does not take a snapshot, but the 500 ms window stretches a 250 ms flexion past 300 ms over
+    the threshold, so it does (what the real-time chapter shows); co-contraction never does."""
+    calib, emg = calibrated
+    assert not fires(calib, emg, 0.10, 0.9)
+    assert fires(calib, emg, 0.25, 0.9)
+    assert fires(calib, emg, 0.40, 0.9)
+    shortest = shortest_trigger(calib, emg, 0.9)
+    assert 0.10 < shortest < 0.30
+    assert shortest_trigger(calib, emg, 0.5) > shortest  # a weaker contraction must last longer
+    loop = new_loop(calib, emg)
+    loop.contract([("flexor", 0.5, 1.5, 0.9), ("extensor", 0.5, 1.5, 0.9)], 2.5)
+    assert loop.controller.events == []
+
+
+def test_a_whole_command_sequence_through_the_loop(calibrated):
+    calib, emg = calibrated
+    grips = []
+    loop = new_loop(calib, emg, ControllerConfig(error_correction=True),
+                    classify=lambda: grips.append(1) or np.array([0.1, 0.7, 0.1, 0.1]))
+    assert [e for _, e in loop.contract([("flexor", 0.5, 0.9, 0.9)], 2.0)] == ["snapshot"]
+    assert loop.controller.grip == 1 and len(grips) == 1
+    loop.contract([("flexor", 0.5, 1.5, 0.6)], 2.0)
+    assert loop.controller.closure > 0  # proportional closing
+    assert [e for _, e in loop.contract([("flexor", 0.5, 3.0, 1.0)], 3.5)] == ["correction"]  # long flexion
+    assert len(grips) == 2
+    assert "reset" in [e for _, e in loop.contract([("extensor", 0.5, 4.0, 0.9)], 4.5)]
+    assert loop.controller.state == "open"
+    assert loop.duration == pytest.approx(12.0)
+
+
+def test_emg_of_a_longer_signal_starts_with_the_shorter_one():
+    emg = EMGSimulator(seed=3)
+    act = activation_profile([("flexor", 0.5, 1.5, 1.0), ("extensor", 2.0, 2.5, 0.7)], 3.0)
+    short, long = emg.simulate(act[:, :4000]), emg.simulate(act)
+    assert np.array_equal(short, long[:, :4000])
 
 
 def test_emg_processing_and_calibration():
@@ -84,8 +151,9 @@ def test_emg_processing_and_calibration():
     rest = c[:, t < 0.9].mean(axis=1)
     assert during[0] > cal.thresholds[0] > rest[0]  # flexion crosses its threshold, rest does not
     assert during[1] < cal.thresholds[1]  # cross-talk stays under the extensor's threshold
+    assert during[0] == pytest.approx(1.0, abs=0.15)  # the comfortable level is 1 after calibration
     tired = EMGSimulator(seed=1, fatigue=2.0).simulate(act)
-    assert np.abs(tired[0, -2000:]).mean() < np.abs(sim.simulate(act)[0, -2000:]).mean() * 1.5
+    assert np.abs(tired[0, -2000:]).mean() < np.abs(sim.simulate(act)[0, -2000:]).mean()
     with pytest.raises(ValueError):
         sim.simulate(np.zeros((3, 10)))
 
@@ -117,7 +185,7 @@ def test_widget_panel_drives_the_controller_headless():
     import matplotlib
 
     matplotlib.use("Agg")
-    from visgrasp_lite.widgets import ControlPanel
+    from visgrasp_lite.realtime.widgets import ControlPanel
 
     seen = []
 
@@ -126,6 +194,9 @@ def test_widget_panel_drives_the_controller_headless():
         return np.array([0.05, 0.8, 0.1, 0.05]), np.zeros((24, 32, 3), np.uint8)
 
     panel = ControlPanel(classify_view, seed=0)
+    import matplotlib.pyplot as plt
+
+    plt.close(panel.figure())  # before any command: an empty signal
     panel.flex.value, panel.ext.value, panel.hold.value = 0.0, 0.0, 1.0
     assert panel.on_step() == [] and panel.state.controller.state == "open"
     panel.flex.value, panel.hold.value = 1.0, 0.6
@@ -138,27 +209,23 @@ def test_widget_panel_drives_the_controller_headless():
     assert panel.state.controller.events == []
     events = panel.on_trial()
     assert events.count("snapshot") == 1 and "reset" in events
-    import matplotlib.pyplot as plt
-
     plt.close(panel.figure())
 
 
 @pytest.fixture(scope="module")
-def smoke_control():
-    from visgrasp_lite import experiments
-    from visgrasp_lite.config import get_config
-
-    return experiments.run("control", config=get_config("smoke"), progress=False, save=False)
+def smoke_control(smoke):
+    return smoke["control"]
 
 
-def test_realtime_and_control_records(smoke_control):
-    from visgrasp_lite import experiments
-    from visgrasp_lite.config import get_config
-
-    rec, out = experiments.run("realtime", config=get_config("smoke"), progress=False, save=False)
+def test_realtime_and_control_records(smoke, smoke_control):
+    rec, out = smoke["realtime"]
     m = rec.metrics
-    assert 0 <= m["accuracy"] <= 100 and m["latency_ms"]["preprocess"] > 0 and m["latency_ms"]["classify"] > 0
-    assert m["objects"] == 24 and m["novel_objects"] == 16 and m["frames"] == sum(v["no_object"] + sum(v["predictions"].values()) for v in m["per_object"].values())
+    rows = out.artifacts["rows"]
+    found = [r for r in rows if r["found"]]
+    assert m["accuracy"] == pytest.approx(100 * np.mean([r["grip"] == r["pred"] for r in rows]))
+    assert m["no_object_found"] == len(rows) - len(found)
+    assert m["objects"] == 24 and m["novel_objects"] == 16
+    assert m["frames"] == sum(v["no_object"] + sum(v["predictions"].values()) for v in m["per_object"].values())
     setup = out.artifacts["setup"]
     assert setup.novel and not setup.novel & setup.train_objects  # the network never trained on the novel objects
     assert set(setup.objects) - setup.novel <= setup.train_objects  # the seen ones it did
@@ -170,6 +237,13 @@ def test_realtime_and_control_records(smoke_control):
     assert len(trials) == 6 * 24
     assert all(t["t_snapshot"] <= t["t_preshape"] <= t["t_end"] for t in trials)
     assert all(t["corrections"] == 0 for t in trials if t["block"] < 6)
+    b6 = [t for t in trials if t["block"] == 6]
+    assert c.metrics["per_block"]["6"]["success_first_grasp"] == pytest.approx(100 * np.mean([t["first_correct"] for t in b6]))
+    auto = cout.artifacts["automatic"]
+    assert [t["first_grip"] for t in auto if t["block"] == 6] == [t["first_grip"] for t in b6]  # paired trials
+    assert [t["final_grip"] for t in auto if t["block"] < 6] == [t["final_grip"] for t in trials if t["block"] < 6]
+    trig = c.metrics["trigger"]["levels"]["0.9"]
+    assert len(trig["shortest_ms"]) == 4 and trig["max"] < 300  # at the comfortable level shorter than 300 ms fires
 
 
 def test_snapshot_ignores_a_horizon_that_crosses_the_frame():

@@ -5,9 +5,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from visgrasp_lite.grasp import (GraspRectangle, RectangleError, RectangleFileError, angle_difference,
-                                 cornell_match, iou, normalize_angle, read_cornell_rectangles,
-                                 write_cornell_rectangles)
+from visgrasp_lite.data.rectangles import RectangleFileError, read_cornell_rectangles, write_cornell_rectangles
+from visgrasp_lite.grasp.geometry import (GraspRectangle, RectangleError, angle_difference, cornell_match, iou,
+                                          normalize_angle)
 
 coord = st.floats(-500, 500, allow_nan=False)
 size = st.floats(2, 150, allow_nan=False)

@@ -6,11 +6,12 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from visgrasp_lite.beliefmap import BeliefMapCodec
-from visgrasp_lite.grasp import GraspRectangle, cornell_match
-from visgrasp_lite.grasp_detection import augment, crop, object_centre
-from visgrasp_lite.models.fcrn import FCRN, meta_loss
-from visgrasp_lite.ranking import fit_gmm, rank_hypotheses
+from visgrasp_lite.grasp.beliefmap import BeliefMapCodec
+from visgrasp_lite.grasp.crop import Crop, augment, crop, object_centre
+from visgrasp_lite.grasp.geometry import GraspRectangle, cornell_match
+from visgrasp_lite.grasp.loss import meta_loss
+from visgrasp_lite.grasp.ranking import fit_gmm, rank_hypotheses
+from visgrasp_lite.models.fcrn import FCRN
 
 CODEC = BeliefMapCodec((128, 128))
 
@@ -60,7 +61,7 @@ def test_ranking_prefers_the_clean_map():
     assert order[0] == 2
     order, _ = rank_hypotheses(maps, decodable=[True, True, False])  # a map that decodes to nothing goes last
     assert order[-1] == 2 and sorted(order.tolist()) == [0, 1, 2]
-    from visgrasp_lite.ranking import rank_by_consistency
+    from visgrasp_lite.grasp.ranking import rank_by_consistency
 
     assert rank_by_consistency(maps, CODEC)[0] == 2
 
@@ -108,33 +109,117 @@ def test_object_centre_uses_depth_not_rectangles(tiny_scenes):
 
 
 def test_fcrn_shapes_and_save_load(tmp_path):
-    from visgrasp_lite.config import get_config
-    from visgrasp_lite.grasp_detection import load_model, predict_grasps, save_model
+    from visgrasp_lite.config import differences, get_config
+    from visgrasp_lite.grasp.detector import GraspDetector, build_fcrn
 
     for enc in ("lite0", "resnet18"):
         net = FCRN(3, enc, pretrained=False, skips=enc == "resnet18").eval()
         assert net(torch.zeros(1, 3, 64, 64)).shape == (1, 3, 32, 32)
-    from visgrasp_lite.grasp_detection import build_fcrn
-
-    full = get_config("full").fcrn  # the thesis's recipe: 256-px crops, no skips, all layers trained, plain L2
-    assert (full.skips, full.freeze_encoder, full.fg_weight, full.augment) == (False, False, 0.0, True)
+    full = get_config("full").fcrn  # the thesis's sizes: 256-px crops, M up to 10, no skips, all layers trained
+    assert (full.skips, full.freeze_encoder, full.fg_weight, full.augment, full.dropout) == (False, False, 0.0, True, 0.5)
     with torch.no_grad():
         assert build_fcrn(full, 10, pretrained=False).eval()(torch.zeros(1, 3, 256, 256)).shape == (1, 10, 128, 128)
+    # and where even full differs from the thesis, the generated table says so
+    diff = differences(("fcrn",))
+    assert {"fcrn.optimizer", "fcrn.lr", "fcrn.encoder", "fcrn.decoder_width", "FCRN augmentation"} <= set(diff.index)
+    assert diff.loc["fcrn.optimizer", "full"] == "adam" and diff.loc["fcrn.optimizer", "thesis"] == "sgd"
     cfg = get_config("smoke").fcrn
-    net = build_fcrn(cfg, 2, pretrained=False).eval()
-    path = save_model(net, tmp_path / "m.pt", cfg)
-    back, cfg2 = load_model(path)
+    det = GraspDetector(cfg, 2, build_fcrn(cfg, 2, pretrained=False).eval())
+    path = det.save(tmp_path / "m.pt")
+    back = GraspDetector.load(path)
     x = torch.rand(1, 3, 64, 64)
     with torch.no_grad():
-        assert torch.allclose(net(x), back(x))
-    assert cfg2 == cfg
-    ranked = predict_grasps(back, cfg2, np.random.default_rng(0).integers(0, 255, (120, 160, 3), dtype=np.uint8))
+        assert torch.allclose(det.model(x), back.model(x))
+    assert back.cfg == cfg and back.hypotheses == 2
+    ranked = back.predict(np.random.default_rng(0).integers(0, 255, (120, 160, 3), dtype=np.uint8))
     assert [g["rank"] for g in ranked] == [0, 1]
     (tmp_path / "junk.pt").write_bytes(b"not a model")
     with pytest.raises(ValueError, match="junk.pt"):
-        load_model(tmp_path / "junk.pt")
+        GraspDetector.load(tmp_path / "junk.pt")
+    torch.save({"format": "something else"}, tmp_path / "other.pt")
+    with pytest.raises(ValueError, match="other.pt"):
+        GraspDetector.load(tmp_path / "other.pt")
     with pytest.raises(FileNotFoundError):
-        load_model(tmp_path / "missing.pt")
+        GraspDetector.load(tmp_path / "missing.pt")
+
+
+class _FixedMaps(torch.nn.Module):
+    """A stand-in network that predicts the same maps for every crop."""
+
+    def __init__(self, maps: np.ndarray):
+        super().__init__()
+        self.maps = torch.from_numpy(np.asarray(maps, np.float32))
+
+    def forward(self, x):
+        return self.maps[None].expand(len(x), *self.maps.shape).clone()
+
+
+def test_crop_and_its_inverse_are_exact():
+    c = Crop((123.4, 87.6), 96, 320)
+    pts = np.array([[0.0, 0.0], [319.0, 239.0], [123.4, 87.6], [10.5, 200.25]])
+    assert np.allclose(c.to_image(pts @ c.matrix[:, :2].T.astype(np.float64) + c.matrix[:, 2]), pts, atol=1e-4)
+    assert np.allclose(c.to_image(np.array([[48.0, 48.0]])), [[123.4, 87.6]], atol=1e-4)  # the crop's centre
+
+
+def test_predict_maps_a_known_rectangle_back_to_image_pixels():
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.grasp.detector import GraspDetector
+
+    from dataclasses import replace
+
+    cfg = replace(get_config("smoke").fcrn, input_size=192)  # maps fine enough to decode the plates' height well
+    image = np.random.default_rng(0).integers(0, 255, (120, 160, 3), dtype=np.uint8)
+    truth = GraspRectangle.from_params(90, 55, 25, 30, 12)  # in image pixels, near the centre
+    c = Crop((80.0, 60.0), cfg.input_size, image.shape[1])  # no depth: the crop is centred on the image
+    in_crop = GraspRectangle(truth.points @ c.matrix[:, :2].T.astype(np.float64) + c.matrix[:, 2])
+    det = GraspDetector(cfg, 1)
+    det.model = _FixedMaps(det.codec.encode_crop(in_crop)[None])
+    (g,) = det.predict(image)
+    back = GraspRectangle.from_corners(g["corners"])
+    assert np.abs(back.center - truth.center).max() < 0.5  # pixels
+    assert abs(back.width - truth.width) < 1.0 and abs(back.angle - truth.angle) < 2
+    assert back.iou(truth) > 0.85
+
+
+def test_evaluation_counts_top_lower_upper_and_mean_from_known_maps(tiny_scenes):
+    """Two hypotheses, one the exact map of a ground truth and one empty: the ranking must pick
+    the right one (top 100 %), all-right is 0 %, any-right 100 %, one hypothesis on average 50 %."""
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.grasp.detector import GraspDetector, prepare
+    from visgrasp_lite.grasp.evaluation import evaluate
+
+    cfg = get_config("smoke").fcrn
+    prep = prepare(tiny_scenes, cfg.input_size)
+    i = next(k for k in range(len(prep.images)) if len(prep.rects[k]))
+    det = GraspDetector(cfg, 2)
+    good = det.codec.encode_crop(GraspRectangle.from_corners(prep.rects[i][0]))
+    det.model = _FixedMaps(np.stack([np.zeros_like(good), good]))
+    cell = evaluate(det, prep, np.array([i]), timing_images=1)
+    m = cell.metrics
+    assert (m["accuracy_top"], m["accuracy_lower"], m["accuracy_upper"], m["accuracy_mean_hypothesis"]) == (100, 0, 100, 50)
+    assert cell.per_image[0].order[0] == 1 and cell.per_image[0].ok == [False, True]
+    assert m["ms_per_image"]["network"] > 0 and set(m["ms_per_image"]) >= {"network", "network_batched", "total"}
+
+
+def test_fcrn_loss_falls_and_it_fits_eight_crops(tiny_scenes):
+    """The CPU recipe can memorise eight training crops: the meta-loss falls and most of the
+    crops' own rectangles come back out of the maps (what fcrn-recipe measures for the book)."""
+    from dataclasses import replace
+
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.grasp.detector import GraspDetector, prepare
+    from visgrasp_lite.grasp.geometry import rectangles_from_array
+
+    cfg = replace(get_config("smoke").fcrn, batch_size=8, augment=False)
+    prep = prepare(tiny_scenes, cfg.input_size)
+    idx = np.array([k for k in range(len(prep.images)) if len(prep.rects[k])])[:8]
+    det = GraspDetector(cfg, 1).fit(prep, idx, seed=0, progress=False, epochs=120)
+    loss = det.history["loss"]
+    assert loss[-1] < 0.5 * loss[0]
+    maps = det.predict_maps(prep.images[idx])
+    fitted = [(d := det.codec.decode_crop(m[0])) is not None and cornell_match(d, rectangles_from_array(prep.rects[i]))
+              for m, i in zip(maps, idx)]
+    assert sum(fitted) >= 6, fitted
 
 
 def test_foreground_weight_is_off_by_default_and_raises_plate_pixels():
@@ -149,25 +234,30 @@ def test_foreground_weight_is_off_by_default_and_raises_plate_pixels():
 
 
 def test_fcrn_experiment_and_predict_cli(tmp_path, capsys):
-    from visgrasp_lite import experiments
+    from visgrasp_lite import registry
     from visgrasp_lite.cli import main
     from visgrasp_lite.config import get_config
 
     model = tmp_path / "fcrn.pt"
-    rec, _ = experiments.run("fcrn", config=get_config("smoke"), progress=False, out=tmp_path, hypotheses=[1, 2],
-                             split="image", save_model_to=str(model))
+    rec, out = registry.run("fcrn", config=get_config("smoke"), progress=False, out=tmp_path, hypotheses=[1, 2],
+                            split="image", save_model_to=str(model))
+    assert rec.filename == "fcrn__synthetic-scenes__smoke__hypotheses=1-2__split=image.json"  # save_model_to is not
     for m in ("M1", "M2"):
         cell = rec.metrics["image"][m]
-        assert {"accuracy_top", "accuracy_lower", "accuracy_upper", "accuracy_ceiling", "ms_per_image"} <= set(cell)
-        assert set(cell["ms_per_image"]) == {"network", "ranking", "conversion", "total"}
-        assert cell["accuracy_lower"] <= cell["accuracy_top"] <= cell["accuracy_upper"]
+        assert {"accuracy_top", "accuracy_lower", "accuracy_upper", "accuracy_mean_hypothesis", "accuracy_ceiling",
+                "ms_per_image"} <= set(cell)
+        assert set(cell["ms_per_image"]) == {"network", "network_batched", "ranking", "conversion", "total"}
+        cells = [c for (k, mm, _), c in out.artifacts["cells"].items() if k == "image" and f"M{mm}" == m]
+        per = [r for c in cells for r in c.per_image]
+        assert cell["accuracy_top"] == pytest.approx(100 * np.mean([r.ok[r.order[0]] for r in per]))
+        assert cell["accuracy_upper"] == pytest.approx(100 * np.mean([any(r.ok) for r in per]))
     import cv2
 
     img = tmp_path / "scene.png"
     cv2.imwrite(str(img), np.random.default_rng(0).integers(0, 255, (120, 160, 3), dtype=np.uint8))
     assert main(["predict-grasp", str(img), "--model", str(model), "--draw", str(tmp_path / "out.png")]) == 0
-    out = json.loads(capsys.readouterr().out)
-    assert len(out["grasps"]) == 2 and (tmp_path / "out.png").exists()
+    out_json = json.loads(capsys.readouterr().out)
+    assert len(out_json["grasps"]) == 2 and (tmp_path / "out.png").exists()
 
 
 @given(st.floats(12, 36), st.floats(12, 36), st.floats(-90, 90), st.floats(5, 16), st.floats(2, 8))
@@ -179,12 +269,3 @@ def test_round_trip_on_the_small_maps_of_the_cpu_profiles(x, y, theta, w, h):
     r = GraspRectangle.from_params(x, y, theta, w, h)
     d = codec.decode(codec.encode(r))
     assert d is not None and cornell_match(d, [r])
-
-
-def test_flags_from_the_command_line():
-    from visgrasp_lite.grasp_detection import _as_bool
-
-    assert _as_bool("true") and _as_bool("1") and _as_bool(True)
-    assert not _as_bool("false") and not _as_bool("no") and not _as_bool(0)
-    with pytest.raises(ValueError, match="maybe"):
-        _as_bool("maybe")

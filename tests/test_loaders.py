@@ -6,7 +6,8 @@ import pytest
 from visgrasp_lite.data.cornell import depth_from_pcd, load_cornell
 from visgrasp_lite.data.io import DataError, LayoutError, read_rgb
 from visgrasp_lite.data.turntable_sets import load_aloi, load_coil100, read_grip_csv
-from visgrasp_lite.grasp import GraspRectangle, write_cornell_rectangles
+from visgrasp_lite.data.rectangles import write_cornell_rectangles
+from visgrasp_lite.grasp.geometry import GraspRectangle
 
 from .conftest import COIL_DIR, CORNELL_DIR, needs_coil, needs_cornell, write_png
 

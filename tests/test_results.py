@@ -2,7 +2,8 @@ import json
 
 import pytest
 
-from visgrasp_lite.results import REQUIRED_FIELDS, ResultRecord, describe, flatten, load_record, side_by_side
+from visgrasp_lite.results import (REQUIRED_FIELDS, ResultRecord, describe, flatten, load_record, record_filename,
+                                   side_by_side)
 
 
 def _record():
@@ -48,3 +49,12 @@ def test_side_by_side_table():
 
 def test_flatten():
     assert flatten({"a": {"b": 1, "c": {"d": 2}}, "e": 3}) == {"a.b": 1, "a.c.d": 2, "e": 3}
+
+
+def test_file_names_keep_parameter_variants_apart():
+    assert record_filename("fcrn", "synthetic-scenes", "fast") == "fcrn__synthetic-scenes__fast.json"
+    a = record_filename("fcrn", "synthetic-scenes", "fast", {"split": ("shape",)})
+    b = record_filename("fcrn", "synthetic-scenes", "fast", {"split": ("image",), "hypotheses": (1, 5)})
+    assert a == "fcrn__synthetic-scenes__fast__split=shape.json"
+    assert b == "fcrn__synthetic-scenes__fast__hypotheses=1-5__split=image.json"
+    assert record_filename("x", "d", "p", {"path": "../../etc"}).count("/") == 0

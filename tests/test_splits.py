@@ -3,8 +3,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from visgrasp_lite import splits
-from visgrasp_lite.splits import Fold, LeakageError, Splits, check_fold
+from visgrasp_lite.data import splits
+from visgrasp_lite.data.splits import Fold, LeakageError, Splits, check_fold
 
 
 def test_within_object_tests_new_views_of_known_objects(tiny_turntable):
@@ -24,23 +24,44 @@ def test_between_object_never_shares_an_object(tiny_turntable):
         assert set(tiny_turntable.labels[f.test]) == set(tiny_turntable.labels)
 
 
-@given(st.integers(0, 10_000), st.integers(2, 4))
-@settings(max_examples=25, deadline=None)
-def test_between_object_folds_never_leak_for_any_seed(seed, k):
+def _objects_dataset(per_class: list[int], views: int = 3):
     from visgrasp_lite.data.base import GraspDataset
 
-    rng = np.random.default_rng(seed)
-    n_obj = 4 * k + int(rng.integers(0, 6))
-    obj_labels = np.concatenate([np.arange(4), rng.integers(0, 4, n_obj - 4)])
-    obj = np.repeat(np.arange(n_obj), 3)
-    ds = GraspDataset("t", np.zeros((len(obj), 2, 2, 3), np.uint8), obj_labels[obj], ("a", "b", "c", "d"),
-                      obj, np.tile([0.0, 120, 240], n_obj), np.arange(len(obj)).astype(str))
-    try:
-        s = splits.between_object(ds, k=k, seed=seed)
-    except ValueError:
-        return  # a class with fewer objects than folds is refused, not split leakily
+    obj_labels = np.concatenate([[c] * n for c, n in enumerate(per_class)])
+    obj = np.repeat(np.arange(len(obj_labels)), views)
+    return GraspDataset("t", np.zeros((len(obj), 2, 2, 3), np.uint8), obj_labels[obj], ("a", "b", "c", "d"),
+                        obj, np.tile(np.linspace(0, 360, views, endpoint=False), len(obj_labels)),
+                        np.arange(len(obj)).astype(str))
+
+
+@given(st.integers(0, 10_000), st.integers(2, 4), st.lists(st.integers(0, 5), min_size=4, max_size=4))
+@settings(max_examples=25, deadline=None)
+def test_between_object_folds_never_leak_for_any_seed(seed, k, extra):
+    """Every generated case is split (each grip has at least k objects): no example is skipped."""
+    ds = _objects_dataset([k + e for e in extra])
+    s = splits.between_object(ds, k=k, seed=seed)
+    assert len(s) == k
+    tested = np.concatenate([np.unique(ds.object_ids[f.test]) for f in s])
+    assert sorted(tested) == sorted(ds.objects)  # every object is tested exactly once
     for f in s:
         assert not np.intersect1d(ds.object_ids[f.train], ds.object_ids[f.test]).size
+        assert set(ds.labels[f.test]) == set(range(4))  # stratified: every grip in every test fold
+
+
+def test_a_grip_with_fewer_objects_than_folds_is_refused():
+    with pytest.raises(ValueError, match="fewer than the 3 between-object folds"):
+        splits.between_object(_objects_dataset([3, 3, 2, 3]), k=3, seed=0)
+    with pytest.raises(ValueError, match="cannot hold one out"):
+        splits.between_object(_objects_dataset([3, 1, 3, 3]), k=3, seed=0, test_fraction=0.1)
+
+
+def test_head_keeps_seed_and_parameters(tiny_turntable):
+    s = splits.between_object(tiny_turntable, k=2, seed=9, test_fraction=0.1)
+    h = s.head(1)
+    assert len(h) == 1 and h.seed == 9 and h.kind == s.kind and h.dataset_fingerprint == s.dataset_fingerprint
+    assert h.params["test_fraction"] == 0.1 and h.params["evaluated"] == 1
+    assert np.array_equal(h.folds[0].test, s.folds[0].test)
+    assert len(s.head(0)) == 1  # at least one fold
 
 
 def test_between_shape_keeps_families_apart(tiny_turntable):

@@ -5,7 +5,7 @@ import pytest
 
 from visgrasp_lite.config import SceneConfig, TurntableConfig
 from visgrasp_lite.data import labels, synthetic
-from visgrasp_lite.grasp import GraspRectangle
+from visgrasp_lite.grasp.geometry import GraspRectangle
 
 
 def test_turntable_is_byte_identical_for_the_same_seed(tiny_turntable):

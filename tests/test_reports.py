@@ -1,0 +1,107 @@
+"""Each chapter's tables and verdicts, built from this session's smoke records: the tables
+carry the records' numbers, and every verdict flips when its numbers are changed across its rule."""
+
+from __future__ import annotations
+
+import copy
+
+import pytest
+
+from visgrasp_lite.grasp import report as grasp_report
+from visgrasp_lite.grip import report as grip_report
+from visgrasp_lite.realtime import report as rt_report
+
+
+def _with(rec, changes: dict):
+    """A copy of the record with metrics at dotted ``changes`` keys replaced."""
+    out = copy.deepcopy(rec)
+    for key, value in changes.items():
+        d = out.metrics
+        *head, last = key.split(".")
+        for k in head:
+            d = d[k]
+        d[last] = value
+    return out
+
+
+def _holds(verdicts, claim_start):
+    (v,) = [v for v in verdicts if v.claim.startswith(claim_start)]
+    return v.holds
+
+
+def test_cnn_tables_and_verdicts(smoke):
+    rec, _ = smoke["cnn-cv"]
+    t = grip_report.table33(rec)
+    assert t.loc["21RMN", "BOC"] == pytest.approx(rec.metrics["21RMN"]["boc"]["accuracy_mean"], abs=0.01)
+    assert len(t) == 6 and set(grip_report.stability_table(rec).index) == {"WOC 1-layer", "WOC 2-layer",
+                                                                           "BOC 1-layer", "BOC 2-layer"}
+    up = _with(rec, {"pooled.woc.accuracy_mean": 90.0, "pooled.boc.accuracy_mean": 50.0})
+    down = _with(rec, {"pooled.woc.accuracy_mean": 50.0, "pooled.boc.accuracy_mean": 90.0})
+    assert _holds(grip_report.cnn_verdicts(up), "Within-object above") is True
+    assert _holds(grip_report.cnn_verdicts(down), "Within-object above") is False
+    relu = _with(rec, {f"{c}.woc.accuracy_mean": 90.0 for c in ("11RMN", "22RMN", "21RMN", "22RML")}
+                 | {f"{c}.woc.accuracy_mean": 40.0 for c in ("11TAN", "22TAN")})
+    tanh = _with(rec, {f"{c}.woc.accuracy_mean": 40.0 for c in ("11RMN", "22RMN", "21RMN", "22RML")}
+                 | {f"{c}.woc.accuracy_mean": 90.0 for c in ("11TAN", "22TAN")})
+    assert _holds(grip_report.cnn_verdicts(relu), "ReLU variants above tanh variants in WOC") is True
+    assert _holds(grip_report.cnn_verdicts(tanh), "ReLU variants above tanh variants in WOC") is False
+    sig = _with(rec, {"anova.layers.p": 0.001})
+    assert _holds(grip_report.cnn_verdicts(sig), "Number of layers") is False
+    assert _holds(grip_report.cnn_verdicts(_with(rec, {"anova.layers.p": 0.9})), "Number of layers") is True
+    assert "ms" in grip_report.latency_sentence(rec)
+
+
+def test_sift_and_transfer_verdicts(smoke):
+    rec, _ = smoke["sift-vs-cnn"]
+    assert list(grip_report.sift_table(rec).index) == list(grip_report.SIFT_METHODS)
+    slow = _with(rec, {"SIFT-BoVW.ms_per_image.total": 50.0, "CNN 2-layer.ms_per_image.total": 0.5})
+    v = grip_report.sift_verdicts(slow)
+    assert _holds(v, "Hand-made features slower") is True and "100.0 times" in v[0].text
+    assert "order of magnitude or more" in v[0].text
+    fast = _with(rec, {"SIFT-BoVW.ms_per_image.total": 0.1, "CNN 2-layer.ms_per_image.total": 0.5})
+    assert _holds(grip_report.sift_verdicts(fast), "Hand-made features slower") is False
+    tr, _ = smoke["transfer"]
+    helped = _with(tr, {"EfficientNet-Lite0 fine-tuned.boc.accuracy_mean": 99.0, "CNN 2-layer.boc.accuracy_mean": 40.0})
+    assert _holds(grip_report.transfer_verdicts(helped), "The pretrained network does not beat") is False
+    not_helped = _with(tr, {"EfficientNet-Lite0 fine-tuned.boc.accuracy_mean": 10.0,
+                            "EfficientNet-Lite0 probe.boc.accuracy_mean": 10.0, "CNN 2-layer.boc.accuracy_mean": 40.0})
+    assert _holds(grip_report.transfer_verdicts(not_helped), "The pretrained network does not beat") is True
+    assert "thesis: ResNet-50 fine-tuned (Table 3.9)" in grip_report.transfer_table(tr).index
+
+
+def test_realtime_tables_and_verdicts(smoke):
+    rt, _ = smoke["realtime"]
+    assert _holds(rt_report.realtime_verdicts(_with(rt, {"accuracy": 90.0})), "The thesis's accuracy") is True
+    assert _holds(rt_report.realtime_verdicts(_with(rt, {"accuracy": 40.0})), "The thesis's accuracy") is False
+    ctl, _ = smoke["control"]
+    t37 = rt_report.table37(ctl)
+    assert t37.loc[6, "seen, first (sim)"] == pytest.approx(ctl.metrics["per_block"]["6"]["success_seen_first"], abs=0.1)
+    better = _with(ctl, {"success_rate_block_6": 90.0, "success_rate_blocks_1_5": 70.0})
+    worse = _with(ctl, {"success_rate_block_6": 60.0, "success_rate_blocks_1_5": 70.0})
+    assert _holds(rt_report.control_verdicts(better), "Error correction raises") is True
+    assert _holds(rt_report.control_verdicts(worse), "Error correction raises") is False
+    assert "300 ms" in rt_report.trigger_sentence(ctl) and len(rt_report.trigger_table(ctl)) == 4
+    assert "ms" in rt_report.latency_sentence(rt, 300)
+
+
+def test_fcrn_tables_and_verdicts(smoke):
+    rec, _ = smoke["fcrn"]
+    t = grasp_report.fcrn_table(rec)
+    assert set(t.index) == {("image", 1), ("image", 3), ("shape", 1), ("shape", 3)}
+    wins = _with(rec, {"image.M3.accuracy_top": 60.0, "image.M1.accuracy_top": 40.0,
+                       "image.M3.accuracy_mean_hypothesis": 30.0})
+    loses = _with(rec, {"image.M3.accuracy_top": 20.0, "image.M1.accuracy_top": 40.0,
+                        "image.M3.accuracy_mean_hypothesis": 30.0})
+    assert _holds(grasp_report.fcrn_verdicts(wins), "image-wise: the ranked choice") is True
+    assert _holds(grasp_report.fcrn_verdicts(loses), "image-wise: the ranked choice") is False
+    assert _holds(grasp_report.fcrn_verdicts(wins), "image-wise: the ranking picks better") is True
+    assert _holds(grasp_report.fcrn_verdicts(loses), "image-wise: the ranking picks better") is False
+    rg = _with(rec, {"image.M1.accuracy_top": 10.0})
+    assert _holds(grasp_report.fcrn_verdicts(_with(rec, {"image.M1.accuracy_top": 50.0}), rg),
+                  "A random ground truth") is True
+    recipe, _ = smoke["fcrn-recipe"]
+    assert len(grasp_report.recipe_table(recipe)) == 4
+    skips = _with(recipe, {"variants.profile recipe.fitted": 8, "variants.without skip connections.fitted": 1})
+    assert _holds(grasp_report.recipe_verdicts(skips), "Skip connections help") is True
+    noskips = _with(recipe, {"variants.profile recipe.fitted": 1, "variants.without skip connections.fitted": 8})
+    assert _holds(grasp_report.recipe_verdicts(noskips), "Skip connections help") is False
