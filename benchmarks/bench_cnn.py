@@ -1,30 +1,30 @@
-"""Inference time of the grip CNNs on one preprocessed image, on one CPU core.
+"""Time of the grip CNNs on one image, on one CPU thread: preprocessing, the convolutions
+(the thesis's "feature extraction", 78 ms in MATLAB on a desktop CPU, 3.5.2) and the
+classification (the thesis's 3 ms), with the package's own latency function.
 
-Run: ``.venv/bin/python benchmarks/bench_cnn.py``.  The thesis reports 78 ms feature
-extraction plus 3 ms classification in MATLAB on a desktop CPU (3.5.2).
+Run: ``.venv/bin/python benchmarks/bench_cnn.py`` (``make bench``).
 """
 
 from __future__ import annotations
 
 import numpy as np
-import torch
 
-from visgrasp_lite.grip.preprocess import Preprocess
-from visgrasp_lite.models.cnn import TABLE33_CODES, GripCNN
-from visgrasp_lite.timing import median_ms
+from visgrasp_lite.config import get_config
+from visgrasp_lite.grip.preprocess import preprocess_for
+from visgrasp_lite.grip.protocol import latency_ms, network
+from visgrasp_lite.models.cnn import TABLE33_CODES
 
 
 def main() -> None:
-    torch.set_num_threads(1)
     img = np.random.default_rng(0).integers(0, 255, (128, 128, 3), dtype=np.uint8)
-    prep = Preprocess(size=(36, 48))
-    x = torch.from_numpy(prep(img))
-    print(f"preprocess one 128x128 RGB image -> 36x48: {median_ms(lambda: prep(img), 500, 20):.3f} ms")
-    with torch.no_grad():
+    cnn = get_config().cnn
+    for dataset in ("synthetic-turntable", "coil100"):
+        prep = preprocess_for(dataset)
+        print(f"{dataset}: one 128x128 RGB image -> {prep.size[0]}x{prep.size[1]}, median of 500, 1 thread (ms)")
+        print(f"  {'code':6s} {'preprocess':>10s} {'features':>9s} {'classify':>9s} {'total':>7s}")
         for code in TABLE33_CODES:
-            model = GripCNN(code, in_shape=(36, 48)).eval()
-            ms = median_ms(lambda: model(x).argmax(1), 500, 20)
-            print(f"{code}: classify one preprocessed image: {ms:.3f} ms (1 thread)")
+            t = latency_ms(network(code, dataset, cnn, prep.size, 4), prep, img, repeats=500)
+            print(f"  {code:6s} {t['preprocess']:10.3f} {t['features']:9.3f} {t['classify']:9.3f} {t['total']:7.3f}")
 
 
 if __name__ == "__main__":

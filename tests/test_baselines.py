@@ -98,3 +98,40 @@ def test_cnn_rows_are_the_cnn_cv_records_and_say_where_they_came_from(smoke_reco
     (dep,) = alone.depends_on
     assert dep["reused"] is False and "no stored record" in dep["why_not_reused"]
     assert alone.metrics["CNN 2-layer"]["boc"] == cnn.metrics["21RMN"]["boc"]  # the same folds, seeds and code
+
+
+def _patterns(n: int, seed: int):
+    """Four classes of 128-px images: stripes at 0, 45, 90 and 135 degrees, random phase,
+    width and noise; hand-made gradient features separate them."""
+    rng = np.random.default_rng(seed)
+    ys, xs = np.mgrid[0:128, 0:128]
+    y = rng.integers(0, 4, n)
+    imgs = []
+    for k in y:
+        t = np.deg2rad(45 * k)
+        period = rng.uniform(10, 18)
+        wave = np.sin(2 * np.pi * (xs * np.cos(t) + ys * np.sin(t)) / period + rng.uniform(0, 2 * np.pi))
+        g = np.clip(127 + 90 * wave + rng.normal(0, 20, wave.shape), 0, 255).astype(np.uint8)
+        imgs.append(np.repeat(g[..., None], 3, axis=2))
+    return np.stack(imgs), y
+
+
+def test_hand_made_features_with_a_linear_svm_beat_chance_by_far():
+    from visgrasp_lite.grip.features import linear_svm
+
+    X, y = _patterns(80, 0)
+    Xt, yt = _patterns(40, 1)
+    hog = linear_svm().fit(np.stack([hog_features(im) for im in X]), y)
+    assert (hog.predict(np.stack([hog_features(im) for im in Xt])) == yt).mean() > 0.9  # chance: 0.25
+    bovw = BagOfVisualWords(n_words=16, step=16, max_descriptors=3000).fit([dense_sift(im, 16) for im in X])
+    svm = linear_svm().fit(bovw.transform([dense_sift(im, 16) for im in X]), y)
+    assert (svm.predict(bovw.transform([dense_sift(im, 16) for im in Xt])) == yt).mean() > 0.8
+
+
+def test_sift_and_hog_summaries_are_their_folds(smoke):
+    rec, out = smoke["sift-vs-cnn"]
+    for name in ("SIFT-BoVW", "HOG"):
+        for cv in ("woc", "boc"):
+            runs = out.artifacts["results"][name][cv].frame()["accuracy"]
+            assert rec.metrics[name][cv]["accuracy_mean"] == pytest.approx(runs.mean())
+            assert rec.metrics[name][cv]["fold_means"] == pytest.approx(list(runs))

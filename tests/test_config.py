@@ -40,8 +40,6 @@ def test_seed_from_environment(monkeypatch):
 
 
 def test_differences_table_is_generated_from_the_config():
-    from dataclasses import replace
-
     from visgrasp_lite import config as config_module
     from visgrasp_lite.config import THESIS_SETTINGS, differences
 
@@ -53,8 +51,18 @@ def test_differences_table_is_generated_from_the_config():
     assert "fcrn.lr" not in d.index  # only the sections asked for
     for key in THESIS_SETTINGS:  # every referenced setting exists in the config
         config_module._lookup(get_config("fast").to_dict(), key)
-    # a profile that matched the thesis would drop the row
-    assert replace(get_config("full").cnn, folds=10).folds == THESIS_SETTINGS["cnn.folds"].value
+
+
+def test_a_setting_every_profile_shares_with_the_thesis_is_not_listed(monkeypatch):
+    from visgrasp_lite import config as config_module
+    from visgrasp_lite.config import ThesisSetting, differences
+
+    assert {get_config(p).cnn.batch_size for p in PROFILES} == {64}
+    monkeypatch.setitem(config_module.THESIS_SETTINGS, "cnn.batch_size", ThesisSetting(64, "test"))
+    assert "cnn.batch_size" not in differences(("cnn",)).index
+    monkeypatch.setitem(config_module.THESIS_SETTINGS, "cnn.batch_size", ThesisSetting(50, "test"))
+    row = differences(("cnn",)).loc["cnn.batch_size"]
+    assert (row["thesis"], row["smoke"], row["fast"], row["full"]) == (50, 64, 64, 64)
 
 
 def test_coverage_lists_every_part_and_the_readme_matches():

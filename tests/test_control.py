@@ -232,7 +232,7 @@ def test_realtime_and_control_records(smoke, smoke_control):
     c, cout = smoke_control
     for key in ("success_rate", "trial_time_s", "error_subtype_1", "error_subtype_2"):
         assert set(c.metrics[key]) == {str(b) for b in range(1, 7)}
-    assert set(c.metrics["correction"]) == {"manual", "automatic"}
+    assert set(c.metrics["correction"]) == {"manual", "automatic", "none"}
     trials = cout.artifacts["manual"]
     assert len(trials) == 6 * 24
     assert all(t["t_snapshot"] <= t["t_preshape"] <= t["t_end"] for t in trials)

@@ -50,6 +50,9 @@ def test_parameters_convert_from_text_and_python():
 def test_unknown_parameter_lists_the_accepted_ones(toy):
     with pytest.raises(ParamError, match=r"toy-base has no parameter 'kk'; accepted: k \(int, default 3\)"):
         registry.run("toy-base", profile="smoke", save=False, progress=False, kk=1)
+    for name in ("seed", "out", "config", "save"):  # the runner's own arguments are no parameters either
+        with pytest.raises(ParamError, match=f"no parameter '{name}'"):
+            registry.run("toy-base", profile="smoke", save=False, progress=False, params={name: "1"})
 
 
 def test_dataset_names_and_the_synthetic_default(toy, tmp_path):
@@ -74,13 +77,15 @@ def test_a_dependency_is_reused_only_when_everything_matches(toy, tmp_path):
     assert first.depends_on[0]["reused"] is False and first.metrics["from_base"] == 16 and len(CALLS) == 1
     again, _ = registry.run("toy-user", config=cfg, out=tmp_path, progress=False)
     dep = again.depends_on[0]
-    assert dep["reused"] is True and dep["file"] == "toy-base__synthetic-turntable__smoke__k=4.json"
+    assert dep["reused"] is True and dep["file"] == "toy-base__synthetic-turntable__smoke__k=4__seed=2.json"
     assert len(CALLS) == 1  # not run again
     other_seed, _ = registry.run("toy-user", config=get_config("smoke", seed=3), out=tmp_path, progress=False)
-    assert other_seed.depends_on[0]["reused"] is False and "seed 2, not 3" in other_seed.depends_on[0]["why_not_reused"]
-    stored = tmp_path / dep["file"]
+    assert other_seed.depends_on[0]["reused"] is False and len(CALLS) == 2  # another file, so computed
+    stored = tmp_path / other_seed.depends_on[0]["file"]
     for field, value, why in (("code", "another", "another code version"),
-                              ("data_fingerprint", "fp-other", "other data")):
+                              ("data_fingerprint", "fp-other", "other data"), ("seed", 4, "seed 4, not 3"),
+                              ("threads", 99, "99 torch threads"),
+                              ("config", {"profile": "fast"}, "another config")):
         data = json.loads(stored.read_text())
         data[field] = value
         stored.write_text(json.dumps(data))

@@ -32,17 +32,19 @@ def _holds(verdicts, claim_start):
 def test_cnn_tables_and_verdicts(smoke):
     rec, _ = smoke["cnn-cv"]
     t = grip_report.table33(rec)
-    assert t.loc["21RMN", "BOC"] == pytest.approx(rec.metrics["21RMN"]["boc"]["accuracy_mean"], abs=0.01)
+    assert t.loc["21RMN", "BOC"] == pytest.approx(rec.metrics["21RMN"]["table33"]["boc"]["accuracy_mean"], abs=0.01)
+    assert t.loc["22TAN", "BOC"] == pytest.approx(rec.metrics["22TAN"]["boc"]["accuracy_mean"], abs=0.01)
+    assert rec.metrics["21RMN"]["table33"]["protocol"] == rec.metrics["22TAN"]["table33"]["protocol"]
     assert len(t) == 6 and set(grip_report.stability_table(rec).index) == {"WOC 1-layer", "WOC 2-layer",
                                                                            "BOC 1-layer", "BOC 2-layer"}
     up = _with(rec, {"pooled.woc.accuracy_mean": 90.0, "pooled.boc.accuracy_mean": 50.0})
     down = _with(rec, {"pooled.woc.accuracy_mean": 50.0, "pooled.boc.accuracy_mean": 90.0})
     assert _holds(grip_report.cnn_verdicts(up), "Within-object above") is True
     assert _holds(grip_report.cnn_verdicts(down), "Within-object above") is False
-    relu = _with(rec, {f"{c}.woc.accuracy_mean": 90.0 for c in ("11RMN", "22RMN", "21RMN", "22RML")}
-                 | {f"{c}.woc.accuracy_mean": 40.0 for c in ("11TAN", "22TAN")})
-    tanh = _with(rec, {f"{c}.woc.accuracy_mean": 40.0 for c in ("11RMN", "22RMN", "21RMN", "22RML")}
-                 | {f"{c}.woc.accuracy_mean": 90.0 for c in ("11TAN", "22TAN")})
+    relu = _with(rec, {f"{c}.table33.woc.accuracy_mean": 90.0 for c in ("11RMN", "22RMN", "21RMN", "22RML")}
+                 | {f"{c}.table33.woc.accuracy_mean": 40.0 for c in ("11TAN", "22TAN")})
+    tanh = _with(rec, {f"{c}.table33.woc.accuracy_mean": 40.0 for c in ("11RMN", "22RMN", "21RMN", "22RML")}
+                 | {f"{c}.table33.woc.accuracy_mean": 90.0 for c in ("11TAN", "22TAN")})
     assert _holds(grip_report.cnn_verdicts(relu), "ReLU variants above tanh variants in WOC") is True
     assert _holds(grip_report.cnn_verdicts(tanh), "ReLU variants above tanh variants in WOC") is False
     sig = _with(rec, {"anova.layers.p": 0.001})
@@ -56,16 +58,21 @@ def test_sift_and_transfer_verdicts(smoke):
     assert list(grip_report.sift_table(rec).index) == list(grip_report.SIFT_METHODS)
     slow = _with(rec, {"SIFT-BoVW.ms_per_image.total": 50.0, "CNN 2-layer.ms_per_image.total": 0.5})
     v = grip_report.sift_verdicts(slow)
-    assert _holds(v, "Hand-made features slower") is True and "100.0 times" in v[0].text
+    assert _holds(v, "Hand-made features slower") is True and "100.0 times as long" in v[0].text
     assert "order of magnitude or more" in v[0].text
     fast = _with(rec, {"SIFT-BoVW.ms_per_image.total": 0.1, "CNN 2-layer.ms_per_image.total": 0.5})
     assert _holds(grip_report.sift_verdicts(fast), "Hand-made features slower") is False
     tr, _ = smoke["transfer"]
-    helped = _with(tr, {"EfficientNet-Lite0 fine-tuned.boc.accuracy_mean": 99.0, "CNN 2-layer.boc.accuracy_mean": 40.0})
-    assert _holds(grip_report.transfer_verdicts(helped), "The pretrained network does not beat") is False
+    helped = _with(tr, {"EfficientNet-Lite0 fine-tuned.boc.accuracy_mean": 99.0, "CNN 2-layer.boc_on_finetune_folds": 40.0})
+    assert _holds(grip_report.transfer_verdicts(helped), "The pretrained network, fine-tuned") is False
     not_helped = _with(tr, {"EfficientNet-Lite0 fine-tuned.boc.accuracy_mean": 10.0,
-                            "EfficientNet-Lite0 probe.boc.accuracy_mean": 10.0, "CNN 2-layer.boc.accuracy_mean": 40.0})
-    assert _holds(grip_report.transfer_verdicts(not_helped), "The pretrained network does not beat") is True
+                            "CNN 2-layer.boc_on_finetune_folds": 40.0})
+    assert _holds(grip_report.transfer_verdicts(not_helped), "The pretrained network, fine-tuned") is True
+    probe = _with(tr, {"EfficientNet-Lite0 probe.boc.accuracy_mean": 99.0, "CNN 2-layer.boc.accuracy_mean": 40.0})
+    assert _holds(grip_report.transfer_verdicts(probe), "The pretrained network, as a linear probe") is False
+    cnn = tr.metrics["CNN 2-layer"]
+    nf = tr.metrics["protocol"]["finetune_folds"]
+    assert cnn["boc_on_finetune_folds"] == pytest.approx(sum(cnn["boc"]["fold_means"][:nf]) / nf)
     assert "thesis: ResNet-50 fine-tuned (Table 3.9)" in grip_report.transfer_table(tr).index
 
 
@@ -80,6 +87,13 @@ def test_realtime_tables_and_verdicts(smoke):
     worse = _with(ctl, {"success_rate_block_6": 60.0, "success_rate_blocks_1_5": 70.0})
     assert _holds(rt_report.control_verdicts(better), "Error correction raises") is True
     assert _holds(rt_report.control_verdicts(worse), "Error correction raises") is False
+    helps = _with(ctl, {"correction.manual.success_rate": 80.0, "correction.none.success_rate": 50.0})
+    assert _holds(rt_report.control_verdicts(helps), "Correction itself raises") is True
+    assert _holds(rt_report.control_verdicts(_with(ctl, {"correction.manual.success_rate": 40.0,
+                                                          "correction.none.success_rate": 50.0})),
+                  "Correction itself raises") is False
+    c = ctl.metrics["correction"]
+    assert c["none"]["corrections"] == 0 and c["manual"]["success_rate"] == ctl.metrics["success_rate_block_6"]
     assert "300 ms" in rt_report.trigger_sentence(ctl) and len(rt_report.trigger_table(ctl)) == 4
     assert "ms" in rt_report.latency_sentence(rt, 300)
 
@@ -89,19 +103,28 @@ def test_fcrn_tables_and_verdicts(smoke):
     t = grasp_report.fcrn_table(rec)
     assert set(t.index) == {("image", 1), ("image", 3), ("shape", 1), ("shape", 3)}
     wins = _with(rec, {"image.M3.accuracy_top": 60.0, "image.M1.accuracy_top": 40.0,
-                       "image.M3.accuracy_mean_hypothesis": 30.0})
+                       "image.M3.accuracy_mean_decodable": 30.0})
     loses = _with(rec, {"image.M3.accuracy_top": 20.0, "image.M1.accuracy_top": 40.0,
-                        "image.M3.accuracy_mean_hypothesis": 30.0})
+                        "image.M3.accuracy_mean_decodable": 30.0})
     assert _holds(grasp_report.fcrn_verdicts(wins), "image-wise: the ranked choice") is True
     assert _holds(grasp_report.fcrn_verdicts(loses), "image-wise: the ranked choice") is False
-    assert _holds(grasp_report.fcrn_verdicts(wins), "image-wise: the ranking picks better") is True
-    assert _holds(grasp_report.fcrn_verdicts(loses), "image-wise: the ranking picks better") is False
+    assert _holds(grasp_report.fcrn_verdicts(wins), "image-wise: the mixture-fit ranking") is True
+    assert _holds(grasp_report.fcrn_verdicts(loses), "image-wise: the mixture-fit ranking") is False
+    only_m3 = copy.deepcopy(rec)
+    for kind in ("image", "shape"):
+        only_m3.metrics[kind].pop("M1")
+    assert grasp_report.fcrn_verdicts(only_m3) == []  # nothing to compare without M = 1, and no error
     rg = _with(rec, {"image.M1.accuracy_top": 10.0})
     assert _holds(grasp_report.fcrn_verdicts(_with(rec, {"image.M1.accuracy_top": 50.0}), rg),
                   "A random ground truth") is True
     recipe, _ = smoke["fcrn-recipe"]
     assert len(grasp_report.recipe_table(recipe)) == 4
-    skips = _with(recipe, {"variants.profile recipe.fitted": 8, "variants.without skip connections.fitted": 1})
-    assert _holds(grasp_report.recipe_verdicts(skips), "Skip connections help") is True
-    noskips = _with(recipe, {"variants.profile recipe.fitted": 1, "variants.without skip connections.fitted": 8})
-    assert _holds(grasp_report.recipe_verdicts(noskips), "Skip connections help") is False
+    steps = list(recipe.metrics["variants"]["profile recipe"]["fitted_by_step"])
+    fast = {f"variants.profile recipe.fitted_by_step.{k}": 8 for k in steps}
+    slow = {f"variants.without skip connections.fitted_by_step.{k}": 1 for k in steps}
+    assert _holds(grasp_report.recipe_verdicts(_with(recipe, fast | slow)), "Skip connections make") is True
+    swapped = {k.replace("profile recipe", "X"): v for k, v in fast.items()}
+    flipped = _with(recipe, {f"variants.profile recipe.fitted_by_step.{k}": 1 for k in steps}
+                    | {f"variants.without skip connections.fitted_by_step.{k}": 8 for k in steps})
+    assert swapped and _holds(grasp_report.recipe_verdicts(flipped), "Skip connections make") is False
+    assert steps == [str(s) for s in sorted(map(int, steps))] and int(steps[-1]) == recipe.metrics["steps"]

@@ -21,7 +21,8 @@ def test_round_trip(tmp_path):
     back = ResultRecord.load(path)
     assert back.to_dict() == rec.to_dict()
     assert back.created  # stamped on save
-    assert load_record("cnn-cv", "synthetic", "smoke", tmp_path).metrics == rec.metrics
+    assert path.name == "cnn-cv__synthetic__smoke__seed=4.json"
+    assert load_record("cnn-cv", "synthetic", "smoke", tmp_path, seed=4).metrics == rec.metrics
 
 
 def test_load_rejects_incomplete_records(tmp_path):

@@ -123,7 +123,7 @@ def cmd_run(args) -> int:
         return 0 if args.list else 2
     record, _ = registry.run(args.experiment, profile=args.profile, dataset=args.dataset,
                              data=parse_data_flags(args.data), out=args.out, seed=args.seed, threads=args.threads,
-                             progress=not args.no_progress, **_params(args.param))
+                             progress=not args.no_progress, params=_params(args.param))
     with __import__("pandas").option_context("display.max_rows", 200, "display.width", 160):
         print(side_by_side(record).to_string())
     print(describe(record))

@@ -91,7 +91,11 @@ class TransferConfig:
     batch_size: int = 32
     lr: float = 0.003
     momentum: float = 0.9
-    scratch_lr: float = 0.05
+    weight_decay: float = 1e-4
+    scratch_lr: float = 0.05  # ResNet-18 from random weights, this book's control
+    scratch_weight_decay: float = 5e-4
+    scratch_scale: float = 0.5  # the ResNet-18 sees image_size * scratch_scale pixels (at least 32)
+    probe_c: float = 0.5  # inverse L2 strength of the linear probe's logistic regression
     finetune_woc: bool = True  # also fine-tune / train from scratch on within-object folds
 
 
@@ -141,9 +145,8 @@ class Config:
         return dataclasses.replace(self, seed=int(seed))
 
 
-# The FCRN recipe measured to learn on a 2-core CPU in minutes (see the FCRN chapter): with
-# the thesis's recipe (plain L2, no skips, full augmentation) 12 to 20 epochs on a few hundred
-# 96-px crops collapse to near-empty maps and 0 % accuracy.
+# The FCRN recipe of the CPU profiles; the FCRN chapter's fcrn-recipe experiment measures what
+# the skips, the foreground weight and the frozen encoder buy.
 _CPU_FCRN: dict[str, Any] = dict(skips=True, freeze_encoder=True, fg_weight=20.0, decoder_width=128, augment=False)
 
 _SIZES: dict[str, dict[str, Any]] = {
@@ -218,6 +221,7 @@ THESIS_SETTINGS: dict[str, ThesisSetting] = {
     "transfer.batch_size": ThesisSetting(50, "Table 3.8"),
     "transfer.lr": ThesisSetting(0.2, "Table 3.8"),
     "transfer.momentum": ThesisSetting(0.9, "Table 3.8"),
+    "transfer.weight_decay": ThesisSetting(NOT_STATED, "Table 3.8"),
     "transfer.view_step": ThesisSetting(1, "3.6.1", "every training view"),
     "webcam.width": ThesisSetting(640, "3.4.6"),
     "webcam.height": ThesisSetting(480, "3.4.6"),

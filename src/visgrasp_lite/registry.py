@@ -157,7 +157,7 @@ class Context:
         ds_name = exp.resolve_dataset(dataset or self.dataset)
         resolved = exp.resolve_params(params)
         variant = exp.variant(resolved)
-        path = results_dir(self.out) / record_filename(name, ds_name, self.config.profile, variant)
+        path = results_dir(self.out) / record_filename(name, ds_name, self.config.profile, variant, self.config.seed)
         rec, why = _matching_record(path, exp, self.config, resolved, fingerprint)
         entry: dict[str, Any] = {"experiment": name, "dataset": ds_name, "params": variant}
         if rec is not None:
@@ -165,7 +165,7 @@ class Context:
         else:
             with _kept_random_state():  # the calling experiment's random streams go on as if it had been reused
                 rec, _ = run(name, config=self.config, dataset=ds_name, data=self.data, out=self.out, save=self.save,
-                             progress=self.progress, **resolved)
+                             progress=self.progress, threads=_threads(), params=resolved)
             entry.update(reused=False, why_not_reused=why, file=rec.filename if self.save else None)
         self.depends_on.append(entry)
         return rec
@@ -186,6 +186,12 @@ def _kept_random_state():
         random.setstate(states[0])
         np.random.set_state(states[1])
         torch.set_rng_state(states[2])
+
+
+def _threads() -> int:
+    import torch
+
+    return torch.get_num_threads()
 
 
 def _normal(x: Any) -> Any:
@@ -214,6 +220,7 @@ def _matching_record(path: Path, exp: "Experiment", config: Config, params: Mapp
          == _normal({k: v for k, v in params.items() if k in affecting}), "other parameters"),
         (fingerprint is None or rec.data_fingerprint == fingerprint, "other data"),
         (rec.code == source_fingerprint(), "another code version"),
+        (rec.threads == _threads(), f"{rec.threads} torch threads, not {_threads()}"),
     ]
     for ok, why in checks:
         if not ok:
@@ -294,19 +301,22 @@ def get(name: str) -> Experiment:
 def run(name: str, profile: str | None = None, dataset: str | None = None,
         data: Mapping[str, os.PathLike | str] | None = None, out: str | os.PathLike | None = None,
         seed: int | None = None, save: bool = True, progress: bool = True,
-        config: Config | None = None, threads: int | None = None, **params: Any) -> tuple[ResultRecord, Outcome]:
+        config: Config | None = None, threads: int | None = None, params: Mapping[str, Any] | None = None,
+        **kwargs: Any) -> tuple[ResultRecord, Outcome]:
     """Run experiment ``name`` and return its record (saved to ``out``, default ``results/``)
     and the full outcome (with in-memory artifacts for plotting).
 
-    ``threads`` (default ``$VISGRASP_THREADS``, else torch's current setting) is the number of
-    torch threads for the run; it changes the last digits of trained networks' numbers, so the
-    record stores it."""
+    The experiment's parameters come in ``params`` (what the CLI passes: a parameter may be
+    called ``seed`` or ``out`` without clashing with this function's own arguments) and, for
+    Python callers, as keyword arguments.  ``threads`` (default ``$VISGRASP_THREADS``, else
+    torch's current setting) is the number of torch threads for the run; it changes the last
+    digits of trained networks' numbers, so the record stores it."""
     from .timing import torch_threads
 
     exp = get(name)
     cfg = config or get_config(profile, seed)
     ds_name = exp.resolve_dataset(dataset)
-    resolved = exp.resolve_params(params)
+    resolved = exp.resolve_params({**(params or {}), **kwargs})
     if threads is None and os.environ.get(THREADS_ENV):
         threads = int(os.environ[THREADS_ENV])
     ctx = Context(cfg, ds_name, data or {}, progress, out, save)

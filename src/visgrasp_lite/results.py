@@ -77,7 +77,7 @@ class ResultRecord:
     @property
     def filename(self) -> str:
         """:func:`record_filename` of this record."""
-        return record_filename(self.experiment, self.dataset, self.profile, self.params)
+        return record_filename(self.experiment, self.dataset, self.profile, self.params, self.seed)
 
     def save(self, directory: str | os.PathLike | None = None) -> Path:
         """Write the record atomically to ``directory`` (default :func:`results_dir`)."""
@@ -106,10 +106,12 @@ class ResultRecord:
         return cls(**{k: v for k, v in data.items() if k in known})
 
 
-def record_filename(experiment: str, dataset: str, profile: str, params: Mapping[str, Any] | None = None) -> str:
-    """``{experiment}__{dataset}__{profile}[__{key}={value}...].json``: one file per experiment,
-    dataset, profile and set of non-default parameters; the newest run of a cell replaces the
-    last, and ``--param split=shape`` does not overwrite the ``split=image`` record."""
+def record_filename(experiment: str, dataset: str, profile: str, params: Mapping[str, Any] | None = None,
+                    seed: int = 0) -> str:
+    """``{experiment}__{dataset}__{profile}[__{key}={value}...][__seed={seed}].json``: one file
+    per experiment, dataset, profile, set of non-default parameters and seed (the default seed 0
+    is left out); the newest run of a cell replaces the last, and ``--param split=shape`` does
+    not overwrite the ``split=image`` record, nor seed 1 the seed 0 one."""
     def safe(s: Any) -> str:
         return "".join(c if c.isalnum() or c in "-_.=" else "-" for c in str(s))
 
@@ -121,6 +123,8 @@ def record_filename(experiment: str, dataset: str, profile: str, params: Mapping
         return str(v)
 
     tail = "".join(f"__{safe(k)}={safe(value(v))}" for k, v in sorted((params or {}).items()))
+    if seed:
+        tail += f"__seed={int(seed)}"
     return f"{safe(experiment)}__{safe(dataset)}__{safe(profile)}{tail}.json"
 
 
@@ -138,10 +142,10 @@ def _json_default(o: Any) -> Any:
     raise TypeError(f"cannot store {type(o).__name__} in a results record")
 
 
-def load_record(experiment: str, dataset: str, profile: str,
-                directory: str | os.PathLike | None = None, params: Mapping[str, Any] | None = None) -> ResultRecord:
+def load_record(experiment: str, dataset: str, profile: str, directory: str | os.PathLike | None = None,
+                params: Mapping[str, Any] | None = None, seed: int = 0) -> ResultRecord:
     """The stored record of one experiment cell."""
-    return ResultRecord.load(results_dir(directory) / record_filename(experiment, dataset, profile, params))
+    return ResultRecord.load(results_dir(directory) / record_filename(experiment, dataset, profile, params, seed))
 
 
 def flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:

@@ -58,13 +58,25 @@ def make_schedule(opt: torch.optim.Optimizer, s: TrainSettings):
     raise ValueError(f"unknown schedule {s.schedule!r}; choose cosine or constant")
 
 
+def step(model: nn.Module, opt: torch.optim.Optimizer, loss_fn: Callable[[torch.Tensor, torch.Tensor], torch.Tensor],
+         inputs: torch.Tensor, targets: torch.Tensor) -> float:
+    """One optimiser step on one batch; returns the batch's loss."""
+    opt.zero_grad()
+    loss = loss_fn(model(inputs), targets)
+    loss.backward()
+    opt.step()
+    return loss.item()
+
+
 def fit(model: nn.Module, batches: Callable[[int], Iterable[Batch]],
         loss_fn: Callable[[torch.Tensor, torch.Tensor], torch.Tensor], settings: TrainSettings,
-        progress: bool = False, desc: str = "training") -> dict[str, list[float]]:
+        progress: bool = False, desc: str = "training",
+        after_epoch: Callable[[int, nn.Module], None] | None = None) -> dict[str, list[float]]:
     """Train ``model`` in place: for each epoch, every ``(inputs, targets)`` of ``batches(epoch)``
     takes one optimiser step on ``loss_fn(model(inputs), targets)``.  The model is in training
     mode during the epochs (a module may keep parts frozen in its own ``train``) and in
-    evaluation mode afterwards.  Returns the mean loss of each epoch (weighted by batch size)."""
+    evaluation mode afterwards.  ``after_epoch(epoch, model)`` is called after each epoch (to
+    look at the model on the way).  Returns the mean loss of each epoch (weighted by batch size)."""
     opt = make_optimizer(model.parameters(), settings)
     sched = make_schedule(opt, settings)
     history: list[float] = []
@@ -73,16 +85,15 @@ def fit(model: nn.Module, batches: Callable[[int], Iterable[Batch]],
         model.train()
         total, n = 0.0, 0
         for inputs, targets in batches(epoch):
-            opt.zero_grad()
-            loss = loss_fn(model(inputs), targets)
-            loss.backward()
-            opt.step()
-            total += loss.item() * len(inputs)
+            total += step(model, opt, loss_fn, inputs, targets) * len(inputs)
             n += len(inputs)
         if sched is not None:
             sched.step()
         history.append(total / max(1, n))
         bar.set_postfix(loss=f"{history[-1]:.3g}")
+        if after_epoch is not None:
+            after_epoch(epoch, model)
+            model.train()
     model.eval()
     return {"loss": history}
 

@@ -54,9 +54,10 @@ def higher(claim: str, a_name: str, a: float | None, b_name: str, b: float | Non
         return Verdict(claim, None, f"not decided ({a_name} {fmt(a, unit)}, {b_name} {fmt(b, unit)}).", numbers)
     above = a - b > margin
     digits = 1 if unit == " %" else 2
-    diff = f"{a - b:+.1f} points" if unit == " %" else f"{a - b:+.{digits}f}{unit}"
-    shown = round(a - b, digits)
-    word = "above" if shown > 0 else "below" if shown < 0 else "equal to"
+    while a != b and round(a - b, digits) == 0 and digits < 6:  # show enough digits to see the difference
+        digits += 1
+    diff = f"{a - b:+.{digits}f}" + (" points" if unit == " %" else unit)
+    word = "above" if a > b else "below" if a < b else "equal to"
     if margin and a > b and not above:
         word = f"above, but by no more than {margin:g},"
     holds = above == expect

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from ..config import Config
 from ..coverage import ThesisItem
+from .shapes import FAMILIES
 
 # Thesis Table 3.1 (ALOI 473 + Newcastle 71 objects), COIL-100 (3.3) and Cornell (4.4.1)
 COUNTS = {
@@ -22,7 +23,7 @@ def coverage(config: Config) -> list[ThesisItem]:
     tt = config.turntable
     return [
         ThesisItem("Table 3.1", "3.4", "analogue", "01_data",
-                   f"the synthetic library's counts ({15 * tt.objects_per_family} objects x {tt.n_views} views) beside "
+                   f"the synthetic library's counts ({len(FAMILIES) * tt.objects_per_family} objects x {tt.n_views} views) beside "
                    "ALOI + Newcastle's 544 objects, whose grip labels are not public"),
         ThesisItem("Fig 3.3", "3.3.1", "reproduced", "01_data", "COIL-100 by grip, with this book's labels, when found"),
         ThesisItem("Figs 3.6, 3.7, 3.9, 3.10", "3.3.3", "reproduced", "01_data",

@@ -10,7 +10,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-CROP_FRACTION = 350 / 640  # the thesis crops 350 x 350 of Cornell's 640 x 480 around the object
+THESIS_CROP_PX = 350  # the thesis crops 350 x 350 of Cornell's 640 x 480 around the object (4.4.2)
+CROP_FRACTION = THESIS_CROP_PX / 640
 
 
 def object_centre(depth: np.ndarray | None, shape: tuple[int, int]) -> tuple[float, float]:
@@ -29,16 +30,15 @@ def object_centre(depth: np.ndarray | None, shape: tuple[int, int]) -> tuple[flo
     return float(cents[big][0]), float(cents[big][1])
 
 
-def transform_points(points: np.ndarray, M: np.ndarray) -> np.ndarray:
-    """Points (..., 2) through a 2 x 3 affine matrix."""
-    p = np.asarray(points, np.float64)
-    return p @ np.asarray(M, np.float64)[:, :2].T + np.asarray(M, np.float64)[:, 2]
+def transform_points(points: np.ndarray, M: np.ndarray, dtype=np.float64) -> np.ndarray:
+    """Points (..., 2) through a 2 x 3 affine matrix, computed in ``dtype``."""
+    p, M = np.asarray(points, dtype), np.asarray(M, dtype)
+    return p @ M[:, :2].T + M[:, 2]
 
 
 def transform_rects(rects: np.ndarray, M: np.ndarray) -> np.ndarray:
-    """Rectangles (k, 4, 2) through a 2 x 3 affine matrix, as float32."""
-    r = np.asarray(rects, np.float32).reshape(-1, 4, 2)
-    return (r @ M[:, :2].T + M[:, 2]).astype(np.float32)
+    """Rectangles (k, 4, 2) through a 2 x 3 affine matrix, in float32 (as the crops' rectangles)."""
+    return transform_points(np.asarray(rects, np.float32).reshape(-1, 4, 2), M, np.float32)
 
 
 @dataclass(frozen=True)

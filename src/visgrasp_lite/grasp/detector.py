@@ -14,7 +14,7 @@ from __future__ import annotations
 import os
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Callable, Iterable
 
 import numpy as np
 import torch
@@ -23,9 +23,10 @@ from ..config import FCRNConfig
 from ..data.base import GraspDataset
 from ..models.fcrn import FCRN
 from ..models.pretrained import normalize
+from ..timing import Stopwatch
 from ..training import TrainSettings, fit, predict
 from .beliefmap import BeliefMapCodec
-from .crop import Crop, augment, object_centre
+from .crop import THESIS_CROP_PX, Crop, augment, object_centre
 from .geometry import GraspRectangle
 from .loss import meta_loss
 from .ranking import rank_hypotheses
@@ -88,13 +89,15 @@ class GraspDetector:
         return self.model
 
     def fit(self, data: Prepared, idx: np.ndarray, seed: int, progress: bool = True, random_gt: bool = False,
-            pretrained: bool = True, epochs: int | None = None) -> "GraspDetector":
-        """Train a fresh network on the crops ``idx`` of ``data`` (those with a rectangle)."""
+            pretrained: bool = True, epochs: int | None = None,
+            after_epoch: Callable[[int, "GraspDetector"], None] | None = None) -> "GraspDetector":
+        """Train a fresh network on the crops ``idx`` of ``data`` (those with a rectangle);
+        ``after_epoch(epoch, detector)`` looks at the detector after each epoch."""
         cfg, m = self.cfg, self.hypotheses
         rng = np.random.default_rng(seed)
         torch.manual_seed(seed)
         self.model = build_fcrn(cfg, m, pretrained)
-        translate = 20 * cfg.input_size / 350
+        translate = 20 * cfg.input_size / THESIS_CROP_PX  # 4.4.2: 20 px at the thesis's crop scale
         idx = np.array([i for i in idx if len(data.rects[i])])
 
         def batches(_epoch: int) -> Iterable[tuple[torch.Tensor, torch.Tensor]]:
@@ -113,19 +116,24 @@ class GraspDetector:
                 yield normalize(np.stack(images)), torch.from_numpy(np.stack(targets))
 
         settings = train_settings(cfg) if epochs is None else replace(train_settings(cfg), epochs=epochs)
+        hook = None if after_epoch is None else (lambda epoch, _net: after_epoch(epoch, self))
         self.history = fit(self.model, batches, lambda p, t: meta_loss(p, t, fg_weight=cfg.fg_weight), settings,
-                           progress, desc=f"FCRN M={m}")
+                           progress, desc=f"FCRN M={m}", after_epoch=hook)
         return self
 
     def predict_maps(self, crops: np.ndarray, batch_size: int = 8) -> np.ndarray:
         """Belief maps (N, M, S/2, S/2) of crops (N, S, S, 3)."""
         return predict(self._net(), crops, batch_size, transform=normalize, channels_last=False).numpy()
 
-    def rank(self, maps: np.ndarray) -> tuple[np.ndarray, list, list[GraspRectangle | None]]:
+    def rank(self, maps: np.ndarray, sw: Stopwatch | None = None) -> tuple[np.ndarray, list, list[GraspRectangle | None]]:
         """For one image's M maps: the ranking (best first), the mixture fits and the rectangle
-        each map decodes to (crop pixels; None for a deformed map, ranked last)."""
-        decoded = [self.codec.decode_crop(mp) for mp in maps]
-        order, fits = rank_hypotheses(maps, [d is not None for d in decoded])
+        each map decodes to (crop pixels; None for a deformed map, ranked last).  ``sw`` times
+        the two stages as ``conversion`` and ``ranking``."""
+        sw = sw or Stopwatch()
+        with sw("conversion"):
+            decoded = [self.codec.decode_crop(mp) for mp in maps]
+        with sw("ranking"):
+            order, fits = rank_hypotheses(maps, [d is not None for d in decoded])
         return order, fits, decoded
 
     def predict(self, image: np.ndarray, depth: np.ndarray | None = None) -> list[dict[str, Any]]:

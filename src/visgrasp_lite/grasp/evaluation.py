@@ -14,10 +14,10 @@ from ..data.base import GraspDataset
 from ..timing import Stopwatch, median_ms
 from .detector import GraspDetector, Prepared
 from .geometry import GraspRectangle, cornell_match, rectangles_from_array
-from .ranking import rank_by_consistency, rank_hypotheses
+from .ranking import rank_by_consistency
 
-METRIC_KEYS = ("accuracy_top", "accuracy_lower", "accuracy_upper", "accuracy_mean_hypothesis", "accuracy_ceiling",
-               "accuracy_top_consistency")
+METRIC_KEYS = ("accuracy_top", "accuracy_lower", "accuracy_upper", "accuracy_mean_hypothesis",
+               "accuracy_mean_decodable", "accuracy_ceiling", "accuracy_top_consistency")
 
 
 def grasp_splits(ds: GraspDataset, kind: str, cfg: FCRNConfig, seed: int) -> splitting.Splits:
@@ -55,7 +55,10 @@ class CellResult:
 def evaluate(detector: GraspDetector, data: Prepared, idx: np.ndarray, timing_images: int = 10) -> CellResult:
     """The Cornell metric on the top-ranked hypothesis (Table 4.1), and, over the M hypotheses:
     all right (``accuracy_lower``), any right (``accuracy_upper``), and the mean success of a
-    hypothesis (``accuracy_mean_hypothesis``: what picking one at random would score).
+    hypothesis (``accuracy_mean_hypothesis``: what picking one at random would score; deformed
+    maps count as misses); ``accuracy_mean_decodable`` is the same over the maps that decode to
+    a rectangle (what picking one of those at random would score: the baseline of the ranking,
+    which already puts deformed maps last).
 
     ``accuracy_top_consistency`` scores the top hypothesis of
     :func:`~visgrasp_lite.grasp.ranking.rank_by_consistency`, this book's alternative ranking.
@@ -71,20 +74,19 @@ def evaluate(detector: GraspDetector, data: Prepared, idx: np.ndarray, timing_im
         maps = detector.predict_maps(data.images[idx])
     probe = data.images[idx[:max(1, timing_images)]]
     single = [median_ms(lambda im=im: detector.predict_maps(im[None]), repeats=3, warmup=1) for im in probe]
-    top, lower, upper, mean_h, ceiling, consistent, per = [], [], [], [], [], [], []
+    top, lower, upper, mean_h, mean_d, ceiling, consistent, per = [], [], [], [], [], [], [], []
     for k, i in enumerate(idx):
         truths = rectangles_from_array(data.rects[i])
         ceiling.append(any((d := codec.decode_crop(codec.encode_crop(t))) is not None and cornell_match(d, truths)
                            for t in truths))
-        with sw("conversion"):
-            decoded = [codec.decode_crop(m) for m in maps[k]]
-        with sw("ranking"):
-            order, _ = rank_hypotheses(maps[k], [d is not None for d in decoded])
+        order, _, decoded = detector.rank(maps[k], sw)
         ok = [d is not None and cornell_match(d, truths) for d in decoded]
         top.append(ok[order[0]])
         lower.append(all(ok))
         upper.append(any(ok))
         mean_h.append(np.mean(ok))
+        usable = [o for o, d in zip(ok, decoded) if d is not None]
+        mean_d.append(np.mean(usable) if usable else 0.0)
         consistent.append(ok[rank_by_consistency(maps[k], codec, [None if d is None else codec.to_map(d) for d in decoded])[0]])
         per.append(ImageResult(str(data.ids[i]), order.tolist(), ok, decoded))
     n = max(1, len(idx))
@@ -92,6 +94,7 @@ def evaluate(detector: GraspDetector, data: Prepared, idx: np.ndarray, timing_im
     net = float(np.median(single))
     metrics = {"accuracy_top": 100 * float(np.mean(top)), "accuracy_lower": 100 * float(np.mean(lower)),
                "accuracy_upper": 100 * float(np.mean(upper)), "accuracy_mean_hypothesis": 100 * float(np.mean(mean_h)),
+               "accuracy_mean_decodable": 100 * float(np.mean(mean_d)),
                "images": len(idx), "accuracy_ceiling": 100 * float(np.mean(ceiling)),
                "accuracy_top_consistency": 100 * float(np.mean(consistent)),
                "ms_per_image": {"network": net, "network_batched": ms["network_batched"], "ranking": ms["ranking"],

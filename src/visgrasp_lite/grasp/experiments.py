@@ -14,11 +14,11 @@ from ..data import load_dataset
 from ..models.pretrained import normalize
 from ..registry import Context, Outcome, Param, experiment
 from ..timing import median_ms
-from ..training import make_optimizer
+from ..training import make_optimizer, step
 from . import thesis
 from .detector import GraspDetector, build_fcrn, largest, prepare, train_settings
 from .evaluation import CellResult, aggregate, evaluate, grasp_splits
-from .geometry import GraspRectangle
+from .geometry import GraspRectangle, cornell_match, rectangles_from_array
 from .loss import meta_loss
 
 SPLITS = ("image", "object", "shape")
@@ -51,7 +51,10 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
         for m in hyps:
             done = []
             for f in folds:
-                det = GraspDetector(fc, m).fit(prep, f.train, ctx.config.seed + f.index, ctx.progress, random_gt=random_gt)
+                # the run's seed plus the fold, as before this layout (so its numbers did not move); it
+                # collides across seeds (seed 1 fold 0 = seed 0 fold 1): per-cell init_seed is due
+                seed = ctx.config.seed + f.index
+                det = GraspDetector(fc, m).fit(prep, f.train, seed, ctx.progress, random_gt=random_gt)
                 done.append(evaluate(det, prep, f.test))
                 cells[(kind, m, f.index)] = done[-1]
                 if save_model_to and kind == kinds[0] and f.index == 0 and m == hyps[-1]:
@@ -63,19 +66,37 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
                    artifacts={"dataset": ds, "prepared": prep, "cells": cells})
 
 
-def _memorise(prep, idx: np.ndarray, cfg, steps: int, seed: int) -> dict[str, Any]:
-    """Train M = 1 on the crops ``idx`` (one batch) for ``steps`` steps; how well it then fits them."""
-    det = GraspDetector(replace(cfg, batch_size=len(idx), augment=False), 1)
-    t0 = time.perf_counter()
-    det.fit(prep, idx, seed, progress=False, epochs=steps)
-    seconds = time.perf_counter() - t0
-    maps = det.predict_maps(prep.images[idx])
-    from .geometry import cornell_match, rectangles_from_array
+def checkpoints(steps: int) -> list[int]:
+    """The steps at which fcrn-recipe looks at its networks: 10, 25, 50, 100, 200 ... up to ``steps``."""
+    return sorted({s for s in (10, 25, 50, 100, 200, 400, 800) if s < steps} | {steps})
 
+
+def _fitted(det: GraspDetector, prep, idx: np.ndarray) -> tuple[int, float]:
+    """How many of the crops ``idx`` the detector's single map fits (Cornell metric), and the
+    median peak of its maps."""
+    maps = det.predict_maps(prep.images[idx])
     fitted = [(d := det.codec.decode_crop(mp[0])) is not None and cornell_match(d, rectangles_from_array(prep.rects[i]))
               for mp, i in zip(maps, idx)]
-    return {"fitted": int(sum(fitted)), "of": len(idx), "fitted_pct": 100 * float(np.mean(fitted)),
-            "map_peak_median": float(np.median(maps.max(axis=(1, 2, 3)))), "final_loss": det.history["loss"][-1],
+    return int(sum(fitted)), float(np.median(maps.max(axis=(1, 2, 3))))
+
+
+def _memorise(prep, idx: np.ndarray, cfg, steps: int, seed: int) -> dict[str, Any]:
+    """Train M = 1 on the crops ``idx`` (one batch) for ``steps`` steps, looking at how many of
+    them it fits at each of :func:`checkpoints`."""
+    det = GraspDetector(replace(cfg, batch_size=len(idx), augment=False), 1)
+    marks, curve = set(checkpoints(steps)), {}
+
+    def look(epoch: int, d: GraspDetector) -> None:
+        if epoch + 1 in marks:
+            curve[epoch + 1] = _fitted(d, prep, idx)
+
+    t0 = time.perf_counter()
+    det.fit(prep, idx, seed, progress=False, epochs=steps, after_epoch=look)
+    seconds = time.perf_counter() - t0
+    fitted, peak = curve[steps]
+    all_at = next((s for s in sorted(curve) if curve[s][0] == len(idx)), None)
+    return {"fitted": fitted, "of": len(idx), "fitted_by_step": {str(s): curve[s][0] for s in sorted(curve)},
+            "steps_to_fit_all": all_at, "map_peak_median": peak, "final_loss": det.history["loss"][-1],
             "first_loss": det.history["loss"][0], "seconds": seconds}
 
 
@@ -90,12 +111,10 @@ def _step_ms(cfg, prep, idx: np.ndarray, frozen: bool, seed: int, repeats: int =
                                    for i in idx]))
     net.train()
 
-    def step():
-        opt.zero_grad()
-        meta_loss(net(x), t, fg_weight=cfg.fg_weight).backward()
-        opt.step()
+    def loss(p: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+        return meta_loss(p, y, fg_weight=cfg.fg_weight)
 
-    return median_ms(step, repeats, warmup=1)
+    return median_ms(lambda: step(net, opt, loss, x, t), repeats, warmup=1)
 
 
 @experiment("fcrn-recipe", "what the CPU profiles' FCRN recipe buys: fitting 8 crops with and without skips and the "
@@ -114,7 +133,7 @@ def fcrn_recipe(ctx: Context) -> Outcome:
     steps = cfg.recipe_steps
     variants = {"profile recipe": cfg, "without skip connections": replace(cfg, skips=False),
                 "plain L2 (no foreground weight)": replace(cfg, fg_weight=0.0),
-                "the thesis's loss and decoder (plain L2, no skips)": replace(cfg, skips=False, fg_weight=0.0)}
+                "plain L2, no skips": replace(cfg, skips=False, fg_weight=0.0)}
     metrics: dict[str, Any] = {"steps": steps, "crops": len(idx), "variants": {}}
     for name, vcfg in variants.items():
         metrics["variants"][name] = {"settings": {"skips": vcfg.skips, "fg_weight": vcfg.fg_weight},

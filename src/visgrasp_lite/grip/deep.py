@@ -17,7 +17,7 @@ from tqdm.auto import tqdm
 from ..data.base import GraspDataset
 from ..data.splits import Splits
 from ..models.pretrained import LiteClassifier, to_input
-from ..timing import median_ms
+from ..timing import median_ms, single_thread
 from ..training import TrainSettings, fit_classifier, init_seed, predict_proba
 from .protocol import CVResult, evaluate_folds
 
@@ -40,11 +40,11 @@ def deep_cv(ds: GraspDataset, folds: Splits, make_model: Callable[[], torch.nn.M
     transform = partial(to_input, size=size)
     last: dict[str, torch.nn.Module] = {}
 
-    def thinned(f) -> np.ndarray:
-        return f.train[np.arange(len(f.train)) % view_step == 0]
+    def thinned(train: np.ndarray) -> np.ndarray:
+        return train[np.arange(len(train)) % view_step == 0]
 
     def fit_predict(train, _y, test, fold, _init):
-        tr = train[np.arange(len(train)) % view_step == 0]
+        tr = thinned(train)
         s = init_seed(seed, fold, 0)
         torch.manual_seed(s)
         model = make_model()
@@ -53,12 +53,13 @@ def deep_cv(ds: GraspDataset, folds: Splits, make_model: Callable[[], torch.nn.M
         last["model"] = model
         return predict_proba(model, ds.images[test], batch_size=64, transform=transform).argmax(1)
 
-    res = evaluate_folds(ds, fit_predict, folds, name, progress=False, extra=lambda f: {"train_images": len(thinned(f))})
+    res = evaluate_folds(ds, fit_predict, folds, name, progress=False, extra=lambda f: {"train_images": len(thinned(f.train))})
     return res, last.get("model")
 
 
 def ms_per_image(model: torch.nn.Module, image: np.ndarray, size: int, repeats: int = 10) -> float:
-    """Median milliseconds to resize, normalise and classify one image (batch of one)."""
+    """Median milliseconds to resize, normalise and classify one image (batch of one), on one
+    thread like every method's time."""
     model.eval()
-    with torch.no_grad():
+    with single_thread(), torch.no_grad():
         return median_ms(lambda: model(to_input(image[None], size)).argmax(1), repeats, warmup=1)

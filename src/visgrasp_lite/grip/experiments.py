@@ -5,7 +5,6 @@ setting matches; the record says which)."""
 
 from __future__ import annotations
 
-import time
 from typing import Any
 
 import numpy as np
@@ -19,6 +18,7 @@ from ..models.cnn import TABLE33_CODES
 from ..models.pretrained import LiteClassifier
 from ..models.resnet import ResNet18
 from ..registry import Context, Outcome, Param, experiment
+from ..timing import median_ms, single_thread
 from ..training import TrainSettings
 from . import thesis
 from .deep import deep_cv, lite_features, ms_per_image
@@ -55,22 +55,33 @@ def cnn_cv(ctx: Context, table33: bool = True, codes: tuple[str, ...] | None = N
     extra = [c for c in (codes or (TABLE33_CODES if table33 else ())) if c not in main]
     metrics: dict[str, Any] = {}
     results: dict[str, dict[str, CVResult]] = {cv: {} for cv in CV_KINDS}
+
+    def three(code: str, st: TrainSettings, inits: int, wf, bf, keep: bool) -> dict[str, CVResult]:
+        common = dict(settings=st, seed=seed, dataset=dataset, cnn=cnn, progress=progress)
+        return {"woc": run_cv(X, ds, code, wf, inits, **common),
+                "boc": run_cv(X, ds, code, bf, inits, keep_model=keep, **common),
+                "object_recognition": run_cv(X, ds, code, woc_small, 1, target="object", **common)}
+
+    def summaries(runs: dict[str, CVResult]) -> dict[str, Any]:
+        out = {cv: runs[cv].summary() for cv in CV_KINDS}
+        out["object_recognition"].pop("per_class", None)
+        return out
+
     for code in main + extra:
         is_main = code in main
         st, inits = (settings, cnn.inits) if is_main else (small, 1)
-        wf, bf = (woc_split, boc_split) if is_main else (woc_small, boc_small)
-        common = dict(settings=st, seed=seed, dataset=dataset, cnn=cnn, progress=progress)
-        woc = run_cv(X, ds, code, wf, inits, **common)
-        boc = run_cv(X, ds, code, bf, inits, keep_model=is_main, **common)
-        orec = run_cv(X, ds, code, woc_small, 1, target="object", **common)
-        results["woc"][code], results["boc"][code], results["object_recognition"][code] = woc, boc, orec
-        model = boc.model or network(code, dataset, cnn, X.shape[2:], len(ds.classes))
-        m = {"woc": woc.summary(), "boc": boc.summary(), "object_recognition": orec.summary(),
-             "latency_ms": latency_ms(model, prep, ds.images[0], repeats=50 if is_main else 10),
-             "protocol": {"folds": len(wf), "inits": inits, "epochs": st.epochs,
+        runs = three(code, st, inits, *((woc_split, boc_split) if is_main else (woc_small, boc_small)), keep=is_main)
+        for cv in CV_KINDS:
+            results[cv][code] = runs[cv]
+        model = runs["boc"].model or network(code, dataset, cnn, X.shape[2:], len(ds.classes))
+        m = {**summaries(runs), "latency_ms": latency_ms(model, prep, ds.images[0], repeats=50 if is_main else 10),
+             "protocol": {"folds": len(runs["woc"].fold_means()), "inits": inits, "epochs": st.epochs,
                           "filters": model.features[0].out_channels}}
         m["mean_woc_boc"] = (m["woc"]["accuracy_mean"] + m["boc"]["accuracy_mean"]) / 2
-        m["object_recognition"].pop("per_class", None)
+        if extra:  # Table 3.3: every variant under one protocol, the main networks again with the variants' budget
+            m["table33"] = summaries(three(code, small, 1, woc_small, boc_small, keep=False)) if is_main else \
+                {cv: m[cv] for cv in CV_KINDS}
+            m["table33"]["protocol"] = {"folds": len(woc_small), "inits": 1, "epochs": small.epochs}
         metrics[code] = m
     layer_of = {v: k for k, v in thesis.MAIN_ARCHS.items()}
     metrics["anova"] = rm_anova({layer_of[c]: results["woc"][c] for c in main},
@@ -112,13 +123,12 @@ def sift_vs_cnn(ctx: Context) -> Outcome:
     ds = load_grip_data(config, ctx.dataset, ctx.data, progress)
     woc, boc = cv_splits(ds, config)
     orf = woc.head(config.cnn.table33_folds)
-    t0 = time.perf_counter()
     bovw = BagOfVisualWords(cc.n_words, cc.sift_step, cc.sift_size, cc.max_descriptors, config.seed)
     descs = bovw.descriptors(tqdm(ds.images, desc="dense SIFT", disable=not progress, leave=False))
-    sift_ms = 1000 * (time.perf_counter() - t0) / len(ds)
-    t0 = time.perf_counter()
     hogs = np.stack([hog_features(im) for im in tqdm(ds.images, desc="HOG", disable=not progress, leave=False)])
-    hog_ms = 1000 * (time.perf_counter() - t0) / len(ds)
+    with single_thread():  # one image at a time, one thread, as every method's ms per image
+        feature_ms = {"SIFT-BoVW": median_ms(lambda: bovw.descriptors(ds.images[:1])),
+                      "HOG": median_ms(lambda: hog_features(ds.images[0]))}
     last: dict[str, Any] = {}
 
     def sift_fp(tr, ytr, te, _f, _r):
@@ -135,22 +145,18 @@ def sift_vs_cnn(ctx: Context) -> Outcome:
 
     results: dict[str, dict[str, CVResult]] = {}
     timing: dict[str, dict[str, float]] = {}
-    for name, fp, feat_ms in (("SIFT-BoVW", sift_fp, sift_ms), ("HOG", hog_fp, hog_ms)):
+    for name, fp in (("SIFT-BoVW", sift_fp), ("HOG", hog_fp)):
         results[name] = {"woc": evaluate_folds(ds, fp, woc, name, progress=progress),
                          "object_recognition": evaluate_folds(ds, fp, orf, name, "object", progress=progress),
                          "boc": evaluate_folds(ds, fp, boc, name, progress=progress)}  # leaves the BOC model in `last`
-        probe = np.arange(min(30, len(ds)))
-        t0 = time.perf_counter()
-        for i in probe:
-            last[name](i)
-        cls_ms = 1000 * (time.perf_counter() - t0) / len(probe)
-        timing[name] = {"features": feat_ms, "classify": cls_ms, "total": feat_ms + cls_ms}
+        with single_thread():
+            cls_ms = median_ms(lambda: last[name](0))
+        timing[name] = {"features": feature_ms[name], "classify": cls_ms, "total": feature_ms[name] + cls_ms}
     metrics: dict[str, Any] = {}
     for name in ("SIFT-BoVW", "HOG"):
         s = {cv: results[name][cv].summary() for cv in CV_KINDS}
         s["object_recognition"].pop("per_class", None)
-        metrics[name] = {**s, "per_class": s["boc"]["per_class"], "ms_per_image": timing[name],
-                         "fold_means": {cv: results[name][cv].fold_means().tolist() for cv in ("woc", "boc")}}
+        metrics[name] = {**s, "per_class": s["boc"]["per_class"], "ms_per_image": timing[name]}
     for name, row in cnn_rows(ctx, ds, {"CNN 1-layer": "11RMN", "CNN 2-layer": "21RMN"}).items():
         lat = row.pop("latency")
         metrics[name] = {**row, "per_class": row["boc"]["per_class"],
@@ -165,7 +171,7 @@ def sift_vs_cnn(ctx: Context) -> Outcome:
                    artifacts={"dataset": ds, "results": results})
 
 
-TRANSFER_METHODS = ("EfficientNet-Lite0 probe", "EfficientNet-Lite0 fine-tuned", "ResNet-18 from scratch", "CNN 2-layer")
+TRANSFER_METHODS = thesis.TRANSFER_METHODS
 
 
 @experiment("transfer", "ImageNet EfficientNet-Lite0 (probe, fine-tuned) and ResNet-18 from scratch against the 2-layer CNN",
@@ -185,7 +191,7 @@ def transfer(ctx: Context) -> Outcome:
     feats = lite_features(ds.images, tc.image_size, progress=progress)
 
     def probe_fp(tr, ytr, te, _f, _r):
-        clf = make_pipeline(StandardScaler(), LogisticRegression(C=0.5, max_iter=2000))
+        clf = make_pipeline(StandardScaler(), LogisticRegression(C=tc.probe_c, max_iter=2000))
         return clf.fit(feats[tr], ytr).predict(feats[te])
 
     name = TRANSFER_METHODS[0]
@@ -193,9 +199,9 @@ def transfer(ctx: Context) -> Outcome:
                      "boc": evaluate_folds(ds, probe_fp, boc, name, progress=progress)}
     timing[name] = ms_per_image(LiteClassifier(len(ds.classes), pretrained=True), ds.images[0], tc.image_size)
     # 2. fine-tuned, 3. from scratch: fewer folds, thinned training views (profile)
-    ft = TrainSettings(tc.finetune_epochs, tc.batch_size, tc.lr, tc.momentum, 1e-4)
-    sc = TrainSettings(tc.finetune_epochs, tc.batch_size, tc.scratch_lr, tc.momentum, 5e-4)
-    scratch_size = max(32, tc.image_size // 2)
+    ft = TrainSettings(tc.finetune_epochs, tc.batch_size, tc.lr, tc.momentum, tc.weight_decay)
+    sc = TrainSettings(tc.finetune_epochs, tc.batch_size, tc.scratch_lr, tc.momentum, tc.scratch_weight_decay)
+    scratch_size = max(32, int(round(tc.image_size * tc.scratch_scale)))
     for name, make, size, st in ((TRANSFER_METHODS[1], lambda: LiteClassifier(len(ds.classes), pretrained=True),
                                   tc.image_size, ft),
                                  (TRANSFER_METHODS[2], lambda: ResNet18(len(ds.classes)), scratch_size, sc)):
@@ -210,10 +216,13 @@ def transfer(ctx: Context) -> Outcome:
              {"accuracy_mean": None, "note": "not run in this profile (transfer.finetune_woc is off)"}
              for cv in ("woc", "boc")}
         metrics[name] = {**s, "per_class": s["boc"]["per_class"], "ms_per_image": timing[name]}
-    # 4. the two-layer CNN on the same folds, from the cnn-cv record
+    # 4. the two-layer CNN on the same folds, from the cnn-cv record; its mean over the folds
+    # the deep networks were trained on (the first nf) is what they are compared with
     row = cnn_rows(ctx, ds, {TRANSFER_METHODS[3]: "21RMN"})[TRANSFER_METHODS[3]]
     metrics[TRANSFER_METHODS[3]] = {"woc": row["woc"], "boc": row["boc"], "per_class": row["boc"]["per_class"],
-                                    "ms_per_image": row["latency"]["total"]}
+                                    "ms_per_image": row["latency"]["total"],
+                                    "boc_on_finetune_folds": float(np.mean(row["boc"]["fold_means"][:nf])),
+                                    "woc_on_finetune_folds": float(np.mean(row["woc"]["fold_means"][:nf]))}
     metrics["protocol"] = {"image_size": tc.image_size, "scratch_size": scratch_size, "probe_folds": len(boc),
                            "finetune_folds": nf, "finetune_epochs": tc.finetune_epochs, "view_step": tc.view_step,
                            "finetune_woc": tc.finetune_woc, "lr": tc.lr, "batch_size": tc.batch_size,

@@ -19,7 +19,7 @@ from ..data import load_dataset
 from ..data import splits as splitting
 from ..data.base import GraspDataset
 from ..models.cnn import GripCNN
-from ..timing import median_ms, torch_threads
+from ..timing import median_ms, single_thread
 from ..training import TrainSettings, fit_classifier, init_seed, predict_proba
 from .metrics import accuracy, chance_levels, confusion, per_class_accuracy
 from .preprocess import Preprocess
@@ -81,7 +81,7 @@ class CVResult:
         chance = pd.DataFrame([r["chance"] for r in self.rows]).mean().to_dict() if "chance" in self.rows[0] else {}
         sizes = df.groupby("fold").size()
         init_std = df.groupby("fold")["accuracy"].std(ddof=1).mean() if sizes.min() > 1 else float("nan")
-        out = {"accuracy_mean": float(df["accuracy"].mean()),
+        out = {"accuracy_mean": float(df["accuracy"].mean()), "fold_means": [float(v) for v in fold_means],
                "accuracy_std": float(df["accuracy"].std(ddof=1)) if len(df) > 1 else float("nan"),
                "per_class": {k: float(v) for k, v in per_class.items()},
                "std_across_selection": float(fold_means.std(ddof=1)) if len(fold_means) > 1 else float("nan"),
@@ -178,7 +178,7 @@ def latency_ms(model: GripCNN, prep: Preprocess, image: np.ndarray, repeats: int
 
     model.eval()
     x = torch.from_numpy(prep(image))
-    with torch_threads(1), torch.no_grad():
+    with single_thread(), torch.no_grad():
         feats = model.features(x)
         out = {"preprocess": median_ms(lambda: prep(image), repeats),
                "features": median_ms(lambda: model.features(x), repeats),

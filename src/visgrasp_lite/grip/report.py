@@ -18,10 +18,7 @@ from ..models.cnn import TABLE33_CODES
 from ..results import ResultRecord
 from ..verdicts import Verdict, beyond_spread, fmt, higher, significant
 from .protocol import network
-from .thesis import MAIN_ARCHS
-
-SIFT_METHODS = ("SIFT-BoVW", "HOG", "CNN 1-layer", "CNN 2-layer")
-TRANSFER_METHODS = ("EfficientNet-Lite0 probe", "EfficientNet-Lite0 fine-tuned", "ResNet-18 from scratch", "CNN 2-layer")
+from .thesis import LATENCY_MS, MAIN_ARCHS, SIFT_METHODS, TRANSFER_METHODS
 
 
 def _acc(m: dict, cv: str) -> float | None:
@@ -57,20 +54,35 @@ def stability_table(rec: ResultRecord) -> pd.DataFrame:
                          for cv in ("woc", "boc") for layers, code in MAIN_ARCHS.items()}).T.round(2)
 
 
+def chance_table(rec: ResultRecord, code: str = "21RMN") -> pd.DataFrame:
+    """Chance levels of each grip (Table 3.2: the grip's share of the test objects, mean over
+    folds) beside one network's BOC accuracy per grip."""
+    m = rec.metrics
+    return pd.DataFrame({"chance WOC": m["chance"]["woc"], "chance BOC": m["chance"]["boc"],
+                         f"BOC {code}": m[code]["boc"]["per_class"]}).round(1)
+
+
+def _t33(mm: dict) -> dict:
+    """A variant's Table 3.3 cells: all variants under one protocol."""
+    return mm.get("table33", mm)
+
+
 def table33(rec: ResultRecord) -> pd.DataFrame:
-    """Table 3.3: object recognition, WOC and BOC (overall and per grip) of every variant run,
-    with the thesis's object-recognition column beside."""
+    """Table 3.3: object recognition, WOC and BOC (overall and per grip) of every variant, all
+    under the same protocol (the main networks are rerun with the variants' budget for it), with
+    the thesis's object-recognition column beside."""
     rows = []
     for code in TABLE33_CODES:
         mm = rec.metrics.get(code)
-        if mm is None:
+        if mm is None or "table33" not in mm:
             continue
-        th = rec.thesis.get(code, {})
-        rows.append({"code": code, "folds x inits": f"{mm['protocol']['folds']} x {mm['protocol']['inits']}",
+        t, th = mm["table33"], rec.thesis.get(code, {})
+        rows.append({"code": code, "folds x inits, epochs": f"{t['protocol']['folds']} x {t['protocol']['inits']}, "
+                                                            f"{t['protocol']['epochs']}",
                      "object rec. (thesis)": th.get("object_recognition", {}).get("accuracy_mean"),
-                     "object rec.": mm["object_recognition"]["accuracy_mean"],
-                     "WOC": mm["woc"]["accuracy_mean"], "BOC": mm["boc"]["accuracy_mean"],
-                     **{f"BOC {SHORT[g]}": mm["boc"]["per_class"][g] for g in GRIPS4},
+                     "object rec.": t["object_recognition"]["accuracy_mean"],
+                     "WOC": t["woc"]["accuracy_mean"], "BOC": t["boc"]["accuracy_mean"],
+                     **{f"BOC {SHORT[g]}": t["boc"]["per_class"][g] for g in GRIPS4},
                      "ms/image (features + classify)": mm["latency_ms"]["features"] + mm["latency_ms"]["classify"]})
     return pd.DataFrame(rows).set_index("code").round(2)
 
@@ -96,17 +108,17 @@ def cnn_verdicts(rec: ResultRecord) -> list[Verdict]:
     out.append(significant("BOC, one against two layers (post-hoc paired t-test)", t["p"],
                            f"t({t['df']:.0f}) = {t['t']:.2f} (1-layer {fmt(_acc(m['11RMN'], 'boc'))}, "
                            f"2-layer {fmt(_acc(m['21RMN'], 'boc'))})", expect=False))
-    tanh = [c for c in TABLE33_CODES if c in m and c[2] == "T"]
-    relu = [c for c in TABLE33_CODES if c in m and c[2] == "R"]
+    t33 = {c: m[c]["table33"] for c in TABLE33_CODES if c in m and "table33" in m[c]}  # one protocol for all
+    tanh = [c for c in t33 if c[2] == "T"]
+    relu = [c for c in t33 if c[2] == "R"]
     if tanh and relu:
         for cv, label in (("object_recognition", "object recognition"), ("woc", "WOC")):
-            out.append(higher(f"ReLU variants above tanh variants in {label} (Table 3.3)",
-                              f"ReLU ({', '.join(relu)}) mean", float(np.mean([_acc(m[c], cv) for c in relu])),
-                              f"tanh ({', '.join(tanh)}) mean", float(np.mean([_acc(m[c], cv) for c in tanh]))))
-    ran = [c for c in TABLE33_CODES if c in m]
-    if len(ran) > 2:
-        best = max(ran, key=lambda c: _acc(m[c], "boc"))
-        ours, top = _acc(m["21RMN"], "boc"), _acc(m[best], "boc")
+            out.append(higher(f"ReLU variants above tanh variants in {label} (Table 3.3, all under one protocol)",
+                              f"ReLU ({', '.join(relu)}) mean", float(np.mean([_acc(t33[c], cv) for c in relu])),
+                              f"tanh ({', '.join(tanh)}) mean", float(np.mean([_acc(t33[c], cv) for c in tanh]))))
+    if len(t33) > 2 and "21RMN" in t33:
+        best = max(t33, key=lambda c: _acc(t33[c], "boc"))
+        ours, top = _acc(t33["21RMN"], "boc"), _acc(t33[best], "boc")
         near = top - ours <= 2.0
         out.append(Verdict("21RMN, the thesis's choice, among the best variants between objects (within 2 points)",
                            near, f"the best BOC variant here is {best} ({fmt(top)}); 21RMN has {fmt(ours)}, "
@@ -117,13 +129,13 @@ def cnn_verdicts(rec: ResultRecord) -> list[Verdict]:
 
 def latency_sentence(rec: ResultRecord) -> str:
     """The two-layer CNN's one-image times of this run beside the thesis's (3.5.2)."""
-    lat, th = rec.metrics["21RMN"]["latency_ms"], rec.thesis.get("21RMN", {}).get("latency_ms", {"features": 78.0,
-                                                                                                  "classify": 3.0})
+    lat, th = rec.metrics["21RMN"]["latency_ms"], LATENCY_MS
     ratio = (th["features"] + th["classify"]) / max(1e-9, lat["features"] + lat["classify"])
     return (f"One image on one CPU thread here: preprocessing {lat['preprocess']:.3f} ms, the CNN's features "
             f"{lat['features']:.3f} ms and its classification {lat['classify']:.3f} ms, {lat['total']:.2f} ms in all. "
             f"The thesis measured {th['features']:.0f} ms of feature extraction and {th['classify']:.0f} ms of "
-            f"classification in MATLAB (3.5.2), {ratio:.0f} times this run's network time.")
+            f"classification for its two-layer ALOI network in MATLAB (3.5.2), {ratio:.0f} times this run's network "
+            f"time.")
 
 
 # ----------------------------------------------------------------------------- chapter 03: sift-vs-cnn
@@ -150,11 +162,13 @@ def sift_verdicts(rec: ResultRecord) -> list[Verdict]:
     m = rec.metrics
     sift, cnn = m["SIFT-BoVW"]["ms_per_image"]["total"], m["CNN 2-layer"]["ms_per_image"]["total"]
     ratio = sift / max(1e-9, cnn)
-    slow = higher("Hand-made features slower than the CNN (2.3)", "dense SIFT + bag of words, ms per image", sift,
-                  "preprocessing + two-layer CNN", cnn, unit=" ms")
-    slow = Verdict(slow.claim, slow.holds, slow.text[:-1] + f", {ratio:.1f} times"
-                   f"{' (an order of magnitude or more)' if ratio >= 10 else ' (less than an order of magnitude)'}.",
-                   {**slow.numbers, "ratio": ratio})
+    order = "an order of magnitude or more" if ratio >= 10 else "less than an order of magnitude"
+    slower = sift > cnn
+    slow = Verdict("Hand-made features slower than the CNN (2.3)", slower,
+                   f"dense SIFT with its bag of words takes {sift:.2f} ms per image, preprocessing and the two-layer CNN "
+                   f"{cnn:.2f} ms: {ratio:.1f} times as long ({order}), "
+                   f"{'as in the thesis' if slower else 'unlike the thesis'}.", {"sift_ms": sift, "cnn_ms": cnn,
+                                                                                  "ratio": ratio})
     best_hand = max(("SIFT-BoVW", "HOG"), key=lambda k: _acc(m[k], "boc"))
     best_cnn = max(("CNN 1-layer", "CNN 2-layer"), key=lambda k: _acc(m[k], "boc"))
     weak = higher("Hand-made features weaker than learned ones on novel objects (2.3)", f"the best CNN ({best_cnn}) BOC",
@@ -190,16 +204,37 @@ def transfer_table(rec: ResultRecord) -> pd.DataFrame:
 
 def transfer_verdicts(rec: ResultRecord) -> list[Verdict]:
     """The thesis's conclusion (3.6.2): the pretrained network does not beat the small CNN
-    between objects; and this book's control: does depth alone (ResNet-18 from random weights)?"""
+    between objects; and this book's control: does depth alone (ResNet-18 from random weights)?
+    Each network is compared with the CNN on the same folds: the probe on all BOC folds, the
+    fine-tuned and scratch networks on the first folds they were trained on."""
     m = rec.metrics
-    cnn = _acc(m["CNN 2-layer"], "boc")
-    pre = {k: _acc(m[k], "boc") for k in TRANSFER_METHODS[:2]}
-    best = max(pre, key=lambda k: pre[k])
-    return [higher("The pretrained network does not beat the two-layer CNN between objects (3.6.2)",
-                   f"{best} BOC", pre[best], "the two-layer CNN", cnn, expect=False),
+    nf = m["protocol"]["finetune_folds"]
+    cnn_all, cnn_ft = _acc(m["CNN 2-layer"], "boc"), m["CNN 2-layer"]["boc_on_finetune_folds"]
+    folds = f"the two-layer CNN on the same {nf} fold{'s' if nf > 1 else ''}"
+    return [higher("The pretrained network, as a linear probe, does not beat the two-layer CNN between objects (3.6.2)",
+                   f"probe BOC ({m['protocol']['probe_folds']} folds)", _acc(m[TRANSFER_METHODS[0]], "boc"),
+                   "the two-layer CNN on the same folds", cnn_all, expect=False),
+            higher("The pretrained network, fine-tuned, does not beat the two-layer CNN between objects (3.6.2)",
+                   "fine-tuned BOC", _acc(m[TRANSFER_METHODS[1]], "boc"), folds, cnn_ft, expect=False),
             higher("A deep network from random weights does not beat the two-layer CNN (this book's control)",
-                   "ResNet-18 from scratch BOC", _acc(m["ResNet-18 from scratch"], "boc"), "the two-layer CNN", cnn,
+                   "ResNet-18 from scratch BOC", _acc(m[TRANSFER_METHODS[2]], "boc"), folds, cnn_ft,
                    expect=False, ours=True)]
+
+
+def transfer_protocol_sentence(rec: ResultRecord) -> str:
+    """How much of the thesis's transfer protocol this run ran."""
+    p = rec.metrics["protocol"]
+    return (f"Probe on {p['probe_folds']} BOC folds at {p['image_size']} px; fine-tuning and scratch training on "
+            f"{p['finetune_folds']} fold(s), {p['finetune_epochs']} epoch(s), every {p['view_step']}th training view, "
+            f"ResNet-18 at {p['scratch_size']} px" + ("." if p["finetune_woc"] else
+                                                      "; deep networks on between-object folds only."))
+
+
+def sift_time_sentence(rec: ResultRecord) -> str:
+    """What dense SIFT costs here, per image and per stage."""
+    t = rec.metrics["SIFT-BoVW"]["ms_per_image"]
+    return (f"Dense SIFT costs {t['features']:.1f} ms per image here and its bag-of-words classification "
+            f"{t['classify']:.2f} ms (one image, one thread, at the dataset's resolution).")
 
 
 def per_class_summaries(rec: ResultRecord, methods: tuple[str, ...], cv: str = "boc") -> dict[str, Any]:

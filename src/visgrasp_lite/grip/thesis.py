@@ -10,6 +10,10 @@ from typing import Any
 from ..models.cnn import TABLE33_CODES
 
 MAIN_ARCHS = {"1-layer": "11RMN", "2-layer": "21RMN"}
+# the methods of the sift-vs-cnn (2.3) and transfer (3.6) comparisons, in their tables' order
+SIFT_METHODS = ("SIFT-BoVW", "HOG", "CNN 1-layer", "CNN 2-layer")
+TRANSFER_METHODS = ("EfficientNet-Lite0 probe", "EfficientNet-Lite0 fine-tuned", "ResNet-18 from scratch", "CNN 2-layer")
+LATENCY_MS = {"features": 78.0, "classify": 3.0}  # 3.5.2: the two-layer CNN on ALOI, MATLAB on a desktop CPU
 
 T33_OBJECT_RECOGNITION = {"11TAN": 83.1, "11RMN": 99.062, "22TAN": 55.23, "22RMN": 97.65, "21RMN": 99.06,
                           "22RML": 95.24}
@@ -49,8 +53,7 @@ def cnn_numbers(dataset: str) -> dict[str, Any]:
         out["chance"] = {cv: dict(v) for cv, v in COIL_CHANCE.items()}
         return out
     return {"11RMN": {"boc": {"accuracy_mean": 74.38}, "mean_woc_boc": 80.0},
-            "21RMN": {"boc": {"accuracy_mean": 75.10}, "mean_woc_boc": 79.9,
-                      "latency_ms": {"features": 78.0, "classify": 3.0}},
+            "21RMN": {"boc": {"accuracy_mean": 75.10}, "mean_woc_boc": 79.9, "latency_ms": dict(LATENCY_MS)},
             "pooled": {"woc": {"accuracy_mean": 85.29}, "boc": {"accuracy_mean": 74.74}},
             "anova": {"cv": {"F": 32.08, "df_num": 1, "df_den": 9, "p": 0.001},
                       "layers": {"F": 0.001, "df_num": 1, "df_den": 9, "p": 0.98}},

@@ -77,14 +77,13 @@ def control(ctx: Context) -> Outcome:
     seed = ctx.config.seed
     manual = run_protocol(setup, user, seed, block6="manual")
     auto = run_protocol(setup, user, seed, block6="automatic")
+    none = run_protocol(setup, user, seed, blocks=6, block6=None)  # the control: block 6 without correction
     s = summarise(manual)
     comp = {}
-    for name, trials in (("manual", manual), ("automatic", auto)):
-        b6 = [t for t in trials if t["block"] == 6]
-        comp[name] = {"success_rate": float(100 * np.mean([t["success"] and t["subtype"] == 0 for t in b6])),
-                      "trial_time_s": float(np.mean([t["t_end"] for t in b6])),
-                      "corrections": float(np.mean([t["corrections"] for t in b6])),
-                      "snapshots": float(np.mean([t["snapshots"] for t in b6])),
+    for name, trials in (("manual", manual), ("automatic", auto), ("none", none)):
+        b6 = summarise([t for t in trials if t["block"] == 6])["per_block"]["6"]
+        comp[name] = {**{k: b6[k] for k in ("success_rate", "trial_time_s", "corrections")},
+                      "snapshots": float(np.mean([t["snapshots"] for t in trials if t["block"] == 6])),
                       "by_aim": correction_by_aim(trials)}
     t1 = [t["t_end"] for t in manual if t["block"] == 1]
     t6 = [t["t_end"] for t in manual if t["block"] == 6]
@@ -97,4 +96,4 @@ def control(ctx: Context) -> Outcome:
     s["trigger"] = trigger_durations()
     s["user"] = {k: v for k, v in vars(user).items() if not k.startswith("_")}
     return Outcome(metrics=s, thesis=thesis.CONTROL, data_fingerprint=setup.webcam.fingerprint(),
-                   artifacts={"setup": setup, "manual": manual, "automatic": auto})
+                   artifacts={"setup": setup, "manual": manual, "automatic": auto, "none": none})

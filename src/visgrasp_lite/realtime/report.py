@@ -119,7 +119,10 @@ def control_verdicts(rec: ResultRecord) -> list[Verdict]:
            higher(f"Trials get faster from block 1 to block 6 (thesis: M {t['M']['block_1']} to {t['M']['block_6']} s, "
                   f"D {t['D']['block_1']} to {t['D']['block_6']} s)", "block 1", m["per_block"]["1"]["trial_time_s"],
                   "block 6", m["per_block"]["6"]["trial_time_s"], unit=" s")]
-    a, man = m["correction"]["automatic"], m["correction"]["manual"]
+    a, man, none = m["correction"]["automatic"], m["correction"]["manual"], m["correction"]["none"]
+    out.append(higher("Correction itself raises block 6's success (the same trials without correction; this book's "
+                      "control, since the user also improves from block to block)", "with manual re-capture",
+                      man["success_rate"], "without correction", none["success_rate"], ours=True))
     out.append(higher("Automatic correction (3.7.4, never tested by the thesis) is faster than manual re-capture",
                       "manual", man["trial_time_s"], "automatic", a["trial_time_s"], unit=" s", ours=True))
     out.append(at_least("Automatic correction is as successful as manual re-capture", "automatic correction",
@@ -131,11 +134,13 @@ def control_verdicts(rec: ResultRecord) -> list[Verdict]:
                 f"{wa['trials']} a well aimed one. Manual re-capture fixed {ma['fixed']} of the badly aimed "
                 f"({fmt(ma['fixed_pct'])}) and {wm['fixed']} of the well aimed ({fmt(wm['fixed_pct'])}); automatic "
                 f"correction {aa['fixed']} ({fmt(aa['fixed_pct'])}) and {wa['fixed']} ({fmt(wa['fixed_pct'])}).")
-        worse = aa["fixed_pct"] < ma["fixed_pct"]
-        out.append(Verdict("A bad picture is what automatic correction cannot fix (this book's explanation)",
-                           worse, text + (" Automatic correction fixes fewer badly aimed snapshots than a new picture "
-                                          "does: the explanation holds." if worse else
-                                          " Automatic correction fixes as many badly aimed snapshots: the explanation "
-                                          "does not hold here."),
-                           {"manual_misaimed_fixed": ma["fixed_pct"], "automatic_misaimed_fixed": aa["fixed_pct"]}))
+        gap_bad = ma["fixed_pct"] - aa["fixed_pct"]
+        gap_good = wm["fixed_pct"] - wa["fixed_pct"] if wm["trials"] else float("nan")
+        holds = bool(gap_bad > gap_good)
+        out.append(Verdict("A bad picture is what automatic correction cannot fix (this book's explanation): manual "
+                           "re-capture's advantage is larger on badly aimed first snapshots than on well aimed ones",
+                           holds, text + f" Manual re-capture's advantage: {gap_bad:+.1f} points on badly aimed, "
+                                         f"{gap_good:+.1f} on well aimed: "
+                                         f"{'the explanation holds' if holds else 'the explanation does not hold here'}.",
+                           {"advantage_misaimed": gap_bad, "advantage_well_aimed": gap_good}))
     return out

@@ -4,7 +4,6 @@ scaled to the webcam, and the test objects' webcam frames (thesis 3.4.6, 3.5.2).
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -17,7 +16,9 @@ from ..data.base import GraspDataset
 from ..data.labels import GRIPS4
 from ..data.synthetic import turntable_camera
 from ..grip.preprocess import Preprocess, preprocess_for
+from ..grip.protocol import network
 from ..models.cnn import GripCNN
+from ..timing import Stopwatch
 from ..training import TrainSettings, fit_classifier, probabilities
 from .snapshot import SnapshotPipeline
 
@@ -51,16 +52,15 @@ class RealtimeSetup:
         """Grip probabilities of one frame (None when no object is found), its timings in ms
         (``preprocess``: the snapshot pipeline and the network's preprocessing; ``classify``:
         the network), and the snapshot."""
-        t0 = time.perf_counter()
-        snap = self.pipeline(frame)
-        if not snap.found:
-            return None, {"preprocess": 1000 * (time.perf_counter() - t0), "classify": 0.0}, snap
-        x = torch.from_numpy(self.prep(snap.image))
-        t1 = time.perf_counter()
-        with torch.no_grad():
+        sw = Stopwatch()
+        with sw("preprocess"):
+            snap = self.pipeline(frame)
+            x = torch.from_numpy(self.prep(snap.image)) if snap.found else None
+        if x is None:
+            return None, {"preprocess": sw.ms["preprocess"], "classify": 0.0}, snap
+        with sw("classify"), torch.no_grad():
             p = probabilities(self.model.eval()(x))[0].numpy()
-        t2 = time.perf_counter()
-        return p, {"preprocess": 1000 * (t1 - t0), "classify": 1000 * (t2 - t1)}, snap
+        return p, dict(sw.ms), snap
 
 
 def choose_objects(webcam: GraspDataset, seed: int, n: int = N_OBJECTS,
@@ -96,7 +96,7 @@ def prepare_realtime(config: Config, progress: bool = True) -> RealtimeSetup:
     prep = preprocess_for("synthetic-turntable")
     X = prep(tt.images[train])
     torch.manual_seed(config.seed)
-    model = GripCNN("21RMN", in_shape=prep.size, n_classes=len(GRIPS4), filters=config.cnn.filters)
+    model = network("21RMN", "synthetic-turntable", config.cnn, prep.size, len(GRIPS4))
     fit_classifier(model, X, tt.labels[train], TrainSettings.from_config(config.cnn), seed=config.seed,
                    progress=progress, desc="two-layer CNN for the real-time tests")
     frames = {o: np.flatnonzero(webcam.object_ids == o) for o in objects}

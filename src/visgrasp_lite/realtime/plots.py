@@ -1,0 +1,62 @@
+"""Figures of the real-time chapter: predictions per object and view (Fig 3.14) and the
+6-block protocol (Fig 3.16 A to C), from the ``realtime`` and ``control`` records."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from ..data.labels import GRIPS4, SHORT
+from ..results import ResultRecord
+
+GRIP_COLOURS = ("tab:red", "tab:blue", "tab:green", "tab:purple")
+
+
+def predictions_figure(rec: ResultRecord):
+    """One stacked bar per test object: how many of its views were given each grip; the true
+    grip is written under the bar, novel objects have a black edge and a ``*``."""
+    po = rec.metrics["per_object"]
+    objs = sorted(po, key=lambda o: (GRIPS4.index(po[o]["grip"]), po[o]["novel"]))
+    fig, ax = plt.subplots(figsize=(11, 3.2))
+    bottom = np.zeros(len(objs))
+    for k, g in enumerate(GRIPS4):
+        vals = np.array([po[o]["predictions"][g] for o in objs])
+        ax.bar(range(len(objs)), vals, bottom=bottom, color=GRIP_COLOURS[k], label=f"predicted {SHORT[g]}",
+               edgecolor=["black" if po[o]["novel"] else "none" for o in objs], linewidth=0.8)
+        bottom += vals
+    ax.set_xticks(range(len(objs)), [f"{SHORT[po[o]['grip']][:5]}{'*' if po[o]['novel'] else ''}" for o in objs],
+                  rotation=90, fontsize=7)
+    ax.set_ylabel("views")
+    ax.legend(fontsize=7, ncol=4, loc="upper center", bbox_to_anchor=(0.5, 1.2))
+    ax.set_title("true grip under each bar; * novel object", fontsize=9, y=1.2)
+    fig.tight_layout()
+    return fig
+
+
+def protocol_figure(rec: ResultRecord, trials: list[dict[str, Any]]):
+    """Fig 3.16 A to C for the simulated user: accuracy per grip and block, the trials'
+    outcomes (success, accepted error, failure) and the trial times."""
+    blocks = rec.metrics["per_block"]
+    b = sorted(int(k) for k in blocks)
+    fig, ax = plt.subplots(1, 3, figsize=(12, 3.3))
+    for g in GRIPS4:
+        ax[0].plot(b, [blocks[str(k)]["accuracy_per_grip"][g] for k in b], "o-", label=SHORT[g])
+    ax[0].plot(b, [blocks[str(k)]["accuracy"] for k in b], "k-", lw=2, label="all")
+    ax[0].set_title("classification accuracy (%)")
+    ax[0].legend(fontsize=7)
+    ok = np.array([blocks[str(k)]["success_rate"] for k in b])
+    e1 = np.array([blocks[str(k)]["error_subtype_1"] for k in b])
+    e2 = np.array([blocks[str(k)]["error_subtype_2"] for k in b])
+    ax[1].bar(b, ok, label="success")
+    ax[1].bar(b, e1, bottom=ok, label="error subtype 1 (accepted)")
+    ax[1].bar(b, e2, bottom=ok + e1, label="subtype 2 (failure)")
+    ax[1].set_title("trials (%)")
+    ax[1].legend(fontsize=7)
+    ax[2].boxplot([[t["t_end"] for t in trials if t["block"] == k] for k in b], tick_labels=b)
+    ax[2].set_title("trial time (s)")
+    for a in ax:
+        a.set_xlabel("block")
+    fig.tight_layout()
+    return fig
