@@ -81,10 +81,6 @@ class BeliefMapCodec:
             out = np.maximum(out, np.exp(-0.5 * ((du / self.sigma_across) ** 2 + (dv / s_plate) ** 2)))
         return out
 
-    def encode_all(self, rects) -> np.ndarray:
-        """(k, rows, cols) maps of several rectangles."""
-        return np.stack([self.encode(r) for r in rects]) if len(rects) else np.zeros((0, *self.shape), np.float32)
-
     def modes(self, m: np.ndarray) -> list[tuple[float, float, float]] | None:
         """The two plate modes (x, y, value), or None.
 

@@ -13,7 +13,6 @@ PEERS_T41 = {"Jiang et al. 2011": (60.5, 58.3), "Lenz et al. 2015": (73.9, 75.6)
              "Kumra and Kanan 2017 (RGB)": (88.8, 87.7)}
 RUNTIME_MS = 56.0  # per image on a Titan Xp, independent of M (4.5.1)
 RANDOM_GT = {"largest": 82.0, "random": 68.0}  # 4.5.3: single-grasp model, largest against a random ground truth
-SKIPS_COST = 3.0  # 4.5.4: long skip connections cost about 3 %
 
 
 def cells(kinds, hypotheses) -> dict:

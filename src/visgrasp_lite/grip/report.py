@@ -7,8 +7,6 @@ Every function takes a :class:`~visgrasp_lite.results.ResultRecord` of ``cnn-cv`
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 import pandas as pd
 
@@ -61,10 +59,6 @@ def chance_table(rec: ResultRecord, code: str = "21RMN") -> pd.DataFrame:
     return pd.DataFrame({"chance WOC": m["chance"]["woc"], "chance BOC": m["chance"]["boc"],
                          f"BOC {code}": m[code]["boc"]["per_class"]}).round(1)
 
-
-def _t33(mm: dict) -> dict:
-    """A variant's Table 3.3 cells: all variants under one protocol."""
-    return mm.get("table33", mm)
 
 
 def table33(rec: ResultRecord) -> pd.DataFrame:
@@ -236,7 +230,3 @@ def sift_time_sentence(rec: ResultRecord) -> str:
     return (f"Dense SIFT costs {t['features']:.1f} ms per image here and its bag-of-words classification "
             f"{t['classify']:.2f} ms (one image, one thread, at the dataset's resolution).")
 
-
-def per_class_summaries(rec: ResultRecord, methods: tuple[str, ...], cv: str = "boc") -> dict[str, Any]:
-    """``{method: summary}`` for :func:`~visgrasp_lite.grip.plots.per_class_bars`."""
-    return {k: rec.metrics[k][cv] for k in methods}
