@@ -253,60 +253,78 @@ def _negatives(pos: list[np.ndarray], mask: np.ndarray, rng: np.random.Generator
     return [r for r in out if _inside(r, w, h)]
 
 
-def generate_scenes(cfg: SceneConfig, seed: int, progress: bool = True) -> GraspDataset:
-    """Cornell-like scenes: one library object on a textured table, seen from above at an
-    angle, with RGB, depth (metres), a mask and grasp rectangles computed from the geometry."""
-    library = draw_library(cfg.objects_per_family, seed)
+def _render_scene_object(job: tuple[int, int, int, SceneConfig]) -> list[dict[str, Any]]:
+    """Worker: the ``views_per_object`` grasp scenes of library object ``i`` of family ``f``
+    (the object redrawn from its seed, each view from its own seed)."""
+    seed, f, i, cfg = job
+    oid = object_id(f, i)
+    obj = shapes.make_object(FAMILY_NAMES[f], np.random.default_rng([seed, _STREAM["object"], f, i]))
     cam = scene_camera(cfg)
-    n = len(library) * cfg.views_per_object
-    images = np.zeros((n, cfg.height, cfg.width, 3), np.uint8)
-    depth = np.zeros((n, cfg.height, cfg.width), np.float32)
-    masks = np.zeros((n, cfg.height, cfg.width), bool)
-    labels, oids, views, ids, fams, rects, negs = [], [], [], [], [], [], []
-    k = 0
     kernel = np.ones((5, 5), np.uint8)
-    for oid, obj in tqdm(library, desc="grasp scenes", disable=not progress, leave=False):
-        for v in range(cfg.views_per_object):
-            rng = np.random.default_rng([seed, _STREAM["scene"], oid, v])
-            for attempt in range(8):
-                yaw = float(rng.uniform(0, 360))
-                lie = obj.lying_pose is not None and rng.uniform() < 0.5
-                if lie:
-                    base = obj.lying_pose
-                    offset = np.array([-obj.dims[2] / 2, 0.0, obj.dims[0] / 2])
-                else:
-                    base, offset = np.eye(3), np.zeros(3)
-                rz = rotation("z", yaw)
-                spread = 4.0 * (1 - attempt / 8)
-                pos = np.array([rng.uniform(-spread, spread), rng.uniform(-spread, spread), 0.0])
-                prims, grasps = obj.placed(rz @ base, rz @ offset + pos)
-                tcol = rng.uniform(0.75, 0.95, 3)
-                table = Plane(material=Material(color=tuple(tcol), pattern="grain", color2=tuple(tcol * rng.uniform(0.85, 0.95)),
-                                                scale=float(rng.uniform(2, 6)), specular=0.05), extent=300.0)
-                lights = [Light(np.array([rng.uniform(-0.6, 0.6), rng.uniform(-0.8, 0.2), 1.0]),
-                                float(rng.uniform(0.7, 1.0))), Light(np.array([0.5, -0.5, 0.6]), 0.25)]
-                out = render(prims + [table], cam, lights, ambient=0.2, object_mask_ids=set(range(len(prims))))
-                mask = out["mask"]
-                near = cv2.dilate(mask.astype(np.uint8), kernel) > 0
-                pos_rects = [r for r in project_grasps(grasps, cam)
-                             if _inside(r, cfg.width, cfg.height)
-                             and near[int(round(r.mean(0)[1])), int(round(r.mean(0)[0]))]]
-                if pos_rects and mask.any():
-                    break
+    views = []
+    for v in range(cfg.views_per_object):
+        rng = np.random.default_rng([seed, _STREAM["scene"], oid, v])
+        for attempt in range(8):
+            yaw = float(rng.uniform(0, 360))
+            lie = obj.lying_pose is not None and rng.uniform() < 0.5
+            if lie:
+                base = obj.lying_pose
+                offset = np.array([-obj.dims[2] / 2, 0.0, obj.dims[0] / 2])
             else:
-                raise RuntimeError(f"could not place object {oid} ({obj.family}) with a visible grasp")
-            images[k] = _to_uint8(out["rgb"])
-            depth[k] = out["depth"] / 100.0
-            masks[k] = mask
-            rects.append(np.array(pos_rects, np.float32))
-            negs.append(np.array(_negatives(pos_rects, mask, rng), np.float32).reshape(-1, 4, 2))
-            labels.append(GRIPS4.index(grip_of(obj))); oids.append(oid); views.append(yaw)
-            fams.append(obj.family); ids.append(f"scene{oid:05d}_{v}")
-            k += 1
+                base, offset = np.eye(3), np.zeros(3)
+            rz = rotation("z", yaw)
+            spread = 4.0 * (1 - attempt / 8)
+            pos = np.array([rng.uniform(-spread, spread), rng.uniform(-spread, spread), 0.0])
+            prims, grasps = obj.placed(rz @ base, rz @ offset + pos)
+            tcol = rng.uniform(0.75, 0.95, 3)
+            table = Plane(material=Material(color=tuple(tcol), pattern="grain", color2=tuple(tcol * rng.uniform(0.85, 0.95)),
+                                            scale=float(rng.uniform(2, 6)), specular=0.05), extent=300.0)
+            lights = [Light(np.array([rng.uniform(-0.6, 0.6), rng.uniform(-0.8, 0.2), 1.0]),
+                            float(rng.uniform(0.7, 1.0))), Light(np.array([0.5, -0.5, 0.6]), 0.25)]
+            out = render(prims + [table], cam, lights, ambient=0.2, object_mask_ids=set(range(len(prims))))
+            mask = out["mask"]
+            near = cv2.dilate(mask.astype(np.uint8), kernel) > 0
+            pos_rects = [r for r in project_grasps(grasps, cam)
+                         if _inside(r, cfg.width, cfg.height)
+                         and near[int(round(r.mean(0)[1])), int(round(r.mean(0)[0]))]]
+            if pos_rects and mask.any():
+                break
+        else:
+            raise RuntimeError(f"could not place object {oid} ({obj.family}) with a visible grasp")
+        views.append({"rgb": _to_uint8(out["rgb"]), "depth": (out["depth"] / 100.0).astype(np.float32), "mask": mask,
+                      "rects": np.array(pos_rects, np.float32),
+                      "negs": np.array(_negatives(pos_rects, mask, rng), np.float32).reshape(-1, 4, 2),
+                      "label": GRIPS4.index(grip_of(obj)), "oid": oid, "yaw": yaw, "family": obj.family,
+                      "id": f"scene{oid:05d}_{v}"})
+    return views
+
+
+def generate_scenes(cfg: SceneConfig, seed: int, progress: bool = True, n_jobs: int | None = None) -> GraspDataset:
+    """Cornell-like scenes: one library object on a textured table, seen from above at an
+    angle, with RGB, depth (metres), a mask and grasp rectangles computed from the geometry.
+
+    Objects are rendered in ``n_jobs`` processes (default :func:`default_jobs`); every scene is
+    drawn from its own seed, so the result does not depend on the number of processes."""
+    library = draw_library(cfg.objects_per_family, seed)
+    jobs = [(seed, oid // 1000, oid % 1000, cfg) for oid, _ in library]
+    n_jobs = default_jobs() if n_jobs is None else n_jobs
+    bar = dict(desc="grasp scenes (objects)", total=len(jobs), disable=not progress, leave=False)
+    if n_jobs > 1 and len(jobs) * cfg.views_per_object >= 200:
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(n_jobs, mp_context=mp.get_context("spawn")) as pool:
+            parts = list(tqdm(pool.map(_render_scene_object, jobs, chunksize=4), **bar))
+    else:
+        parts = [_render_scene_object(j) for j in tqdm(jobs, **bar)]
+    views = [v for p in parts for v in p]
     return GraspDataset(
-        name="synthetic-scenes", images=images, labels=np.array(labels, int), classes=GRIPS4,
-        object_ids=np.array(oids, int), view_angles=np.array(views, float), image_ids=np.array(ids),
-        families=np.array(fams, dtype=object), depth=depth, masks=masks, rectangles=rects, negatives=negs,
+        name="synthetic-scenes", images=np.stack([v["rgb"] for v in views]),
+        labels=np.array([v["label"] for v in views], int), classes=GRIPS4,
+        object_ids=np.array([v["oid"] for v in views], int), view_angles=np.array([v["yaw"] for v in views], float),
+        image_ids=np.array([v["id"] for v in views]), families=np.array([v["family"] for v in views], dtype=object),
+        depth=np.stack([v["depth"] for v in views]), masks=np.stack([v["mask"] for v in views]),
+        rectangles=[v["rects"] for v in views], negatives=[v["negs"] for v in views],
         meta={"objects": _object_table(library), "generator_version": GENERATOR_VERSION})
 
 

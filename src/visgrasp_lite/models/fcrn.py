@@ -17,26 +17,39 @@ from .resnet import resnet
 
 class UpProjection(nn.Module):
     """Laina's up-projection: unpool x2 (zeros between values), then a residual pair of
-    branches (5x5 conv, ReLU, 3x3 conv) + (5x5 conv), summed and ReLU'd."""
+    branches (5x5 conv, ReLU, 3x3 conv) + (5x5 conv), summed and ReLU'd.
+
+    A 5x5 convolution of the zero-interleaved map is exactly a transposed convolution of stride
+    2 on the map itself (with the kernel flipped), which skips the three quarters of the
+    products that multiply an inserted zero: about 3.5 times faster on a CPU.  :meth:`unpool`
+    keeps the literal first step for the test that checks the two agree."""
 
     def __init__(self, cin: int, cout: int):
         super().__init__()
-        self.a1 = nn.Conv2d(cin, cout, 5, padding=2, bias=False)
+        self.a1 = nn.ConvTranspose2d(cin, cout, 5, stride=2, padding=2, output_padding=1, bias=False)
         self.bn_a1 = nn.BatchNorm2d(cout)
         self.a2 = nn.Conv2d(cout, cout, 3, padding=1, bias=False)
         self.bn_a2 = nn.BatchNorm2d(cout)
-        self.b = nn.Conv2d(cin, cout, 5, padding=2, bias=False)
+        self.b = nn.ConvTranspose2d(cin, cout, 5, stride=2, padding=2, output_padding=1, bias=False)
         self.bn_b = nn.BatchNorm2d(cout)
 
     @staticmethod
     def unpool(x: torch.Tensor) -> torch.Tensor:
+        """Laina's unpooling: each value at the top-left of a 2 x 2 block of zeros."""
         n, c, h, w = x.shape
         out = x.new_zeros(n, c, 2 * h, 2 * w)
         out[:, :, ::2, ::2] = x
         return out
 
+    @staticmethod
+    def as_convolution(tconv: nn.ConvTranspose2d) -> nn.Conv2d:
+        """The 5x5 convolution that, applied to :meth:`unpool`'s output, equals ``tconv``."""
+        conv = nn.Conv2d(tconv.in_channels, tconv.out_channels, 5, padding=2, bias=False)
+        with torch.no_grad():
+            conv.weight.copy_(tconv.weight.flip(-1, -2).transpose(0, 1))
+        return conv
+
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        x = self.unpool(x)
         a = self.bn_a2(self.a2(torch.relu(self.bn_a1(self.a1(x)))))
         return torch.relu(a + self.bn_b(self.b(x)))
 
@@ -102,6 +115,11 @@ class FCRN(nn.Module):
         nn.init.normal_(self.head.weight, std=1e-3)  # start near the empty map, not at a loss of hundreds
         nn.init.zeros_(self.head.bias)
 
+    def start_from(self, other: "FCRN") -> "FCRN":
+        """Start from ``other``'s weights (a network of the same shape and M): fine-tuning."""
+        self.load_state_dict(other.state_dict())
+        return self
+
     def freeze_encoder(self) -> "FCRN":
         """Keep the encoder's weights and batch-norm statistics as they are: only the decoder learns."""
         self.encoder.requires_grad_(False)
@@ -115,12 +133,21 @@ class FCRN(nn.Module):
             self.encoder.eval()
         return self
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        f4, f8, f16, f32 = self.encoder(x)
+    def features(self, x: torch.Tensor) -> list[torch.Tensor]:
+        """The encoder's four feature maps (strides 4, 8, 16, 32) of a batch of images."""
+        return self.encoder(x)
+
+    def decode(self, features: list[torch.Tensor] | tuple[torch.Tensor, ...]) -> torch.Tensor:
+        """The M belief maps (N, M, H/2, W/2) from :meth:`features`: with a frozen encoder,
+        features computed once can be decoded for every epoch."""
+        f4, f8, f16, f32 = features
         y = self.bottleneck(f32)
         skips = [f16, f8, f4]
         for i, up in enumerate(self.up):
             y = up(y)
             if self.skip_proj is not None and i < 3:
                 y = y + self.skip_proj[i](skips[i])
-        return self.head(self.dropout(y))  # (N, M, H/2, W/2)
+        return self.head(self.dropout(y))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.decode(self.features(x))  # (N, M, H/2, W/2)
