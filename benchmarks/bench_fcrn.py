@@ -11,12 +11,19 @@ from __future__ import annotations
 
 import argparse
 
+import numpy as np
 import torch
 
 from visgrasp_lite.config import get_config
 from visgrasp_lite.data import load_dataset
 from visgrasp_lite.grasp.detector import GraspDetector, build_fcrn
+from visgrasp_lite.grasp.crop import Crop, object_centre
 from visgrasp_lite.timing import median_ms
+
+
+def det_crop(det: GraspDetector, image: np.ndarray, depth: np.ndarray) -> np.ndarray:
+    """The crop ``predict`` feeds the network."""
+    return Crop(object_centre(depth, image.shape[:2]), det.cfg.input_size, image.shape[1]).apply(image)[0]
 
 
 def main() -> None:
@@ -34,11 +41,14 @@ def main() -> None:
     image, depth = scenes.images[0], scenes.depth[0]
     print(f"profile {cfg.profile}: {fc.encoder} encoder, {fc.input_size}-px crop, M = {det.hypotheses}, "
           f"image {image.shape[1]}x{image.shape[0]}")
+    crops = np.repeat(det_crop(det, image, depth)[None], 8, axis=0)
     for threads in (torch.get_num_threads(), 1):
         torch.set_num_threads(threads)
         ms = median_ms(lambda: det.predict(image, depth), repeats=30, warmup=3)
-        print(f"{threads} thread(s): {ms:.1f} ms per image (median of 30), "
-              f"{'under' if ms < 150 else 'OVER'} the 150 ms target")
+        print(f"{threads} thread(s): {ms:.1f} ms per image (one image, batch of one: crop, network, ranking, "
+              f"conversion; median of 30), {'under' if ms < 100 else 'OVER'} the 100 ms target")
+        batched = median_ms(lambda: det.predict_maps(crops), repeats=10, warmup=1) / len(crops)
+        print(f"  second figure, for comparison only: the network alone in batches of 8, {batched:.1f} ms per image")
 
 
 if __name__ == "__main__":

@@ -1,4 +1,5 @@
 import json
+import os
 
 import numpy as np
 import pytest
@@ -255,9 +256,51 @@ def test_fcrn_experiment_and_predict_cli(tmp_path, capsys):
 
     img = tmp_path / "scene.png"
     cv2.imwrite(str(img), np.random.default_rng(0).integers(0, 255, (120, 160, 3), dtype=np.uint8))
-    assert main(["predict-grasp", str(img), "--model", str(model), "--draw", str(tmp_path / "out.png")]) == 0
+    assert main(["predict-grasp", str(img), "--model", str(model)]) == 0
     out_json = json.loads(capsys.readouterr().out)
-    assert len(out_json["grasps"]) == 2 and (tmp_path / "out.png").exists()
+    assert len(out_json["grasps"]) == 2 and out_json["hypotheses"] == 2
+
+
+def test_train_on_all_then_predict_a_folder(tmp_path, capsys):
+    """train_on=all trains on every image and saves the network; predict-grasp on a folder
+    writes one JSON per image into --out (with the depth found by the Cornell naming), names
+    the file of a bad input, and keeps every output inside --out."""
+    import cv2
+
+    from visgrasp_lite import registry
+    from visgrasp_lite.cli import main
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.registry import ParamError
+
+    with pytest.raises(ParamError, match="save_model_to"):
+        registry.run("fcrn", config=get_config("smoke"), progress=False, out=tmp_path, hypotheses=[1], train_on="all")
+    model = tmp_path / "all.pt"
+    rec, _ = registry.run("fcrn", config=get_config("smoke"), progress=False, out=tmp_path, hypotheses=[2],
+                          train_on="all", save_model_to=str(model))
+    assert model.is_file() and rec.metrics["trained"]["M2"]["images"] > 0 and "image" not in rec.metrics
+    folder = tmp_path / "imgs"
+    folder.mkdir()
+    rng = np.random.default_rng(1)
+    for k in range(3):
+        cv2.imwrite(str(folder / f"pcd010{k}r.png"), rng.integers(0, 255, (120, 160, 3), dtype=np.uint8))
+    cv2.imwrite(str(folder / "pcd0100d.tiff"), np.full((120, 160), 0.7, np.float32))
+    cv2.imwrite(str(folder / "pcd0101d.tiff"), np.full((60, 80), 0.7, np.float32))  # the wrong size
+    (folder / "broken.png").write_bytes(b"\x89PNG not really")
+    out = tmp_path / "preds"
+    assert main(["predict-grasp", str(folder), "--model", str(model), "--out", str(out), "--draw"]) == 1
+    err = capsys.readouterr().err
+    assert "pcd0101d.tiff" in err and "broken.png" in err
+    written = sorted(p.name for p in out.glob("*.json"))
+    assert written == ["pcd0100r.json", "pcd0102r.json"]
+    doc = json.loads((out / "pcd0100r.json").read_text())
+    assert doc["depth"].endswith("pcd0100d.tiff") and len(doc["grasps"]) == 2
+    assert (out / "pcd0100r_grasps.png").is_file()
+    assert main(["predict-grasp", str(folder), "--model", str(tmp_path / "missing.pt"), "--out", str(out)]) == 2
+    assert "missing.pt" in capsys.readouterr().err
+    from visgrasp_lite.grasp.commands import out_name
+    from pathlib import Path
+
+    assert "/" not in out_name(Path("../../x.png"), ".json") and not out_name(Path(".hidden.png"), ".json").startswith(".")
 
 
 @given(st.floats(12, 36), st.floats(12, 36), st.floats(-90, 90), st.floats(5, 16), st.floats(2, 8))
@@ -269,3 +312,114 @@ def test_round_trip_on_the_small_maps_of_the_cpu_profiles(x, y, theta, w, h):
     r = GraspRectangle.from_params(x, y, theta, w, h)
     d = codec.decode(codec.encode(r))
     assert d is not None and cornell_match(d, [r])
+
+
+def test_up_projection_as_transposed_convolution_equals_unpool_then_convolution():
+    """Laina's up-projection: a 5x5 convolution of the zero-interleaved map (the thesis's
+    unpooling) is what the transposed convolution computes, three and a half times faster."""
+    from visgrasp_lite.models.fcrn import UpProjection
+
+    up = UpProjection(6, 4)
+    x = torch.randn(2, 6, 5, 7)
+    with torch.no_grad():
+        literal = UpProjection.as_convolution(up.a1)(UpProjection.unpool(x))
+        assert torch.allclose(up.a1(x), literal, atol=1e-5)
+        assert up(x).shape == (2, 4, 10, 14)
+
+
+@given(st.integers(0, 7), st.floats(20, 76), st.floats(20, 76), st.floats(-90, 90), st.floats(8, 30), st.floats(3, 10))
+@settings(max_examples=60, deadline=None)
+def test_dihedral_views_move_image_and_rectangle_together(k, x, y, theta, w, h):
+    """A rectangle drawn into a crop, then viewed (mirrored and turned), is the viewed
+    rectangle drawn into the viewed crop: pixel for pixel."""
+    import cv2
+
+    from visgrasp_lite.grasp.crop import dihedral, dihedral_rects
+
+    size = 96
+    r = GraspRectangle.from_params(x, y, theta, w, h).points[None].astype(np.float32)
+    img = np.zeros((size, size, 3), np.uint8)
+    cv2.fillPoly(img, [np.round(r[0]).astype(np.int32)], (255, 255, 255))
+    view, rv = dihedral(img, r, k)
+    drawn = np.zeros_like(view)
+    cv2.fillPoly(drawn, [np.round(rv[0]).astype(np.int32)], (255, 255, 255))
+    assert np.mean(view[..., 0] != drawn[..., 0]) < 0.01  # rounding of the corners only
+    assert np.allclose(dihedral_rects(r, size, 0), r)
+    assert GraspRectangle.from_corners(rv[0]).area == pytest.approx(GraspRectangle.from_corners(r[0]).area, rel=1e-4)
+
+
+def test_cached_features_train_the_same_network_faster(tiny_scenes):
+    """With a frozen encoder and no augmentation, fit computes the encoder's features once per
+    crop and view and trains only the decoder; the features are shared by every fit on the same
+    crops; the loss falls."""
+    from dataclasses import replace
+
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.grasp.detector import GraspDetector, caches_features, prepare
+
+    cfg = replace(get_config("smoke").fcrn, dihedral=2, epochs=30, schedule="onecycle")
+    assert caches_features(cfg) and not caches_features(get_config("full").fcrn)
+    prep = prepare(tiny_scenes, cfg.input_size)
+    idx = np.array([k for k in range(len(prep.images)) if len(prep.rects[k])])[:8]
+    enc_before = {k: v.clone() for k, v in GraspDetector(cfg, 1).fit(prep, idx, 0, False, epochs=1).model
+                  .encoder.state_dict().items()}
+    det = GraspDetector(cfg, 1).fit(prep, idx, seed=0, progress=False)
+    assert len(prep.features) == 1  # one set of features for both fits
+    (views,) = prep.features.values()
+    assert len(views) == 2 and views[0][0].shape[0] == len(prep.images)
+    assert det.history["loss"][-1] < 0.5 * det.history["loss"][0]
+    assert all(torch.equal(v, det.model.encoder.state_dict()[k]) for k, v in enc_before.items())
+
+
+def test_ggcnn_peer_has_its_size_targets_and_decoding():
+    """GG-CNN as published has about 62 k parameters (depth input); its targets decode back to
+    the rectangle's centre, angle and opening; it trains and scores on the FCRN's crops."""
+    from visgrasp_lite.grasp.geometry import angle_difference
+    from visgrasp_lite.grasp.peer import decode_ggcnn, ggcnn_targets
+    from visgrasp_lite.models.ggcnn import GGCNN
+
+    assert 60_000 < sum(p.numel() for p in GGCNN(1).parameters()) < 64_000
+    assert GGCNN(3)(torch.zeros(1, 3, 96, 96)).shape == (1, 4, 96, 96)
+    assert GGCNN(3)(torch.zeros(1, 3, 64, 70)).shape == (1, 4, 64, 70)  # padded to 72 x 72 and cut back
+    r = GraspRectangle.from_params(40.0, 50.0, 30.0, 24.0, 8.0)
+    got = decode_ggcnn(ggcnn_targets(r.points[None], 96))
+    x, y, t, w, h = got.as_params()
+    assert abs(x - 40) <= 1.5 and abs(y - 50) <= 1.5 and angle_difference(t, 30.0) < 5 and abs(w - 24) < 2
+    assert h == pytest.approx(w / 2)
+
+
+def test_onecycle_schedule_steps_per_batch():
+    from visgrasp_lite.training import TrainSettings, fit
+
+    net = torch.nn.Linear(2, 1)
+    seen = []
+    batches = lambda _e: [(torch.randn(4, 2), torch.randn(4, 1)) for _ in range(5)]
+    settings = TrainSettings(3, 4, 0.1, 0.9, 0.0, "adam", "onecycle", steps_per_epoch=5)
+    fit(net, batches, torch.nn.functional.mse_loss, settings, after_epoch=lambda e, m: seen.append(e))
+    assert seen == [0, 1, 2]
+    with pytest.raises(ValueError, match="steps_per_epoch"):
+        fit(net, batches, torch.nn.functional.mse_loss, TrainSettings(1, 4, 0.1, schedule="onecycle"))
+
+
+@pytest.mark.skipif(not __import__("tests.conftest", fromlist=["CORNELL_DIR"]).CORNELL_DIR.is_dir(),
+                    reason="real Cornell subset not found")
+def test_sim_to_real_on_the_cornell_subset_reuses_its_pretrained_networks(tmp_path, monkeypatch):
+    """pretrain=synthetic-scenes trains each M on every synthetic scene, keeps the networks as
+    model files named by data, config, seed and code, reuses them on a second run, and
+    fine-tunes each Cornell fold from them."""
+    from visgrasp_lite import registry
+    from visgrasp_lite.config import get_config
+
+    from .conftest import CORNELL_DIR
+
+    monkeypatch.setenv("VISGRASP_RESULTS", str(tmp_path))
+    kw = dict(config=get_config("smoke"), dataset="cornell", data={"cornell": str(CORNELL_DIR)}, progress=False,
+              out=tmp_path, hypotheses=[1], split="object", peer=False, pretrain="synthetic-scenes")
+    rec, _ = registry.run("fcrn", **kw)
+    files = rec.metrics["protocol"]["pretrain"]["models"]
+    assert set(files) == {"M1"} and all(os.path.isfile(f) for f in files.values())
+    stamp = {f: os.path.getmtime(f) for f in files.values()}
+    rec2, _ = registry.run("fcrn", **kw, save=False)
+    assert {f: os.path.getmtime(f) for f in files.values()} == stamp  # reused, not retrained
+    assert rec2.metrics["object"]["M1"]["accuracy_top"] == rec.metrics["object"]["M1"]["accuracy_top"]
+    assert rec.metrics["object"]["M1"]["folds"] == 2 and rec.metrics["protocol"]["pretrain"]["images"] > 0

@@ -101,30 +101,59 @@ def test_realtime_tables_and_verdicts(smoke):
 def test_fcrn_tables_and_verdicts(smoke):
     rec, _ = smoke["fcrn"]
     t = grasp_report.fcrn_table(rec)
-    assert set(t.index) == {("image", 1), ("image", 3), ("shape", 1), ("shape", 3)}
+    assert set(t.index) == {(k, m) for k in ("image-wise", "object-wise", "between-shape") for m in (1, 3)}
+    t41 = grasp_report.table41(rec)
+    assert "GG-CNN (rerun here, same crops and folds)" in t41.index
+    assert t41.loc["FCRN, M = 1 (thesis, Cornell)", "object-wise"] == 81.0
+    assert t41.loc["folds evaluated", "image-wise"] == rec.metrics["image"]["M1"]["folds"] == 2
+    assert t41.loc["GG-CNN (rerun here, same crops and folds)", "between-shape"] is None  # where the peers are
+    t42 = grasp_report.table42(rec)
+    assert t42.loc[("image-wise", 3), "lower: mean over the M"] == round(rec.metrics["image"]["M3"]["accuracy_mean_hypothesis"], 1)
+    speed = grasp_report.speed_table(rec)
+    peer_ms = rec.metrics["image"]["GG-CNN"]["ms_per_image"]["total"]
+    assert speed.loc[("image-wise", "M = 1"), "ratio FCRN / GG-CNN (totals)"] == pytest.approx(
+        rec.metrics["image"]["M1"]["ms_per_image"]["total"] / peer_ms, abs=0.01)
     wins = _with(rec, {"image.M3.accuracy_top": 60.0, "image.M1.accuracy_top": 40.0,
-                       "image.M3.accuracy_mean_decodable": 30.0})
+                       "image.M3.accuracy_mean_decodable": 30.0, "image.M3.accuracy_upper": 95.0})
     loses = _with(rec, {"image.M3.accuracy_top": 20.0, "image.M1.accuracy_top": 40.0,
-                        "image.M3.accuracy_mean_decodable": 30.0})
-    assert _holds(grasp_report.fcrn_verdicts(wins), "image-wise: the ranked choice") is True
-    assert _holds(grasp_report.fcrn_verdicts(loses), "image-wise: the ranked choice") is False
-    assert _holds(grasp_report.fcrn_verdicts(wins), "image-wise: the mixture-fit ranking") is True
-    assert _holds(grasp_report.fcrn_verdicts(loses), "image-wise: the mixture-fit ranking") is False
+                        "image.M3.accuracy_mean_decodable": 30.0, "image.M3.accuracy_upper": 80.0})
+    for claim in ("image-wise: the ranked choice", "image-wise: the mixture-fit ranking", "image-wise: at least one"):
+        assert _holds(grasp_report.fcrn_verdicts(wins), claim) is True
+        assert _holds(grasp_report.fcrn_verdicts(loses), claim) is False
+    hard = _with(rec, {"image.M1.accuracy_top": 60.0, "object.M1.accuracy_top": 50.0, "shape.M1.accuracy_top": 40.0})
+    easy = _with(hard, {"shape.M1.accuracy_top": 55.0})
+    assert _holds(grasp_report.fcrn_verdicts(hard), "Unseen shapes") is True
+    assert _holds(grasp_report.fcrn_verdicts(easy), "Unseen shapes") is False  # above the object-wise 50
     only_m3 = copy.deepcopy(rec)
-    for kind in ("image", "shape"):
+    for kind in ("image", "object", "shape"):
         only_m3.metrics[kind].pop("M1")
     assert grasp_report.fcrn_verdicts(only_m3) == []  # nothing to compare without M = 1, and no error
-    rg = _with(rec, {"image.M1.accuracy_top": 10.0})
-    assert _holds(grasp_report.fcrn_verdicts(_with(rec, {"image.M1.accuracy_top": 50.0}), rg),
+    rg = _with(rec, {"object.M1.accuracy_top": 10.0})
+    assert _holds(grasp_report.fcrn_verdicts(_with(rec, {"object.M1.accuracy_top": 50.0}), rg),
                   "A random ground truth") is True
+    assert _holds(grasp_report.fcrn_verdicts(_with(rec, {"object.M1.accuracy_top": 5.0}), rg),
+                  "A random ground truth") is False
+    ns = _with(rec, {"image.M1.accuracy_top": 30.0})  # stands in for the run without skips
+    assert _holds(grasp_report.fcrn_verdicts(_with(rec, {"image.M1.accuracy_top": 50.0}), no_skips=ns),
+                  "Long skip connections do not help") is False
+    assert _holds(grasp_report.fcrn_verdicts(_with(rec, {"image.M1.accuracy_top": 20.0}), no_skips=ns),
+                  "Long skip connections do not help") is True
     recipe, _ = smoke["fcrn-recipe"]
-    assert len(grasp_report.recipe_table(recipe)) == 4
-    steps = list(recipe.metrics["variants"]["profile recipe"]["fitted_by_step"])
-    fast = {f"variants.profile recipe.fitted_by_step.{k}": 8 for k in steps}
-    slow = {f"variants.without skip connections.fitted_by_step.{k}": 1 for k in steps}
-    assert _holds(grasp_report.recipe_verdicts(_with(recipe, fast | slow)), "Skip connections make") is True
-    swapped = {k.replace("profile recipe", "X"): v for k, v in fast.items()}
-    flipped = _with(recipe, {f"variants.profile recipe.fitted_by_step.{k}": 1 for k in steps}
-                    | {f"variants.without skip connections.fitted_by_step.{k}": 8 for k in steps})
-    assert swapped and _holds(grasp_report.recipe_verdicts(flipped), "Skip connections make") is False
-    assert steps == [str(s) for s in sorted(map(int, steps))] and int(steps[-1]) == recipe.metrics["steps"]
+    table = grasp_report.recipe_table(recipe)
+    names = list(recipe.metrics["variants"])
+    assert len(table) == len(names) == 5 and table.loc[names[3], "against"] == names[1]
+    def rows(changes):  # variant names hold dots ("lr 0.002"), so not _with's dotted keys
+        out = copy.deepcopy(recipe)
+        for (i, key), value in changes.items():
+            out.metrics["variants"][names[i]][key] = value
+        return out
+
+    up = rows({(1, "accuracy_top"): 50.0, (0, "accuracy_top"): 30.0})
+    down = rows({(1, "accuracy_top"): 20.0, (0, "accuracy_top"): 30.0})
+    assert _holds(grasp_report.recipe_verdicts(up), "More scenes help") is True
+    assert _holds(grasp_report.recipe_verdicts(down), "More scenes help") is False
+    gap = rows({(1, "accuracy_top_train"): 95.0, (1, "accuracy_top"): 50.0})
+    assert _holds(grasp_report.recipe_verdicts(gap), "The profile's network fits") is True
+    ms = recipe.metrics["step_ms"]
+    assert _holds(grasp_report.recipe_verdicts(recipe), "Caching") == (
+        ms["encoder frozen, features cached"] < ms["encoder frozen"] < ms["encoder trained"])

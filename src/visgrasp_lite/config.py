@@ -107,7 +107,7 @@ class FCRNConfig:
     epochs: int
     folds: int  # folds evaluated (the thesis: 5 image- / object-wise, 2 between-shape)
     hypotheses: tuple[int, ...] = (1, 5)
-    batch_size: int = 8
+    batch_size: int = 8  # for M > 1 (and for M = 1 unless batch_size_single is set)
     lr: float = 1e-3
     augment: bool = True  # 4.4.2's rotation, translation and scale
     encoder: str = "lite0"
@@ -119,6 +119,10 @@ class FCRNConfig:
     weight_decay: float = 0.0
     dropout: float = 0.0  # dropout before the output layer
     recipe_steps: int = 200  # training steps of each variant in the fcrn-recipe ablation (8 crops, one batch)
+    schedule: str = "constant"  # learning rate: "constant", "cosine" (per epoch) or "onecycle" (per step)
+    batch_size_single: int = 0  # batch size of the M = 1 network; 0: batch_size (4.4.2: 20 for M = 1, 5 for M > 1)
+    dihedral: int = 1  # with a frozen encoder and no augmentation, features are computed once for each
+    #                    crop in 1 (as is), 2 (and mirrored), 4 (and turned upside down) or 8 views
 
 
 @dataclass(frozen=True)
@@ -147,7 +151,8 @@ class Config:
 
 # The FCRN recipe of the CPU profiles; the FCRN chapter's fcrn-recipe experiment measures what
 # the skips, the foreground weight and the frozen encoder buy.
-_CPU_FCRN: dict[str, Any] = dict(skips=True, freeze_encoder=True, fg_weight=20.0, decoder_width=128, augment=False)
+_CPU_FCRN: dict[str, Any] = dict(skips=True, freeze_encoder=True, fg_weight=20.0, decoder_width=128, augment=False,
+                                 lr=2e-3, schedule="onecycle")
 
 _SIZES: dict[str, dict[str, Any]] = {
     "smoke": dict(
@@ -157,17 +162,17 @@ _SIZES: dict[str, dict[str, Any]] = {
         cnn=CNNConfig(folds=2, inits=2, epochs=2, table33_folds=1, table33_epochs=1, real_view_step=6),
         classical=ClassicalConfig(n_words=32, sift_step=16, max_descriptors=4000),
         transfer=TransferConfig(image_size=64, finetune_folds=1, finetune_epochs=1, view_step=2),
-        fcrn=FCRNConfig(input_size=64, epochs=1, folds=1, hypotheses=(1, 3), batch_size=8, recipe_steps=15, **_CPU_FCRN),
+        fcrn=FCRNConfig(input_size=64, epochs=1, folds=2, hypotheses=(1, 3), batch_size=8, recipe_steps=15, **_CPU_FCRN),
     ),
     "fast": dict(
         turntable=TurntableConfig(objects_per_family=8, n_views=24, image_size=128),
         webcam=WebcamConfig(objects_per_family=2, views_per_object=7, width=320, height=240),
-        scenes=SceneConfig(objects_per_family=6, views_per_object=3, width=320, height=240),
+        scenes=SceneConfig(objects_per_family=12, views_per_object=3, width=320, height=240),
         cnn=CNNConfig(folds=3, inits=2, epochs=6, table33_folds=1, table33_epochs=4),
         classical=ClassicalConfig(n_words=200, sift_step=12),
         transfer=TransferConfig(image_size=96, finetune_folds=1, finetune_epochs=3, view_step=4, batch_size=16,
                                 finetune_woc=False),
-        fcrn=FCRNConfig(input_size=96, epochs=15, folds=1, **_CPU_FCRN),
+        fcrn=FCRNConfig(input_size=96, epochs=7, folds=2, **_CPU_FCRN),
     ),
     "full": dict(
         turntable=TurntableConfig(objects_per_family=36, n_views=72, image_size=128),
@@ -176,7 +181,8 @@ _SIZES: dict[str, dict[str, Any]] = {
         cnn=CNNConfig(folds=10, inits=10, epochs=30, table33_folds=10, table33_epochs=30),
         classical=ClassicalConfig(n_words=500, max_descriptors=100000),
         transfer=TransferConfig(image_size=224, finetune_folds=10, finetune_epochs=30, batch_size=50),
-        fcrn=FCRNConfig(input_size=256, epochs=50, folds=5, hypotheses=(1, 5, 10), batch_size=5, weight_decay=5e-4,
+        fcrn=FCRNConfig(input_size=256, epochs=50, folds=5, hypotheses=(1, 5, 10), batch_size=5, batch_size_single=20,
+                        weight_decay=5e-4,
                         dropout=0.5),
     ),
 }
@@ -232,7 +238,8 @@ THESIS_SETTINGS: dict[str, ThesisSetting] = {
     "fcrn.epochs": ThesisSetting(50, "4.4.2"),
     "fcrn.folds": ThesisSetting(5, "4.4.3", "5 image- and object-wise folds, 2 between-shape"),
     "fcrn.hypotheses": ThesisSetting((1, 5, 10), "Table 4.1"),
-    "fcrn.batch_size": ThesisSetting(5, "4.4.2", "5 for M > 1, 20 for M = 1"),
+    "fcrn.batch_size": ThesisSetting(5, "4.4.2", "for M > 1"),
+    "fcrn.batch_size_single": ThesisSetting(20, "4.4.2", "for M = 1"),
     "fcrn.lr": ThesisSetting(5e-4, "4.4.2"),
     "fcrn.optimizer": ThesisSetting("sgd", "4.4.2", "momentum 0.9"),
     "fcrn.weight_decay": ThesisSetting(5e-4, "4.4.2"),

@@ -1,37 +1,107 @@
-"""``visgrasp predict-grasp``: ranked grasp rectangles of an image from a saved detector."""
+"""``visgrasp predict-grasp``: ranked grasp rectangles of an image, or of every image in a folder,
+from a saved detector; one JSON file per image under ``--out`` (or JSON on stdout for one image)."""
 
 from __future__ import annotations
 
 import json
+import sys
+from pathlib import Path
 
 import numpy as np
 
 from ..registry import command
 
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
+
 
 def _configure(p) -> None:
-    p.add_argument("image", help="an RGB image (PNG or JPEG)")
+    p.add_argument("image", help="an RGB image (PNG or JPEG), or a folder of them (Cornell's pcdXXXXr.png and the "
+                                 "like; a depth TIFF named by the Cornell rule, pcdXXXXd.tiff, is used when present)")
     p.add_argument("--model", required=True, help="a model saved by 'visgrasp run fcrn --param save_model_to=PATH'")
-    p.add_argument("--depth", help="optional depth TIFF (metres) to centre the crop on the object")
-    p.add_argument("--draw", help="write the image with the ranked rectangles drawn to this PNG")
+    p.add_argument("--depth", help="for one image: a depth TIFF (metres) to centre the crop on the object")
+    p.add_argument("--out", help="write one JSON of ranked rectangles per image into this folder "
+                                 "(named after the image); without it, one image's JSON goes to stdout")
+    p.add_argument("--draw", action="store_true", help="with --out: also draw the ranked rectangles into a PNG per image")
 
 
-@command("predict-grasp", "ranked grasp rectangles of an image from a trained FCRN, as JSON", _configure)
-def predict_grasp(args) -> int:
+def images_in(path: Path) -> list[Path]:
+    """The images to predict: ``path`` itself, or the image files of a folder (depth TIFFs
+    named ``*d.tiff`` excluded), sorted."""
+    if path.is_file():
+        return [path]
+    if not path.is_dir():
+        raise FileNotFoundError(f"{path}: no such image or folder")
+    found = sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES and not p.stem.endswith("d"))
+    if not found:
+        raise FileNotFoundError(f"{path}: no images ({', '.join(IMAGE_SUFFIXES)}) in this folder")
+    return found
+
+
+def depth_beside(image: Path) -> Path | None:
+    """Cornell's depth file for an image: ``pcdXXXXr.png`` -> ``pcdXXXXd.tiff``, if it exists."""
+    if image.stem.endswith("r"):
+        cand = image.with_name(image.stem[:-1] + "d.tiff")
+        if cand.is_file():
+            return cand
+    return None
+
+
+def out_name(image: Path, suffix: str) -> str:
+    """A file name for an image's output that stays inside the output folder."""
+    return Path(image.name).stem.replace("/", "_").replace("\\", "_").lstrip(".") + suffix
+
+
+def draw(img: np.ndarray, ranked: list[dict], path: Path) -> None:
+    """The image with its ranked rectangles: the top one green, the others orange."""
     import cv2
 
-    from ..data.io import read_depth_tiff, read_rgb
+    out = cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
+    for g in ranked[::-1]:
+        if g["corners"] is not None:
+            color = (0, 200, 0) if g["rank"] == 0 else (0, 165, 255)
+            cv2.polylines(out, [np.round(np.array(g["corners"])).astype(np.int32)], True, color, 2)
+    cv2.imwrite(str(path), out)
+
+
+@command("predict-grasp", "ranked grasp rectangles of an image or a folder from a trained FCRN, as JSON", _configure)
+def predict_grasp(args) -> int:
+    from ..data.io import DataError, read_depth_tiff, read_rgb
     from .detector import GraspDetector
 
-    img = read_rgb(args.image)
-    depth = read_depth_tiff(args.depth) if args.depth else None
-    ranked = GraspDetector.load(args.model).predict(img, depth)
-    print(json.dumps({"image": args.image, "grasps": ranked}, indent=2))
-    if args.draw:
-        out = cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
-        for g in ranked[::-1]:
-            if g["corners"] is not None:
-                color = (0, 200, 0) if g["rank"] == 0 else (0, 165, 255)
-                cv2.polylines(out, [np.round(np.array(g["corners"])).astype(np.int32)], True, color, 2)
-        cv2.imwrite(args.draw, out)
-    return 0
+    try:
+        det = GraspDetector.load(args.model)
+        images = images_in(Path(args.image))
+    except (ValueError, FileNotFoundError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    if len(images) > 1 and not args.out:
+        print(f"error: {args.image} holds {len(images)} images: give --out DIR for their JSON files", file=sys.stderr)
+        return 2
+    out = Path(args.out) if args.out else None
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+    failed = 0
+    for path in images:
+        try:
+            img = read_rgb(path)
+            dpath = Path(args.depth) if (args.depth and len(images) == 1) else depth_beside(path)
+            depth = read_depth_tiff(dpath) if dpath is not None else None
+            if depth is not None and depth.shape != img.shape[:2]:
+                raise DataError(f"{dpath}: depth of {depth.shape[1]} x {depth.shape[0]} px for an image of "
+                                f"{img.shape[1]} x {img.shape[0]}")
+            ranked = det.predict(img, depth)
+        except (DataError, ValueError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            failed += 1
+            continue
+        doc = {"image": str(path), "depth": None if dpath is None else str(dpath), "model": str(args.model),
+               "hypotheses": det.hypotheses, "grasps": ranked}
+        if out is None:
+            print(json.dumps(doc, indent=2))
+        else:
+            (out / out_name(path, ".json")).write_text(json.dumps(doc, indent=2))
+            if args.draw:
+                draw(img, ranked, out / out_name(path, "_grasps.png"))
+    if out is not None:
+        print(f"{len(images) - failed} of {len(images)} images predicted; JSON in {out}")
+    return 1 if failed else 0

@@ -94,3 +94,28 @@ def augment(image: np.ndarray, rects: np.ndarray, rng: np.random.Generator,
     c = out.mean(1)
     keep = (c[:, 0] >= 0) & (c[:, 0] < w) & (c[:, 1] >= 0) & (c[:, 1] < h)
     return img, out[keep]
+
+
+def dihedral_rects(rects: np.ndarray, size: int, k: int) -> np.ndarray:
+    """Rectangles (m, 4, 2) of a ``size`` square crop in its dihedral view ``k`` (see :func:`dihedral`)."""
+    if not 0 <= k < 8:
+        raise ValueError(f"dihedral view {k}: choose 0 to 7")
+    r = np.array(rects, np.float32).reshape(-1, 4, 2)
+    if k % 2:
+        r = np.stack([size - 1 - r[..., 0], r[..., 1]], -1)
+    for _ in range(k // 2):  # np.rot90 sends pixel (x, y) to (y, size - 1 - x)
+        r = np.stack([r[..., 1], size - 1 - r[..., 0]], -1)
+    return r.astype(np.float32)
+
+
+def dihedral(image: np.ndarray, rects: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """View ``k`` (0 to 7) of a square crop and its rectangles (m, 4, 2): mirrored left to right
+    when ``k`` is odd, then turned ``k // 2`` right angles counter-clockwise (so views 0 and 1
+    are the crop and its mirror image).  Exact on the pixel
+    grid (no interpolation), so encoder features of each view can be computed once."""
+    size = image.shape[0]
+    if image.shape[1] != size:
+        raise ValueError(f"dihedral views need a square crop, got {image.shape[1]} x {size}")
+    r = dihedral_rects(rects, size, k)
+    img = image[:, ::-1] if k % 2 else image
+    return np.ascontiguousarray(np.rot90(img, k // 2)), r

@@ -4,7 +4,11 @@ ranking, as one object with ``fit`` / ``predict`` / ``save`` / ``load``.
 ``fit`` trains a fresh network with the package's one training loop: each step draws, per
 sample, the largest-area ground truth (M = 1) or a random one (M > 1, or ``random_gt`` as in
 4.5.3), augments image and rectangles together when the config says so, and minimises the
-meta-loss (Eq 4.4; the L2 loss of Eq 4.2 for M = 1).  ``predict`` crops one image around the
+meta-loss (Eq 4.4; the L2 loss of Eq 4.2 for M = 1).  With a frozen encoder and no
+augmentation (the CPU profiles), the encoder's features of every training crop, in each of
+``dihedral`` exact views (mirror, right-angle turns), are computed once and only the decoder
+runs in the epochs: the same network and loss, at a fraction of the cost of a step
+(``fcrn-recipe`` times both).  ``predict`` crops one image around the
 object found from depth, predicts M maps, ranks them by the Gaussian-mixture fit (4.3.4) and
 returns the rectangles in the image's own pixels, best first.
 """
@@ -12,7 +16,8 @@ returns the rectangles in the image's own pixels, best first.
 from __future__ import annotations
 
 import os
-from dataclasses import asdict, dataclass, replace
+import math
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Iterable
 
@@ -24,25 +29,38 @@ from ..data.base import GraspDataset
 from ..models.fcrn import FCRN
 from ..models.pretrained import normalize
 from ..timing import Stopwatch
+from torch import nn
+
 from ..training import TrainSettings, fit, predict
 from .beliefmap import BeliefMapCodec
-from .crop import THESIS_CROP_PX, Crop, augment, object_centre
+from .crop import THESIS_CROP_PX, Crop, augment, dihedral, dihedral_rects, object_centre
 from .geometry import GraspRectangle
 from .loss import meta_loss
 from .ranking import rank_hypotheses
 
-MODEL_FORMAT = "visgrasp-lite fcrn 1"
+MODEL_FORMAT = "visgrasp-lite fcrn 2"  # 2: up-projections as transposed convolutions
 
 
 @dataclass
 class Prepared:
     """The crops a detector sees (N, S, S, 3), their ground-truth rectangles in crop pixels,
-    the image ids and each image's :class:`Crop` (to map predictions back)."""
+    the image ids and each image's :class:`Crop` (to map predictions back).  ``features``
+    keeps the frozen encoder's features of every crop once computed (see :meth:`views`)."""
 
     images: np.ndarray
     rects: list[np.ndarray]
     ids: np.ndarray
     crops: list[Crop]
+    features: dict = field(default_factory=dict, repr=False)
+
+    def views(self, net: FCRN, views: int) -> list[list[torch.Tensor]]:
+        """:func:`encoder_views` of every crop, computed on the first call for this encoder and
+        number of views and kept: every fold and M of a run shares them (the encoder is frozen
+        with its ImageNet weights, so they do not depend on the network being trained)."""
+        key = (net.encoder_name, self.images.shape[1], views)
+        if key not in self.features:
+            self.features[key] = encoder_views(net, self.images, views)
+        return self.features[key]
 
 
 def prepare(ds: GraspDataset, size: int) -> Prepared:
@@ -69,9 +87,41 @@ def build_fcrn(cfg: FCRNConfig, hypotheses: int, pretrained: bool = True) -> FCR
     return net.freeze_encoder() if cfg.freeze_encoder else net
 
 
-def train_settings(cfg: FCRNConfig) -> TrainSettings:
-    """The optimiser of a config (no learning-rate schedule)."""
-    return TrainSettings(cfg.epochs, cfg.batch_size, cfg.lr, 0.9, cfg.weight_decay, cfg.optimizer, "constant")
+def train_settings(cfg: FCRNConfig, steps_per_epoch: int = 0) -> TrainSettings:
+    """The optimiser and learning-rate schedule of a config."""
+    return TrainSettings(cfg.epochs, cfg.batch_size, cfg.lr, 0.9, cfg.weight_decay, cfg.optimizer, cfg.schedule,
+                         steps_per_epoch)
+
+
+def caches_features(cfg: FCRNConfig) -> bool:
+    """Whether training computes the encoder's features once (frozen encoder, no augmentation)."""
+    return cfg.freeze_encoder and not cfg.augment
+
+
+class _Decoder(nn.Module):
+    """The FCRN seen from its encoder's features: what trains when the features are cached."""
+
+    def __init__(self, net: FCRN):
+        super().__init__()
+        self.net = net
+
+    def forward(self, features: tuple[torch.Tensor, ...]) -> torch.Tensor:
+        return self.net.decode(features)
+
+
+@torch.no_grad()
+def encoder_views(net: FCRN, images: np.ndarray, views: int, batch_size: int = 64) -> list[list[torch.Tensor]]:
+    """The frozen encoder's four feature maps of ``images`` (N, S, S, 3) in each of the first
+    ``views`` dihedral views, stored in half precision: ``out[view][level]`` is (N, C, h, w)."""
+    net.encoder.eval()
+    out = []
+    for k in range(views):
+        parts = []
+        for s in range(0, len(images), batch_size):
+            batch = np.stack([dihedral(im, np.zeros((0, 4, 2)), k)[0] for im in images[s:s + batch_size]])
+            parts.append([f.half() for f in net.features(normalize(batch))])
+        out.append([torch.cat([p[level] for p in parts]) for level in range(4)])
+    return out
 
 
 class GraspDetector:
@@ -90,35 +140,64 @@ class GraspDetector:
 
     def fit(self, data: Prepared, idx: np.ndarray, seed: int, progress: bool = True, random_gt: bool = False,
             pretrained: bool = True, epochs: int | None = None,
-            after_epoch: Callable[[int, "GraspDetector"], None] | None = None) -> "GraspDetector":
-        """Train a fresh network on the crops ``idx`` of ``data`` (those with a rectangle);
+            after_epoch: Callable[[int, "GraspDetector"], None] | None = None,
+            init_from: "GraspDetector | None" = None) -> "GraspDetector":
+        """Train a network on the crops ``idx`` of ``data`` (those with a rectangle): a fresh one,
+        or one that starts from ``init_from``'s weights (fine-tuning, as sim-to-real does);
         ``after_epoch(epoch, detector)`` looks at the detector after each epoch."""
-        cfg, m = self.cfg, self.hypotheses
+        m = self.hypotheses
+        cfg = replace(self.cfg, batch_size=self.cfg.batch_size_single) if (m == 1 and self.cfg.batch_size_single) else self.cfg
         rng = np.random.default_rng(seed)
         torch.manual_seed(seed)
         self.model = build_fcrn(cfg, m, pretrained)
-        translate = 20 * cfg.input_size / THESIS_CROP_PX  # 4.4.2: 20 px at the thesis's crop scale
+        if init_from is not None:
+            self.model.start_from(init_from._net())
         idx = np.array([i for i in idx if len(data.rects[i])])
+        choose = (lambda r: int(rng.integers(len(r)))) if (m > 1 or random_gt) else largest
+        size = data.images.shape[1]
+        if caches_features(cfg):
+            views = max(1, min(8, cfg.dihedral))
+            if self.model.encoder_name != "lite0" or not pretrained:
+                raise ValueError("cached features need the frozen ImageNet encoder (encoder lite0, pretrained)")
+            feats = data.views(self.model, views)
+            rects = [[dihedral_rects(data.rects[i], size, k) for k in range(views)] for i in idx]
 
-        def batches(_epoch: int) -> Iterable[tuple[torch.Tensor, torch.Tensor]]:
-            order = rng.permutation(idx)
-            for s in range(0, len(order), cfg.batch_size):
-                images, targets = [], []
-                for i in order[s:s + cfg.batch_size]:
-                    img, r = data.images[i], data.rects[i]
-                    if cfg.augment:
-                        img2, r2 = augment(img, r, rng, translate)
-                        if len(r2):
-                            img, r = img2, r2
-                    k = int(rng.integers(len(r))) if (m > 1 or random_gt) else largest(r)
-                    images.append(img)
-                    targets.append(self.codec.encode_crop(GraspRectangle.from_corners(r[k])))
-                yield normalize(np.stack(images)), torch.from_numpy(np.stack(targets))
+            def batches(_epoch: int) -> Iterable[tuple[tuple[torch.Tensor, ...], torch.Tensor]]:
+                order = rng.permutation(len(idx))
+                for s in range(0, len(order), cfg.batch_size):
+                    pos = order[s:s + cfg.batch_size]
+                    view = rng.integers(views, size=len(pos))
+                    x = tuple(torch.stack([feats[v][level][idx[p]] for v, p in zip(view, pos)]).float()
+                              for level in range(4))
+                    targets = [self.codec.encode_crop(GraspRectangle.from_corners(r[choose(r)]))
+                               for r in (rects[p][v] for v, p in zip(view, pos))]
+                    yield x, torch.from_numpy(np.stack(targets))
+            module: nn.Module = _Decoder(self.model)
+        else:
+            translate = 20 * cfg.input_size / THESIS_CROP_PX  # 4.4.2: 20 px at the thesis's crop scale
 
-        settings = train_settings(cfg) if epochs is None else replace(train_settings(cfg), epochs=epochs)
+            def batches(_epoch: int) -> Iterable[tuple[torch.Tensor, torch.Tensor]]:
+                order = rng.permutation(idx)
+                for s in range(0, len(order), cfg.batch_size):
+                    images, targets = [], []
+                    for i in order[s:s + cfg.batch_size]:
+                        img, r = data.images[i], data.rects[i]
+                        if cfg.augment:
+                            img2, r2 = augment(img, r, rng, translate)
+                            if len(r2):
+                                img, r = img2, r2
+                        images.append(img)
+                        targets.append(self.codec.encode_crop(GraspRectangle.from_corners(r[choose(r)])))
+                    yield normalize(np.stack(images)), torch.from_numpy(np.stack(targets))
+            module = self.model
+
+        settings = train_settings(cfg, math.ceil(len(idx) / cfg.batch_size))
+        if epochs is not None:
+            settings = replace(settings, epochs=epochs)
         hook = None if after_epoch is None else (lambda epoch, _net: after_epoch(epoch, self))
-        self.history = fit(self.model, batches, lambda p, t: meta_loss(p, t, fg_weight=cfg.fg_weight), settings,
+        self.history = fit(module, batches, lambda p, t: meta_loss(p, t, fg_weight=cfg.fg_weight), settings,
                            progress, desc=f"FCRN M={m}", after_epoch=hook)
+        self.model.eval()
         return self
 
     def predict_maps(self, crops: np.ndarray, batch_size: int = 8) -> np.ndarray:

@@ -108,6 +108,7 @@ def aggregate(cells: list[CellResult]) -> dict[str, Any]:
     agg["accuracy_top_std"] = float(np.std([c.metrics["accuracy_top"] for c in cells], ddof=1)) if len(cells) > 1 else None
     agg["ms_per_image"] = {k: float(np.mean([c.metrics["ms_per_image"][k] for c in cells]))
                            for k in cells[0].metrics["ms_per_image"]}
+    agg["accuracy_top_folds"] = [c.metrics["accuracy_top"] for c in cells]
     agg["folds"] = len(cells)
     agg["test_images"] = int(sum(c.metrics["images"] for c in cells))
     return agg

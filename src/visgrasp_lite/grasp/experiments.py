@@ -12,96 +12,189 @@ import torch
 
 from ..data import load_dataset
 from ..models.pretrained import normalize
-from ..registry import Context, Outcome, Param, experiment
+from ..registry import Context, Outcome, Param, ParamError, experiment
+from ..parallel import map_jobs
 from ..timing import median_ms
-from ..training import make_optimizer, step
+from ..training import init_seed, make_optimizer, step
 from . import thesis
-from .detector import GraspDetector, build_fcrn, largest, prepare, train_settings
+from .detector import GraspDetector, build_fcrn, caches_features, largest, prepare, train_settings
 from .evaluation import CellResult, aggregate, evaluate, grasp_splits
 from .geometry import GraspRectangle, cornell_match, rectangles_from_array
 from .loss import meta_loss
+from .peer import GGCNNDetector, aggregate_peer
 
 SPLITS = ("image", "object", "shape")
+PEER_SPLITS = ("image", "object")  # GG-CNN is scored where Table 4.1's peers are: image- and object-wise
 
 
-@experiment("fcrn", "grasp belief maps with the multi-hypothesis FCRN: Tables 4.1 and 4.2",
+@experiment("fcrn", "grasp belief maps with the multi-hypothesis FCRN: Tables 4.1 and 4.2, with GG-CNN rerun beside it",
             datasets=("synthetic-scenes", "cornell"),
             params=(Param("hypotheses", "ints", None, "number(s) of hypotheses M (default: the profile's)"),
-                    Param("split", "strs", None, "folds: image, object and/or shape (default: image and shape on "
-                                                 "synthetic scenes, image on Cornell)", choices=SPLITS),
+                    Param("split", "strs", None, "folds: image, object and/or shape (default: all three on "
+                                                 "synthetic scenes, image and object on Cornell)", choices=SPLITS),
                     Param("random_gt", bool, False, "train M = 1 on a random ground truth each step (4.5.3)"),
                     Param("skips", bool, None, "override the profile's long skip connections (4.5.4)"),
-                    Param("save_model_to", str, None, "save the network of the first split's first fold and "
-                                                      "largest M to this file", affects_results=False)))
+                    Param("peer", bool, True, "also train and score GG-CNN on the same crops and folds (image- and "
+                                              "object-wise, the columns of Table 4.1's peers)"),
+                    Param("pretrain", str, None, "pretrain each network on every image of this dataset, then "
+                                                 "fine-tune it on each fold (sim-to-real)", choices=("synthetic-scenes",)),
+                    Param("folds", int, None, "evaluate only the first N folds of each split (default: the "
+                                              "profile's)"),
+                    Param("train_on", str, "folds", "folds: train and score every fold; all: train on every image "
+                                                    "(nothing scored) and save the network", choices=("folds", "all")),
+                    Param("save_model_to", str, None, "save a network to this file: with train_on=all the one of "
+                                                      "the largest M, else the first split's first fold's",
+                          affects_results=False)))
 def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[str, ...] | None = None,
-         random_gt: bool = False, skips: bool | None = None, save_model_to: str | None = None) -> Outcome:
+         random_gt: bool = False, skips: bool | None = None, peer: bool = True, pretrain: str | None = None,
+         folds: int | None = None, train_on: str = "folds", save_model_to: str | None = None) -> Outcome:
     """Metrics per split and M: ``accuracy_top``, ``accuracy_lower``, ``accuracy_upper``,
     ``accuracy_mean_hypothesis``, ``accuracy_ceiling``, ``accuracy_top_consistency`` and
-    ``ms_per_image``, each the mean over the evaluated folds."""
+    ``ms_per_image``, each the mean over the evaluated folds (with the top accuracy of every
+    fold); ``GG-CNN`` the peer's on the same folds.  Every network of a fold starts from the
+    seed of (run seed, fold)."""
     fc = ctx.config.fcrn if skips is None else replace(ctx.config.fcrn, skips=skips)
     ds = load_dataset(ctx.dataset, ctx.config, ctx.data, progress=ctx.progress)
-    hyps = list(hypotheses or fc.hypotheses)
-    kinds = list(split or (("image", "shape") if ctx.dataset.startswith("synthetic") else ("image",)))
+    hyps = sorted(set(hypotheses or fc.hypotheses))
     prep = prepare(ds, fc.input_size)
-    metrics: dict[str, Any] = {}
-    cells: dict[tuple[str, int, int], CellResult] = {}
-    for kind in kinds:
-        folds = grasp_splits(ds, kind, fc, ctx.config.seed)
-        metrics[kind] = {}
+    base: dict[int, GraspDetector] = {}
+    pre_info: dict[str, Any] = {}
+    if pretrain:
+        src = load_dataset(pretrain, ctx.config, ctx.data, progress=ctx.progress)
+        base, pre_info = pretrained_detectors(src, fc, hyps, ctx.config.seed, ctx.progress)
+    protocol = {**asdict(fc), "map_size": fc.input_size // 2, "random_gt": random_gt, "images": len(ds),
+                "optimiser": f"{fc.optimizer} lr {fc.lr} ({fc.schedule})", "pretrain": pre_info or None,
+                "train_on": train_on, "features_cached": caches_features(fc)}
+    if train_on == "all":
+        if not save_model_to:
+            raise ParamError("train_on=all trains on every image and scores nothing: give save_model_to=PATH")
+        trained = {}
         for m in hyps:
-            done = []
-            for f in folds:
-                # the run's seed plus the fold, as before this layout (so its numbers did not move); it
-                # collides across seeds (seed 1 fold 0 = seed 0 fold 1): per-cell init_seed is due
-                seed = ctx.config.seed + f.index
-                det = GraspDetector(fc, m).fit(prep, f.train, seed, ctx.progress, random_gt=random_gt)
-                done.append(evaluate(det, prep, f.test))
-                cells[(kind, m, f.index)] = done[-1]
-                if save_model_to and kind == kinds[0] and f.index == 0 and m == hyps[-1]:
-                    det.save(save_model_to)
-            metrics[kind][f"M{m}"] = aggregate(done)
-    metrics["protocol"] = {**asdict(fc), "map_size": fc.input_size // 2, "random_gt": random_gt, "images": len(ds),
-                           "optimiser": f"{fc.optimizer} lr {fc.lr}"}
+            det = GraspDetector(fc, m).fit(prep, np.arange(len(ds)), init_seed(ctx.config.seed, 0, m), ctx.progress,
+                                           random_gt=random_gt, init_from=base.get(m))
+            trained[f"M{m}"] = {"images": int(sum(len(r) > 0 for r in prep.rects)), "final_loss": det.history["loss"][-1]}
+        det.save(save_model_to)
+        return Outcome(metrics={"trained": trained, "model": str(save_model_to), "protocol": protocol},
+                       data_fingerprint=ds.fingerprint(), artifacts={"dataset": ds, "prepared": prep, "detector": det})
+    kinds = list(split or (SPLITS if ctx.dataset.startswith("synthetic") else ("image", "object")))
+    if folds is not None:
+        fc = replace(fc, folds=folds)
+    if caches_features(fc):  # computed once here, sent to every worker with the crops
+        prep.views(build_fcrn(fc, 1), max(1, min(8, fc.dihedral)))
+    light = prep
+    jobs, where = [], []
+    for kind in kinds:
+        for f in grasp_splits(ds, kind, fc, ctx.config.seed):
+            seed = init_seed(ctx.config.seed, f.index)
+            keep = hyps[-1] if (save_model_to and kind == kinds[0] and f.index == 0) else None
+            init = {m: d._net().state_dict() for m, d in base.items()} or None
+            jobs.append(("fcrn", fc, tuple(hyps), prep, f.train, f.test, seed, random_gt, init, keep))
+            where.append((kind, "FCRN", f.index))
+            if peer and kind in PEER_SPLITS:
+                jobs.append(("ggcnn", fc, (), prep, f.train, f.test, seed, False, None, None))
+                where.append((kind, "GG-CNN", f.index))
+    # the FCRNs two folds at a time with one thread each (faster in all on this CPU); GG-CNN, whose
+    # full-resolution transposed convolutions run three times slower on one thread, here with all
+    threads = torch.get_num_threads()
+    nets = [k for k, j in enumerate(jobs) if j[0] == "fcrn"]
+    peers = [k for k, j in enumerate(jobs) if j[0] != "fcrn"]
+    done: list[Any] = [None] * len(jobs)
+    for ks, n_jobs in ((nets, None), (peers, 1)):
+        for k, r in zip(ks, map_jobs(_fit_and_score, [jobs[k] for k in ks], threads, n_jobs=n_jobs,
+                                     progress=ctx.progress, desc="FCRN folds" if n_jobs is None else "GG-CNN folds")):
+            done[k] = r
+    metrics: dict[str, Any] = {kind: {} for kind in kinds}
+    cells: dict[tuple[str, int, int], CellResult] = {}
+    for (kind, key, fold), (result, state, threads_used) in zip(where, done):
+        if key == "GG-CNN":
+            metrics[kind].setdefault(key, []).append(result)
+            continue
+        for m, cell in result.items():
+            cells[(kind, m, fold)] = cell
+        if state is not None:
+            det = GraspDetector(fc, hyps[-1], build_fcrn(fc, hyps[-1], pretrained=False))
+            det.model.load_state_dict(state)
+            det.save(save_model_to)
+    for kind in kinds:
+        for m in hyps:
+            metrics[kind][f"M{m}"] = aggregate([c for (k, mm, _), c in sorted(cells.items()) if k == kind and mm == m])
+        if peer and kind in PEER_SPLITS:
+            metrics[kind]["GG-CNN"] = aggregate_peer(metrics[kind]["GG-CNN"])
+    protocol["threads_per_network"] = {"FCRN": done[nets[0]][2] if nets else None,
+                                       "GG-CNN": done[peers[0]][2] if peers else None}
+    metrics["protocol"] = protocol
     return Outcome(metrics=metrics, thesis=thesis.cells(kinds, hyps), data_fingerprint=ds.fingerprint(),
                    artifacts={"dataset": ds, "prepared": prep, "cells": cells})
 
 
-def checkpoints(steps: int) -> list[int]:
-    """The steps at which fcrn-recipe looks at its networks: 10, 25, 50, 100, 200 ... up to ``steps``."""
-    return sorted({s for s in (10, 25, 50, 100, 200, 400, 800) if s < steps} | {steps})
+def pretrained_detectors(src, fc, hyps: list[int], seed: int, progress: bool) -> tuple[dict[int, GraspDetector], dict]:
+    """Networks trained on every image of ``src`` (one per M), for sim-to-real fine-tuning.
+    They are kept as model files in the results folder, named by the data's and the config's
+    fingerprints, the seed and the threads, and reused when they exist."""
+    from ..hashing import fingerprint, source_fingerprint
+    from ..results import results_dir
+
+    prep = prepare(src, fc.input_size)
+    out, files = {}, {}
+    threads = torch.get_num_threads()
+    for m in hyps:
+        key = fingerprint({"data": src.fingerprint(), "fcrn": asdict(fc), "m": m, "seed": seed, "threads": threads,
+                           "code": source_fingerprint()})[:12]
+        path = results_dir() / "models" / f"pretrain-{src.name}-M{m}-{key}.pt"
+        if path.is_file():
+            out[m] = GraspDetector.load(path)
+        else:
+            out[m] = GraspDetector(fc, m).fit(prep, np.arange(len(src)), init_seed(seed, 99, m), progress)
+            out[m].save(path)
+        files[f"M{m}"] = str(path)
+    return out, {"dataset": src.name, "images": len(src), "data_fingerprint": src.fingerprint(), "models": files}
 
 
-def _fitted(det: GraspDetector, prep, idx: np.ndarray) -> tuple[int, float]:
-    """How many of the crops ``idx`` the detector's single map fits (Cornell metric), and the
-    median peak of its maps."""
-    maps = det.predict_maps(prep.images[idx])
-    fitted = [(d := det.codec.decode_crop(mp[0])) is not None and cornell_match(d, rectangles_from_array(prep.rects[i]))
-              for mp, i in zip(maps, idx)]
-    return int(sum(fitted)), float(np.median(maps.max(axis=(1, 2, 3))))
+def _fit_and_score(job: tuple, threads: int) -> tuple[Any, dict | None, int]:
+    """One fold of the grid, in a worker: train the FCRN of each M (or GG-CNN) on the fold's
+    training crops and score it on its test crops, each from ImageNet weights or, with ``init``,
+    from ``init[m]`` (pretrained weights).  Returns the
+    results ({M: cell} for the FCRN), the weights of the network of M = ``keep`` (or None) and
+    the torch threads it ran with."""
+    kind, fc, hyps, prep, train, test, seed, random_gt, init, keep, *rest = job
+    score_train = int(rest[0]) if rest else 0
+    if kind == "ggcnn":
+        return GGCNNDetector(fc.epochs, views=fc.dihedral).fit(prep, train, seed).evaluate(prep, test), None, threads
+    cells, state = {}, None
+    for m in hyps:
+        start = None
+        if init is not None and m in init:
+            start = GraspDetector(fc, m, build_fcrn(fc, m, pretrained=False))
+            start.model.load_state_dict(init[m])
+        det = GraspDetector(fc, m).fit(prep, train, init_seed(seed, m), False, random_gt=random_gt, init_from=start)
+        cell = evaluate(det, prep, test)
+        if score_train:  # how well it fits its own training crops: short of data, or of capacity?
+            cell.metrics["accuracy_top_train"] = evaluate(det, prep, np.asarray(train)[:score_train], 1).metrics["accuracy_top"]
+        cell.detector = None  # the cell travels back without its network
+        cells[m] = cell
+        if m == keep:
+            state = det.model.state_dict()
+    return cells, state, threads
 
 
-def _memorise(prep, idx: np.ndarray, cfg, steps: int, seed: int) -> dict[str, Any]:
-    """Train M = 1 on the crops ``idx`` (one batch) for ``steps`` steps, looking at how many of
-    them it fits at each of :func:`checkpoints`."""
-    det = GraspDetector(replace(cfg, batch_size=len(idx), augment=False), 1)
-    marks, curve = set(checkpoints(steps)), {}
-
-    def look(epoch: int, d: GraspDetector) -> None:
-        if epoch + 1 in marks:
-            curve[epoch + 1] = _fitted(d, prep, idx)
-
-    t0 = time.perf_counter()
-    det.fit(prep, idx, seed, progress=False, epochs=steps, after_epoch=look)
-    seconds = time.perf_counter() - t0
-    fitted, peak = curve[steps]
-    all_at = next((s for s in sorted(curve) if curve[s][0] == len(idx)), None)
-    return {"fitted": fitted, "of": len(idx), "fitted_by_step": {str(s): curve[s][0] for s in sorted(curve)},
-            "steps_to_fit_all": all_at, "map_peak_median": peak, "final_loss": det.history["loss"][-1],
-            "first_loss": det.history["loss"][0], "seconds": seconds}
+# fcrn-recipe: the profile's recipe on fewer scenes, then as it is, then with each of its choices
+# undone, all on the same image-wise fold (M = 1).
+FEWER_OBJECTS = 6  # objects per family of the smaller set (the book's first fast profile had 6)
 
 
-def _step_ms(cfg, prep, idx: np.ndarray, frozen: bool, seed: int, repeats: int = 5) -> float:
-    """Median milliseconds of one training step on a batch of the crops ``idx``."""
+def recipe_variants(cfg) -> list[tuple[str, Any, int | None]]:
+    """(name, FCRN config, objects per family to train on or None for all) of each fcrn-recipe row."""
+    return [(f"the profile's recipe on the scenes of {FEWER_OBJECTS} objects per family", cfg, FEWER_OBJECTS),
+            ("the profile's recipe", cfg, None),
+            ("constant learning rate 1e-3 instead of one-cycle", replace(cfg, lr=1e-3, schedule="constant"), None),
+            ("without long skip connections", replace(cfg, skips=False), None),
+            ("plain L2 loss (no foreground weight)", replace(cfg, fg_weight=0.0), None)]
+
+
+def _step_ms(cfg, prep, idx: np.ndarray, frozen: bool, cached: bool, seed: int, repeats: int = 5) -> float:
+    """Median milliseconds of one training step (M = 1) on a batch of the crops ``idx``: the
+    encoder trained or frozen, and with a frozen encoder its features computed per step or
+    cached (only the decoder runs)."""
     torch.manual_seed(seed)
     net = build_fcrn(replace(cfg, freeze_encoder=frozen), 1)
     opt = make_optimizer(net.parameters(), train_settings(cfg))
@@ -114,31 +207,62 @@ def _step_ms(cfg, prep, idx: np.ndarray, frozen: bool, seed: int, repeats: int =
     def loss(p: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
         return meta_loss(p, y, fg_weight=cfg.fg_weight)
 
+    if cached:
+        with torch.no_grad():
+            feats = tuple(net.features(x))
+        return median_ms(lambda: step(_DecoderOf(net), opt, loss, feats, t), repeats, warmup=1)
     return median_ms(lambda: step(net, opt, loss, x, t), repeats, warmup=1)
 
 
-@experiment("fcrn-recipe", "what the CPU profiles' FCRN recipe buys: fitting 8 crops with and without skips and the "
-                           "foreground weight, and the time of a step with the encoder frozen or trained",
+class _DecoderOf(torch.nn.Module):
+    def __init__(self, net):
+        super().__init__()
+        self.net = net
+
+    def forward(self, feats):
+        return self.net.decode(feats)
+
+
+@experiment("fcrn-recipe", "what each choice of the CPU profiles' FCRN recipe buys: accuracy and training time, one "
+                           "change at a time, on the same image-wise fold; and the time of a training step",
             datasets=("synthetic-scenes",))
 def fcrn_recipe(ctx: Context) -> Outcome:
-    """Each variant trains M = 1 for ``fcrn.recipe_steps`` steps on the same 8 training crops
-    (one batch, no augmentation) and reports how many of them it then fits (Cornell metric), the
-    median peak of its maps and its loss; and the milliseconds of one training step with the
-    encoder frozen and trained.  A network that cannot fit 8 images cannot learn the task."""
+    """Each row trains M = 1 on the first image-wise fold and scores it on the same test crops:
+    the profile's recipe trained on the scenes of the first objects of each family only, then on
+    all its scenes, then with one of its choices undone (all for the profile's epochs).  ``step_ms`` times one training
+    step with the encoder trained, frozen, and frozen with its features cached."""
     cfg = ctx.config.fcrn
     ds = load_dataset(ctx.dataset, ctx.config, ctx.data, progress=ctx.progress)
     prep = prepare(ds, cfg.input_size)
-    train = grasp_splits(ds, "image", cfg, ctx.config.seed).folds[0].train
-    idx = np.array([i for i in train if len(prep.rects[i])])[:8]
-    steps = cfg.recipe_steps
-    variants = {"profile recipe": cfg, "without skip connections": replace(cfg, skips=False),
-                "plain L2 (no foreground weight)": replace(cfg, fg_weight=0.0),
-                "plain L2, no skips": replace(cfg, skips=False, fg_weight=0.0)}
-    metrics: dict[str, Any] = {"steps": steps, "crops": len(idx), "variants": {}}
-    for name, vcfg in variants.items():
-        metrics["variants"][name] = {"settings": {"skips": vcfg.skips, "fg_weight": vcfg.fg_weight},
-                                     **_memorise(prep, idx, vcfg, steps, ctx.config.seed)}
-    metrics["step_ms"] = {"encoder frozen": _step_ms(cfg, prep, idx, True, ctx.config.seed),
-                          "encoder trained": _step_ms(cfg, prep, idx, False, ctx.config.seed)}
-    metrics["step_ms"]["ratio"] = metrics["step_ms"]["encoder trained"] / metrics["step_ms"]["encoder frozen"]
+    fold = grasp_splits(ds, "image", replace(cfg, folds=1), ctx.config.seed).folds[0]
+    seed = init_seed(ctx.config.seed, fold.index)
+    prep.views(build_fcrn(cfg, 1), max(1, min(8, cfg.dihedral)))  # computed once for every row
+    variants = recipe_variants(cfg)
+    jobs = []
+    for _name, vcfg, objects in variants:
+        train = fold.train if objects is None else fold.train[(ds.object_ids[fold.train] % 1000) < objects]
+        jobs.append(("fcrn", vcfg, (1,), prep, train, fold.test, seed, False, None, None, 150))
+    t0 = time.perf_counter()
+    done = map_jobs(_timed_fit_and_score, jobs, torch.get_num_threads(), progress=ctx.progress, desc="recipe rows")
+    rows = {}
+    for (name, vcfg, objects), job, (cells, seconds, threads) in zip(variants, jobs, done):
+        cell = cells[1]
+        rows[name] = {"accuracy_top": cell.metrics["accuracy_top"], "accuracy_ceiling": cell.metrics["accuracy_ceiling"],
+                      "accuracy_top_train": cell.metrics["accuracy_top_train"],
+                      "seconds": seconds, "threads": threads, "train_images": int(len(job[4])),
+                      "settings": {k: getattr(vcfg, k) for k in ("epochs", "lr", "schedule", "skips", "fg_weight",
+                                                                  "dihedral", "decoder_width", "batch_size")}}
+    idx = np.array([i for i in fold.train if len(prep.rects[i])])[:8]
+    step_ms = {"encoder trained": _step_ms(cfg, prep, idx, False, False, seed),
+               "encoder frozen": _step_ms(cfg, prep, idx, True, False, seed),
+               "encoder frozen, features cached": _step_ms(cfg, prep, idx, True, True, seed)}
+    metrics = {"variants": rows, "test_images": int(len(fold.test)), "step_ms": step_ms, "batch": len(idx),
+               "wall_seconds": time.perf_counter() - t0}
     return Outcome(metrics=metrics, data_fingerprint=ds.fingerprint(), artifacts={"dataset": ds, "prepared": prep})
+
+
+def _timed_fit_and_score(job: tuple, threads: int) -> tuple[Any, float, int]:
+    """:func:`_fit_and_score` with the seconds it took."""
+    t0 = time.perf_counter()
+    cell, _state, threads = _fit_and_score(job, threads)
+    return cell, time.perf_counter() - t0, threads

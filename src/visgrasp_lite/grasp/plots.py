@@ -6,6 +6,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ..plots import draw_rectangles
+from .beliefmap import BeliefMapCodec
 from .detector import Prepared
 from .evaluation import CellResult
 
@@ -15,7 +16,7 @@ def hypotheses_figure(cell: CellResult, prep: Prepared, n: int = 5):
     rectangles (yellow), and below it the M maps in ranked order with the rectangle each decodes
     to, green when it passes the metric and red when not (no rectangle: a deformed map)."""
     m = cell.maps.shape[1]
-    codec = cell.detector.codec if cell.detector is not None else None
+    codec = cell.detector.codec if cell.detector is not None else BeliefMapCodec.for_crop(prep.images.shape[1])
     picks = np.unique(np.linspace(0, len(cell.test) - 1, n).astype(int))
     fig, axes = plt.subplots(m + 1, len(picks), figsize=(2.1 * len(picks), 2.1 * (m + 1)), squeeze=False)
     for j, k in enumerate(picks):

@@ -10,8 +10,78 @@ from ..verdicts import Verdict, fmt, higher
 from . import thesis
 
 
+SPLIT_NAMES = {"image": "image-wise", "object": "object-wise", "shape": "between-shape"}
+PEER = "GG-CNN"
+
+
 def _cells(rec: ResultRecord) -> dict[str, dict]:
-    return {k: v for k, v in rec.metrics.items() if k != "protocol"}
+    """The FCRN cells of a record: split -> {"M1": ..., "M5": ...} (the peer's cells left out)."""
+    return {k: {mm: v for mm, v in c.items() if mm.startswith("M")} for k, c in rec.metrics.items()
+            if k in SPLIT_NAMES}
+
+
+def _top(cell: dict | None) -> str | None:
+    if not cell:
+        return None
+    sd = cell.get("accuracy_top_std")
+    return f"{cell['accuracy_top']:.1f}" + (f" ± {sd:.1f}" if sd is not None else "")
+
+
+def table41(rec: ResultRecord) -> pd.DataFrame:
+    """Table 4.1 as the thesis lays it out: one row per method, the top-ranked grasp's success
+    (mean ± s.d. over the folds) per split, the thesis's FCRN beside ours, and GG-CNN rerun
+    here on the same crops and folds."""
+    rows = []
+    splits = [k for k in SPLIT_NAMES if k in rec.metrics]
+    hyps = sorted({int(mm[1:]) for k in splits for mm in _cells(rec)[k]})
+    for m in hyps:
+        row: dict = {"method": f"FCRN, M = {m} (this run)"}
+        th: dict = {"method": f"FCRN, M = {m} (thesis, Cornell)"}
+        for k in splits:
+            row[SPLIT_NAMES[k]] = _top(_cells(rec)[k].get(f"M{m}"))
+            th[SPLIT_NAMES[k]] = thesis.T41[k].get(f"M{m}")
+        rows += [row, th]
+    if any(PEER in rec.metrics[k] for k in splits):
+        rows.append({"method": "GG-CNN (rerun here, same crops and folds)",
+                     **{SPLIT_NAMES[k]: _top(rec.metrics[k].get(PEER)) for k in splits}})
+    folds = {SPLIT_NAMES[k]: next(iter(_cells(rec)[k].values()))["folds"] for k in splits}
+    rows.append({"method": "folds evaluated", **folds})
+    return pd.DataFrame(rows).set_index("method")
+
+
+def table42(rec: ResultRecord) -> pd.DataFrame:
+    """Table 4.2: the lower limit read both ways (all M right; the mean success over the M, what
+    a random pick would score) and the upper limit (any right), with the thesis's values."""
+    rows = []
+    for k, cells in _cells(rec).items():
+        for mm, v in cells.items():
+            if mm == "M1":
+                continue
+            rows.append({"split": SPLIT_NAMES[k], "M": int(mm[1:]),
+                         "lower: all M right": v["accuracy_lower"],
+                         "lower: mean over the M": v["accuracy_mean_hypothesis"],
+                         "lower (thesis)": thesis.T42["lower"][k].get(mm),
+                         "upper: any right": v["accuracy_upper"], "upper (thesis)": thesis.T42["upper"][k].get(mm),
+                         "top-ranked": v["accuracy_top"]})
+    return pd.DataFrame(rows).set_index(["split", "M"]).round(1)
+
+
+def speed_table(rec: ResultRecord) -> pd.DataFrame:
+    """The two networks' times on this CPU in this run (one image, batch of one) and their ratio,
+    the performance figure of the chapter; the thesis's FCRN took 56 ms on a Titan Xp."""
+    rows = []
+    for k in SPLIT_NAMES:
+        if k not in rec.metrics or PEER not in rec.metrics[k]:
+            continue
+        peer = rec.metrics[k][PEER]
+        for mm, v in _cells(rec)[k].items():
+            rows.append({"split": SPLIT_NAMES[k], "FCRN": f"M = {mm[1:]}", "FCRN ms (network)": v["ms_per_image"]["network"],
+                         "FCRN ms (with ranking and conversion)": v["ms_per_image"]["total"],
+                         "GG-CNN ms (network)": peer["ms_per_image"]["network"],
+                         "GG-CNN ms (with its smoothing and peak)": peer["ms_per_image"]["total"],
+                         "ratio FCRN / GG-CNN (totals)": v["ms_per_image"]["total"] / peer["ms_per_image"]["total"],
+                         "FCRN top %": v["accuracy_top"], "GG-CNN top %": peer["accuracy_top"]})
+    return pd.DataFrame(rows).set_index(["split", "FCRN"]).round(2) if rows else pd.DataFrame()
 
 
 def fcrn_table(rec: ResultRecord) -> pd.DataFrame:
@@ -22,7 +92,7 @@ def fcrn_table(rec: ResultRecord) -> pd.DataFrame:
     for kind, cells in _cells(rec).items():
         for mm, v in cells.items():
             th = rec.thesis.get(kind, {}).get(mm, {})
-            rows.append({"split": kind, "M": int(mm[1:]), "folds": v["folds"], "top (thesis)": th.get("accuracy_top"),
+            rows.append({"split": SPLIT_NAMES[kind], "M": int(mm[1:]), "folds": v["folds"], "top (thesis)": th.get("accuracy_top"),
                          "top": v["accuracy_top"], "top s.d. over folds": v.get("accuracy_top_std"),
                          "lower (thesis)": th.get("accuracy_lower"), "lower: all right": v["accuracy_lower"],
                          "mean of one hypothesis": v["accuracy_mean_hypothesis"],
@@ -46,79 +116,117 @@ def peers_table() -> pd.DataFrame:
                          for k, v in thesis.PEERS_T41.items()]).set_index("method (quoted, not rerun)")
 
 
-def fcrn_verdicts(rec: ResultRecord, random_gt: ResultRecord | None = None) -> list[Verdict]:
-    """The thesis's claims about Tables 4.1 and 4.2 (and 4.5.3 with a ``random_gt`` record),
-    decided by this run: several hypotheses ranked beat one; the ranking beats a random pick
-    among its own hypotheses; any-right rises above one hypothesis; unseen shapes are harder;
-    a random ground truth is worse."""
+def fcrn_verdicts(rec: ResultRecord, random_gt: ResultRecord | None = None,
+                  no_skips: ResultRecord | None = None) -> list[Verdict]:
+    """The thesis's claims about Tables 4.1 and 4.2, decided by this run: several hypotheses
+    ranked beat one; the ranking beats a random pick among its own hypotheses; any-right near
+    the thesis's 96 to 99 % (at least 90 %); unseen shapes hardest; with a ``random_gt`` record
+    (4.5.3, object-wise) a random ground truth is worse; with a ``no_skips`` record (4.5.4) the
+    network without skip connections is at least as good (the thesis: skips cost about 3 %)."""
     out = []
     cells = _cells(rec)
     for kind, c in cells.items():
+        name = SPLIT_NAMES[kind]
         if "M1" not in c or len(c) < 2:
             continue
         mk = max((k for k in c if k != "M1"), key=lambda k: int(k[1:]))
         v = c[mk]
-        out.append(higher(f"{kind}-wise: the ranked choice of M = {mk[1:]} above one hypothesis (Table 4.1)",
+        out.append(higher(f"{name}: the ranked choice of M = {mk[1:]} above one hypothesis (Table 4.1: "
+                          f"{thesis.T41[kind].get(mk, 'n/a')} against {thesis.T41[kind]['M1']} %)",
                           f"M = {mk[1:]}", v["accuracy_top"], "M = 1", c["M1"]["accuracy_top"]))
-        out.append(higher(f"{kind}-wise: the mixture-fit ranking picks better than chance among its {mk[1:]} hypotheses",
+        out.append(higher(f"{name}: the mixture-fit ranking picks better than chance among its {mk[1:]} hypotheses",
                           "the ranked choice", v["accuracy_top"], "a random pick among the maps that decode",
                           v["accuracy_mean_decodable"], ours=True))
-        out.append(higher(f"{kind}-wise: at least one of {mk[1:]} hypotheses right more often than one network "
-                          "(Table 4.2's upper limit)", "any right", v["accuracy_upper"], "M = 1", c["M1"]["accuracy_top"]))
-    if "M1" in cells.get("image", {}) and "M1" in cells.get("shape", {}):
+        up = thesis.T42["upper"][kind].get(mk)
+        out.append(higher(f"{name}: at least one of {mk[1:]} hypotheses right for nearly every image (Table 4.2's "
+                          f"upper limit: {up} %; taken here as at least 90 %)", "any right", v["accuracy_upper"],
+                          "90 %", 90.0, margin=-1e-9))
+    m1 = {k: c["M1"]["accuracy_top"] for k, c in cells.items() if "M1" in c}
+    if "shape" in m1 and len(m1) > 1:
+        easiest = min((k for k in m1 if k != "shape"), key=lambda k: m1[k])
         t41 = thesis.T41
-        out.append(higher(f"Unseen shapes are harder (Table 4.1: {t41['shape']['M1']} against {t41['image']['M1']} % "
-                          "for M = 1)", "image-wise", cells["image"]["M1"]["accuracy_top"], "between-shape",
-                          cells["shape"]["M1"]["accuracy_top"]))
-    if random_gt is not None and "M1" in cells.get("image", {}):
-        out.append(higher(f"A random ground truth each step is worse (4.5.3: {thesis.RANDOM_GT['random']:.0f} against "
-                          f"{thesis.RANDOM_GT['largest']:.0f} %)", "largest-area ground truth",
-                          cells["image"]["M1"]["accuracy_top"], "random ground truth",
-                          random_gt.metrics["image"]["M1"]["accuracy_top"]))
+        out.append(higher(f"Unseen shapes are the hardest split (Table 4.1, M = 1: between-shape {t41['shape']['M1']}, "
+                          f"object-wise {t41['object']['M1']}, image-wise {t41['image']['M1']} %)",
+                          f"the lower of the other splits ({SPLIT_NAMES[easiest]})", m1[easiest], "between-shape",
+                          m1["shape"]))
+    if random_gt is not None:
+        kind = next((k for k in ("object", "image") if k in random_gt.metrics and k in m1), None)
+        if kind is not None:
+            out.append(higher(f"A random ground truth each step is worse ({SPLIT_NAMES[kind]}; 4.5.3: "
+                              f"{thesis.RANDOM_GT['random']:.0f} against {thesis.RANDOM_GT['largest']:.0f} %)",
+                              "largest-area ground truth", m1[kind], "random ground truth",
+                              random_gt.metrics[kind]["M1"]["accuracy_top"]))
+    if no_skips is not None:
+        kind = next((k for k in ("image", "object") if k in no_skips.metrics and k in m1), None)
+        if kind is not None:
+            with_skips = rec.metrics["protocol"]["skips"]
+            a, b = (no_skips, rec) if with_skips else (rec, no_skips)
+            out.append(higher(f"Long skip connections do not help ({SPLIT_NAMES[kind]}, M = 1, same budget; 4.5.4: "
+                              "about 3 % worse with them)", "without skips", a.metrics[kind]["M1"]["accuracy_top"],
+                              "with skips", b.metrics[kind]["M1"]["accuracy_top"], margin=-1e-9))
     return out
 
 
+def cornell_table(real: ResultRecord, sim: ResultRecord | None = None) -> pd.DataFrame:
+    """The Cornell subset: the FCRN trained on its images only, and pretrained on synthetic
+    scenes then fine-tuned (sim-to-real), per split and M, with GG-CNN (real only)."""
+    rows = []
+    for name, rec in (("real images only", real), ("synthetic, then real (sim-to-real)", sim)):
+        if rec is None:
+            continue
+        for k, c in _cells(rec).items():
+            for mm, v in c.items():
+                rows.append({"training": name, "split": SPLIT_NAMES[k], "method": f"FCRN M = {mm[1:]}",
+                             "top": _top(v), "any right": round(v["accuracy_upper"], 1),
+                             "folds": v["folds"], "thesis": thesis.T41[k].get(mm)})
+            if PEER in rec.metrics[k]:
+                rows.append({"training": name, "split": SPLIT_NAMES[k], "method": "GG-CNN",
+                             "top": _top(rec.metrics[k][PEER]), "any right": None,
+                             "folds": rec.metrics[k][PEER]["folds"], "thesis": None})
+    return pd.DataFrame(rows).set_index(["training", "split", "method"])
+
+
 def recipe_table(rec: ResultRecord) -> pd.DataFrame:
-    """``fcrn-recipe``: how many of the 8 crops each variant fits after each number of steps,
-    the first step count at which it fits them all, its maps' median peak and its loss."""
+    """``fcrn-recipe``: each row's accuracy on the same test crops (M = 1, image-wise), and the
+    difference to the row it is compared with: the profile's recipe against the same recipe on
+    fewer scenes (what the scenes buy), each changed recipe against the profile's (what the
+    change costs); and the seconds each took to train and score."""
+    v = rec.metrics["variants"]
+    names = list(v)
+    profile = names[1]
     rows = {}
-    for name, v in rec.metrics["variants"].items():
-        rows[name] = {"skips": v["settings"]["skips"], "foreground weight": v["settings"]["fg_weight"],
-                      **{f"fitted after {s} steps": n for s, n in v["fitted_by_step"].items()},
-                      "steps to fit all": v["steps_to_fit_all"], "median map peak": round(v["map_peak_median"], 2),
-                      "first loss": round(v["first_loss"], 2), "last loss": round(v["final_loss"], 2),
-                      "seconds": round(v["seconds"], 1)}
+    for i, name in enumerate(names):
+        ref = names[0] if i == 1 else (profile if i > 1 else None)
+        x = v[name]
+        rows[name] = {"top %": round(x["accuracy_top"], 1), "top % on 150 of its training crops":
+                      round(x["accuracy_top_train"], 1),
+                      "bought (points)": None if ref is None else round(x["accuracy_top"] - v[ref]["accuracy_top"], 1),
+                      "against": ref or "", "training images": x["train_images"],
+                      "seconds (train and score)": round(x["seconds"], 1), "threads": x["threads"]}
     return pd.DataFrame(rows).T
 
 
-def _fitting_score(v: dict) -> int:
-    """Crops fitted, summed over the checkpoints: higher for a variant that fits more, sooner."""
-    return int(sum(v["fitted_by_step"].values()))
-
-
 def recipe_verdicts(rec: ResultRecord) -> list[Verdict]:
-    """What the CPU profiles' choices buy, on this run's 8 crops: the skip connections and the
-    foreground weight each make the network fit them sooner (more crops fitted, summed over the
-    checkpoints) than the recipe without them; freezing the encoder makes a step faster."""
+    """What the recipe's choices buy in this run: more scenes and the schedule each raise the
+    accuracy; the skips and the foreground weight each do better than without; caching the
+    features makes a training step faster."""
     v = rec.metrics["variants"]
-    base = _fitting_score(v["profile recipe"])
+    n = list(v)
+    top = {k: v[k]["accuracy_top"] for k in n}
     ms = rec.metrics["step_ms"]
-    marks = ", ".join(v["profile recipe"]["fitted_by_step"])
-    return [higher(f"Skip connections make 8 crops fit sooner (crops fitted after {marks} steps, summed)",
-                   "with skips", base, "without", _fitting_score(v["without skip connections"]), unit=" crops",
-                   ours=True),
-            higher(f"The foreground weight makes 8 crops fit sooner (crops fitted after {marks} steps, summed)",
-                   "with the weight", base, "plain L2", _fitting_score(v["plain L2 (no foreground weight)"]),
-                   unit=" crops", ours=True),
-            Verdict("Freezing the encoder makes training faster", ms["ratio"] > 1,
-                    f"one step takes {ms['encoder trained']:.0f} ms with the encoder trained and "
-                    f"{ms['encoder frozen']:.0f} ms frozen ({ms['ratio']:.1f} times).", dict(ms))]
-
-
-def peak_sentence(rec: ResultRecord) -> str:
-    """The median peak of the maps of each variant, from the record."""
-    v = rec.metrics["variants"]
-    return "; ".join(f"{name}: {fmt(x['map_peak_median'], '', 2)}" for name, x in v.items())
+    cached, frozen, trained = ms["encoder frozen, features cached"], ms["encoder frozen"], ms["encoder trained"]
+    return [higher("The profile's network fits its training crops far better than the test crops (short of data, "
+                   "not of capacity)", "its training crops", v[n[1]]["accuracy_top_train"], "the test crops", top[n[1]],
+                   margin=20.0, ours=True),
+            higher("More scenes help", "all the profile's scenes", top[n[1]], "fewer scenes", top[n[0]], ours=True),
+            higher("The one-cycle schedule helps", "one-cycle", top[n[1]], "constant", top[n[2]], ours=True),
+            higher("Long skip connections help a frozen encoder at this size", "with skips", top[n[1]],
+                   "without", top[n[3]], ours=True),
+            higher("The foreground weight helps", "with the weight", top[n[1]], "plain L2", top[n[4]], ours=True),
+            Verdict("Caching the frozen encoder's features makes a step faster", cached < frozen < trained,
+                    f"one step on {rec.metrics['batch']} crops takes {trained:.0f} ms with the encoder trained, "
+                    f"{frozen:.0f} ms frozen and {cached:.0f} ms with its features cached "
+                    f"({trained / cached:.1f} times faster than training it).", dict(ms))]
 
 
 def scale_sentence(rec: ResultRecord) -> str:

@@ -38,15 +38,17 @@ def coverage(config) -> list:
     return [
         ThesisItem("Figs 4.2, 4.3", "4.3.1", "reproduced", "06_beliefmaps", "belief maps (Eq 4.1) and the round trip"),
         ThesisItem("4.4.4 metric", "4.4.4", "reproduced", "06_beliefmaps", "the Cornell rectangle metric, case by case"),
-        ThesisItem("Table 4.1", "4.5.1", "partly", "07_fcrn",
-                   f"image-wise and between-shape columns with M = {hyps}, {f.folds} fold(s) evaluated, on synthetic "
-                   "scenes and the Cornell subset (image-wise); the object-wise column is not run; peers quoted"),
-        ThesisItem("Table 4.2", "4.5.2", "partly", "07_fcrn",
+        ThesisItem("Table 4.1", "4.5.1", "reproduced" if 10 in f.hypotheses else "partly", "07_fcrn",
+                   f"image-wise, object-wise and between-shape columns with M = {hyps}"
+                   + ("" if 10 in f.hypotheses else " (M = 10 only in the full profile)")
+                   + f", {f.folds} fold(s) of each evaluated with the spread, on synthetic scenes and the Cornell "
+                   "subset (real only and sim-to-real); GG-CNN rerun on the same folds; the other peers quoted"),
+        ThesisItem("Table 4.2", "4.5.2", "reproduced", "07_fcrn",
                    "the same cells; lower limit read both as all hypotheses right and as the mean over hypotheses"),
         ThesisItem("Fig 4.6", "4.5.1", "reproduced", "07_fcrn", "ranked hypotheses of test images"),
         ThesisItem("Fig 4.7", "4.5.1", "not reproduced", "-", "household objects in real time: no camera here"),
-        ThesisItem("Fig 4.8, 4.5.3", "4.5.3", "partly", "07_fcrn", "random ground truth, image-wise (thesis: object-wise)"),
-        ThesisItem("4.5.4 skip connections", "4.5.4", "not reproduced", "-",
-                   "the accuracy ablation is not run; fcrn-recipe measures what skips do on 8 training crops"),
+        ThesisItem("Fig 4.8, 4.5.3", "4.5.3", "reproduced", "07_fcrn", "random ground truth, object-wise as the thesis"),
+        ThesisItem("4.5.4 skip connections", "4.5.4", "reproduced", "07_fcrn",
+                   "with and without long skip connections, image-wise, M = 1, same budget"),
         ThesisItem("4.5.1 run time", "4.5.1", "reproduced", "07_fcrn", "one image on this CPU against 56 ms on a Titan Xp"),
     ]
