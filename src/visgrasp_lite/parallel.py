@@ -23,6 +23,20 @@ def workers(n_jobs: int | None = None) -> int:
     return max(1, int(n_jobs))
 
 
+def pool_map(fn: Callable[[Any], Any], items: Sequence[Any], n_jobs: int, progress: bool = False,
+             desc: str = "jobs", chunksize: int = 1) -> list[Any]:
+    """``[fn(item) for item in items]`` in ``n_jobs`` spawned worker processes (in this process
+    when ``n_jobs`` is 1), in order, with a progress bar; ``fn`` must be a module-level function."""
+    bar = dict(desc=desc, total=len(items), disable=not progress, leave=False)
+    if n_jobs <= 1 or len(items) <= 1:
+        return [fn(item) for item in tqdm(items, **bar)]
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(n_jobs, mp_context=mp.get_context("spawn")) as pool:
+        return list(tqdm(pool.map(fn, items, chunksize=chunksize), **bar))
+
+
 def _run(args: tuple[Callable[..., Any], Any, int]) -> Any:
     import torch
 
@@ -37,12 +51,6 @@ def map_jobs(fn: Callable[[Any, int], Any], jobs: Sequence[Any], threads: int, n
     jobs and workers (``fn`` must be a module-level function and the jobs picklable), in order.
     ``threads`` is the budget shared by the workers."""
     n = min(workers(n_jobs), len(jobs), max(1, threads))
-    bar = dict(desc=desc, total=len(jobs), disable=not progress, leave=False)
     if n <= 1:
-        return [fn(job, threads) for job in tqdm(jobs, **bar)]
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
-
-    per = max(1, threads // n)
-    with ProcessPoolExecutor(n, mp_context=mp.get_context("spawn")) as pool:
-        return list(tqdm(pool.map(_run, [(fn, job, per) for job in jobs]), **bar))
+        return [fn(job, threads) for job in tqdm(jobs, desc=desc, disable=not progress, leave=False)]
+    return pool_map(_run, [(fn, job, max(1, threads // n)) for job in jobs], n, progress, desc)

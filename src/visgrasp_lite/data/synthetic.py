@@ -20,8 +20,9 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from ..config import SceneConfig, TurntableConfig, WebcamConfig
-from ..paths import cache_dir
 from ..hashing import fingerprint
+from ..parallel import pool_map
+from ..paths import cache_dir
 from . import shapes
 from .base import GraspDataset
 from .labels import GRIPS4, grip_from_dimensions
@@ -105,15 +106,8 @@ def generate_turntable(cfg: TurntableConfig, seed: int, progress: bool = True,
     angles = np.arange(cfg.n_views) * 360.0 / cfg.n_views
     jobs = [(seed, oid // 1000, oid % 1000, cfg) for oid, _ in library]
     n_jobs = default_jobs() if n_jobs is None else n_jobs
-    bar = dict(desc="turntable objects", total=len(jobs), disable=not progress, leave=False)
-    if n_jobs > 1 and len(jobs) * cfg.n_views >= 400:
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor
-
-        with ProcessPoolExecutor(n_jobs, mp_context=mp.get_context("spawn")) as pool:
-            parts = list(tqdm(pool.map(_render_object_views, jobs, chunksize=2), **bar))
-    else:
-        parts = [_render_object_views(j) for j in tqdm(jobs, **bar)]
+    n_jobs = n_jobs if len(jobs) * cfg.n_views >= 400 else 1  # small sets: not worth starting workers
+    parts = pool_map(_render_object_views, jobs, n_jobs, progress, "turntable objects", chunksize=2)
     images = np.concatenate([p[0] for p in parts])
     depth = np.concatenate([p[1] for p in parts])
     masks = np.concatenate([p[2] for p in parts])
@@ -308,15 +302,8 @@ def generate_scenes(cfg: SceneConfig, seed: int, progress: bool = True, n_jobs: 
     library = draw_library(cfg.objects_per_family, seed)
     jobs = [(seed, oid // 1000, oid % 1000, cfg) for oid, _ in library]
     n_jobs = default_jobs() if n_jobs is None else n_jobs
-    bar = dict(desc="grasp scenes (objects)", total=len(jobs), disable=not progress, leave=False)
-    if n_jobs > 1 and len(jobs) * cfg.views_per_object >= 200:
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor
-
-        with ProcessPoolExecutor(n_jobs, mp_context=mp.get_context("spawn")) as pool:
-            parts = list(tqdm(pool.map(_render_scene_object, jobs, chunksize=4), **bar))
-    else:
-        parts = [_render_scene_object(j) for j in tqdm(jobs, **bar)]
+    n_jobs = n_jobs if len(jobs) * cfg.views_per_object >= 200 else 1  # small sets: not worth starting workers
+    parts = pool_map(_render_scene_object, jobs, n_jobs, progress, "grasp scenes (objects)", chunksize=4)
     views = [v for p in parts for v in p]
     return GraspDataset(
         name="synthetic-scenes", images=np.stack([v["rgb"] for v in views]),
