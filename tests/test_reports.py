@@ -138,6 +138,11 @@ def test_fcrn_tables_and_verdicts(smoke):
                   "Long skip connections do not help") is False
     assert _holds(grasp_report.fcrn_verdicts(_with(rec, {"image.M1.accuracy_top": 20.0}), no_skips=ns),
                   "Long skip connections do not help") is True
+    sim = _with(rec, {"image.M1.accuracy_top": 60.0})
+    assert _holds(grasp_report.cornell_verdicts(_with(rec, {"image.M1.accuracy_top": 40.0}), sim),
+                  "image-wise, M = 1: pretraining") is True
+    assert _holds(grasp_report.cornell_verdicts(_with(rec, {"image.M1.accuracy_top": 70.0}), sim),
+                  "image-wise, M = 1: pretraining") is False
     recipe, _ = smoke["fcrn-recipe"]
     table = grasp_report.recipe_table(recipe)
     names = list(recipe.metrics["variants"])

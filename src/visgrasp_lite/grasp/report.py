@@ -167,6 +167,18 @@ def fcrn_verdicts(rec: ResultRecord, random_gt: ResultRecord | None = None,
     return out
 
 
+def cornell_verdicts(real: ResultRecord, sim: ResultRecord) -> list[Verdict]:
+    """Does pretraining on synthetic scenes (sim-to-real) beat training on the Cornell images
+    alone, per split, for M = 1?"""
+    out = []
+    for k in SPLIT_NAMES:
+        a, b = _cells(sim).get(k, {}).get("M1"), _cells(real).get(k, {}).get("M1")
+        if a and b:
+            out.append(higher(f"{SPLIT_NAMES[k]}, M = 1: pretraining on synthetic scenes helps on Cornell",
+                              "sim-to-real", a["accuracy_top"], "real images only", b["accuracy_top"], ours=True))
+    return out
+
+
 def cornell_table(real: ResultRecord, sim: ResultRecord | None = None) -> pd.DataFrame:
     """The Cornell subset: the FCRN trained on its images only, and pretrained on synthetic
     scenes then fine-tuned (sim-to-real), per split and M, with GG-CNN (real only)."""

@@ -40,7 +40,8 @@ def coverage(config) -> list:
         ThesisItem("4.4.4 metric", "4.4.4", "reproduced", "06_beliefmaps", "the Cornell rectangle metric, case by case"),
         ThesisItem("Table 4.1", "4.5.1", "reproduced" if 10 in f.hypotheses else "partly", "07_fcrn",
                    f"image-wise, object-wise and between-shape columns with M = {hyps}"
-                   + ("" if 10 in f.hypotheses else " (M = 10 only in the full profile)")
+                   + ("" if 10 in f.hypotheses else " (M = 10 image-wise in a named fast-size run committed in "
+                                                     "book/records, and in the full profile)")
                    + f", {f.folds} fold(s) of each evaluated with the spread, on synthetic scenes and the Cornell "
                    "subset (real only and sim-to-real); GG-CNN rerun on the same folds; the other peers quoted"),
         ThesisItem("Table 4.2", "4.5.2", "reproduced", "07_fcrn",
