@@ -118,8 +118,8 @@ class FCRNConfig:
     optimizer: str = "adam"  # "adam" or "sgd" (with momentum 0.9)
     weight_decay: float = 0.0
     dropout: float = 0.0  # dropout before the output layer
-    recipe_steps: int = 200  # training steps of each variant in the fcrn-recipe ablation (8 crops, one batch)
     schedule: str = "constant"  # learning rate: "constant", "cosine" (per epoch) or "onecycle" (per step)
+    workers: int = 0  # processes that train folds side by side; 0: $VISGRASP_JOBS or one per core
     batch_size_single: int = 0  # batch size of the M = 1 network; 0: batch_size (4.4.2: 20 for M = 1, 5 for M > 1)
     dihedral: int = 1  # with a frozen encoder and no augmentation, features are computed once for each
     #                    crop in 1 (as is), 2 (and mirrored), 4 (and turned upside down) or 8 views
@@ -162,7 +162,8 @@ _SIZES: dict[str, dict[str, Any]] = {
         cnn=CNNConfig(folds=2, inits=2, epochs=2, table33_folds=1, table33_epochs=1, real_view_step=6),
         classical=ClassicalConfig(n_words=32, sift_step=16, max_descriptors=4000),
         transfer=TransferConfig(image_size=64, finetune_folds=1, finetune_epochs=1, view_step=2),
-        fcrn=FCRNConfig(input_size=64, epochs=1, folds=2, hypotheses=(1, 3), batch_size=8, recipe_steps=15, **_CPU_FCRN),
+        fcrn=FCRNConfig(input_size=64, epochs=1, folds=2, hypotheses=(1, 3), batch_size=8, workers=1,
+                        **_CPU_FCRN),
     ),
     "fast": dict(
         turntable=TurntableConfig(objects_per_family=8, n_views=24, image_size=128),

@@ -99,7 +99,7 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
     nets = [k for k, j in enumerate(jobs) if j[0] == "fcrn"]
     peers = [k for k, j in enumerate(jobs) if j[0] != "fcrn"]
     done: list[Any] = [None] * len(jobs)
-    for ks, n_jobs in ((nets, None), (peers, 1)):
+    for ks, n_jobs in ((nets, fc.workers or None), (peers, 1)):
         for k, r in zip(ks, map_jobs(_fit_and_score, [jobs[k] for k in ks], threads, n_jobs=n_jobs,
                                      progress=ctx.progress, desc="FCRN folds" if n_jobs is None else "GG-CNN folds")):
             done[k] = r
@@ -243,7 +243,8 @@ def fcrn_recipe(ctx: Context) -> Outcome:
         train = fold.train if objects is None else fold.train[(ds.object_ids[fold.train] % 1000) < objects]
         jobs.append(("fcrn", vcfg, (1,), prep, train, fold.test, seed, False, None, None, 150))
     t0 = time.perf_counter()
-    done = map_jobs(_timed_fit_and_score, jobs, torch.get_num_threads(), progress=ctx.progress, desc="recipe rows")
+    done = map_jobs(_timed_fit_and_score, jobs, torch.get_num_threads(), n_jobs=cfg.workers or None,
+                    progress=ctx.progress, desc="recipe rows")
     rows = {}
     for (name, vcfg, objects), job, (cells, seconds, threads) in zip(variants, jobs, done):
         cell = cells[1]
