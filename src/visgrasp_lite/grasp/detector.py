@@ -98,7 +98,7 @@ def caches_features(cfg: FCRNConfig) -> bool:
     return cfg.freeze_encoder and not cfg.augment
 
 
-class _Decoder(nn.Module):
+class FeatureDecoder(nn.Module):
     """The FCRN seen from its encoder's features: what trains when the features are cached."""
 
     def __init__(self, net: FCRN):
@@ -172,7 +172,7 @@ class GraspDetector:
                     targets = [self.codec.encode_crop(GraspRectangle.from_corners(r[choose(r)]))
                                for r in (rects[p][v] for v, p in zip(view, pos))]
                     yield x, torch.from_numpy(np.stack(targets))
-            module: nn.Module = _Decoder(self.model)
+            module: nn.Module = FeatureDecoder(self.model)
         else:
             translate = 20 * cfg.input_size / THESIS_CROP_PX  # 4.4.2: 20 px at the thesis's crop scale
 

@@ -17,7 +17,7 @@ from ..parallel import map_jobs
 from ..timing import median_ms
 from ..training import init_seed, make_optimizer, step
 from . import thesis
-from .detector import GraspDetector, build_fcrn, caches_features, largest, prepare, train_settings
+from .detector import FeatureDecoder, GraspDetector, build_fcrn, caches_features, largest, prepare, train_settings
 from .evaluation import CellResult, aggregate, evaluate, grasp_splits
 from .geometry import GraspRectangle, cornell_match, rectangles_from_array
 from .loss import meta_loss
@@ -81,7 +81,6 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
         fc = replace(fc, folds=folds)
     if caches_features(fc):  # computed once here, sent to every worker with the crops
         prep.views(build_fcrn(fc, 1), max(1, min(8, fc.dihedral)))
-    light = prep
     jobs, where = [], []
     for kind in kinds:
         for f in grasp_splits(ds, kind, fc, ctx.config.seed):
@@ -210,17 +209,8 @@ def _step_ms(cfg, prep, idx: np.ndarray, frozen: bool, cached: bool, seed: int, 
     if cached:
         with torch.no_grad():
             feats = tuple(net.features(x))
-        return median_ms(lambda: step(_DecoderOf(net), opt, loss, feats, t), repeats, warmup=1)
+        return median_ms(lambda: step(FeatureDecoder(net), opt, loss, feats, t), repeats, warmup=1)
     return median_ms(lambda: step(net, opt, loss, x, t), repeats, warmup=1)
-
-
-class _DecoderOf(torch.nn.Module):
-    def __init__(self, net):
-        super().__init__()
-        self.net = net
-
-    def forward(self, feats):
-        return self.net.decode(feats)
 
 
 @experiment("fcrn-recipe", "what each choice of the CPU profiles' FCRN recipe buys: accuracy and training time, one "
