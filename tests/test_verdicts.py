@@ -2,7 +2,7 @@
 
 import math
 
-from visgrasp_lite.verdicts import at_least, beyond_spread, higher, significant, to_markdown
+from visgrasp_lite.verdicts import at_least, beyond_spread, higher, significant, to_markdown, within
 
 
 def test_higher_flips_with_the_numbers_and_the_expectation():
@@ -30,3 +30,10 @@ def test_markdown_tags_each_verdict():
     text = to_markdown([higher("x", "a", 2.0, "b", 1.0), higher("y", "a", 1.0, "b", 2.0)], "Title")
     assert text.splitlines()[0] == "**Title.**"
     assert "(agrees)" in text and "(disagrees)" in text and "**x**" in text
+
+
+def test_within_flips_outside_its_range():
+    assert within("c", "cost", 2.0, 0.0, 5.0).holds is True
+    assert within("c", "cost", 20.7, 0.0, 5.0).holds is False and "above" in within("c", "cost", 20.7, 0, 5).text
+    assert within("c", "cost", -1.0, 0.0, 5.0).holds is False
+    assert within("c", "cost", float("nan"), 0.0, 5.0).holds is None

@@ -76,6 +76,18 @@ def at_least(claim: str, a_name: str, a: float | None, b_name: str, b: float | N
                                  f"{fmt(b, unit)} ({diff}).", numbers)
 
 
+def within(claim: str, name: str, value: float | None, lo: float, hi: float, unit: str = " points") -> Verdict:
+    """Is ``value`` between ``lo`` and ``hi`` (inclusive)?  The thesis's finding is that it is
+    (say a cost of "about 2 %", taken as 0 to 5 points)."""
+    numbers = {name: value, "low": lo, "high": hi}
+    if not _ok(value):
+        return Verdict(claim, None, f"not decided ({name} {fmt(value, unit)}).", numbers)
+    holds = lo <= value <= hi
+    where = "within" if holds else ("below" if value < lo else "above")
+    return Verdict(claim, holds, f"{name} is {fmt(value, unit)}, {where} {lo:g} to {hi:g}{unit}: "
+                                 f"{_as(holds, False)}.", numbers)
+
+
 def significant(claim: str, p: float | None, statistic: str, expect: bool, alpha: float = 0.05) -> Verdict:
     """Is ``p`` below ``alpha``?  ``expect`` is whether the thesis found the effect significant."""
     if not _ok(p):

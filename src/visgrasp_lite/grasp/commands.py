@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
+from typing import Any, Callable
 
 import numpy as np
 
@@ -63,13 +64,18 @@ def draw(img: np.ndarray, ranked: list[dict], path: Path) -> None:
     cv2.imwrite(str(path), out)
 
 
-@command("predict-grasp", "ranked grasp rectangles of an image or a folder from a trained FCRN, as JSON", _configure)
-def predict_grasp(args) -> int:
+def predict_each(args, load: Callable[[str], Any], predict: Callable[[Any, np.ndarray, np.ndarray | None], dict],
+                 drawer: Callable[[np.ndarray, dict, Path], None], draw_suffix: str,
+                 depth_for: Callable[[Path, int], Path | None] | None = None) -> int:
+    """The loop of the ``predict-*`` commands: load the model (``load(args.model)``), then for
+    each image of ``args.image`` read it and its depth (``depth_for(path, n_images)``, default
+    the Cornell naming), ``predict(model, image, depth)`` a JSON document, and print it or write
+    it (and with ``--draw`` a picture) into ``args.out``.  A bad input is one line naming the
+    file; returns the exit code (0, 1 when some image failed, 2 when nothing could start)."""
     from ..data.io import DataError, read_depth_tiff, read_rgb
-    from .detector import GraspDetector
 
     try:
-        det = GraspDetector.load(args.model)
+        model = load(args.model)
         images = images_in(Path(args.image))
     except (ValueError, FileNotFoundError) as e:
         print(f"error: {e}", file=sys.stderr)
@@ -84,24 +90,35 @@ def predict_grasp(args) -> int:
     for path in images:
         try:
             img = read_rgb(path)
-            dpath = Path(args.depth) if (args.depth and len(images) == 1) else depth_beside(path)
+            dpath = depth_for(path, len(images)) if depth_for is not None else depth_beside(path)
             depth = read_depth_tiff(dpath) if dpath is not None else None
             if depth is not None and depth.shape != img.shape[:2]:
                 raise DataError(f"{dpath}: depth of {depth.shape[1]} x {depth.shape[0]} px for an image of "
                                 f"{img.shape[1]} x {img.shape[0]}")
-            ranked = det.predict(img, depth)
+            doc = {"image": str(path), "depth": None if dpath is None else str(dpath), "model": str(args.model),
+                   **predict(model, img, depth)}
         except (DataError, ValueError) as e:
             print(f"error: {e}", file=sys.stderr)
             failed += 1
             continue
-        doc = {"image": str(path), "depth": None if dpath is None else str(dpath), "model": str(args.model),
-               "hypotheses": det.hypotheses, "grasps": ranked}
         if out is None:
             print(json.dumps(doc, indent=2))
         else:
             (out / out_name(path, ".json")).write_text(json.dumps(doc, indent=2))
             if args.draw:
-                draw(img, ranked, out / out_name(path, "_grasps.png"))
+                drawer(img, doc, out / out_name(path, draw_suffix))
     if out is not None:
         print(f"{len(images) - failed} of {len(images)} images predicted; JSON in {out}")
     return 1 if failed else 0
+
+
+@command("predict-grasp", "ranked grasp rectangles of an image or a folder from a trained FCRN, as JSON", _configure)
+def predict_grasp(args) -> int:
+    from .detector import GraspDetector
+
+    def depth_for(path: Path, n: int) -> Path | None:
+        return Path(args.depth) if (args.depth and n == 1) else depth_beside(path)
+
+    return predict_each(args, GraspDetector.load,
+                        lambda det, img, depth: {"hypotheses": det.hypotheses, "grasps": det.predict(img, depth)},
+                        lambda img, doc, path: draw(img, doc["grasps"], path), "_grasps.png", depth_for)

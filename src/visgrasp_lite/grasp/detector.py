@@ -52,6 +52,8 @@ class Prepared:
     ids: np.ndarray
     crops: list[Crop]
     features: dict = field(default_factory=dict, repr=False)
+    depth: np.ndarray | None = None  # (N, S/2, S/2) metres at the maps' resolution (multi-task targets), 0 = none
+    labels: np.ndarray | None = None  # (N,) grip class per crop (design A2's third task)
 
     def views(self, net: FCRN, views: int) -> list[list[torch.Tensor]]:
         """:func:`encoder_views` of every crop, computed on the first call for this encoder and
@@ -99,14 +101,26 @@ def caches_features(cfg: FCRNConfig) -> bool:
 
 
 class FeatureDecoder(nn.Module):
-    """The FCRN seen from its encoder's features: what trains when the features are cached."""
+    """The FCRN seen from its encoder's features: what trains when the features are cached
+    (``tasks``: every head's output as :meth:`FCRN.decode_tasks` gives it, not only the maps)."""
+
+    def __init__(self, net: FCRN, tasks: bool = False):
+        super().__init__()
+        self.net, self.tasks = net, tasks
+
+    def forward(self, features: tuple[torch.Tensor, ...]) -> Any:
+        return self.net.decode_tasks(features) if self.tasks else self.net.decode(features)
+
+
+class ImageTasks(nn.Module):
+    """The FCRN on images, returning every head's output (:meth:`FCRN.forward_tasks`)."""
 
     def __init__(self, net: FCRN):
         super().__init__()
         self.net = net
 
-    def forward(self, features: tuple[torch.Tensor, ...]) -> torch.Tensor:
-        return self.net.decode(features)
+    def forward(self, x: torch.Tensor) -> dict[str, torch.Tensor]:
+        return self.net.forward_tasks(x)
 
 
 @torch.no_grad()
@@ -149,7 +163,7 @@ class GraspDetector:
         cfg = replace(self.cfg, batch_size=self.cfg.batch_size_single) if (m == 1 and self.cfg.batch_size_single) else self.cfg
         rng = np.random.default_rng(seed)
         torch.manual_seed(seed)
-        self.model = build_fcrn(cfg, m, pretrained)
+        self.model = self._build(cfg, m, pretrained)
         if init_from is not None:
             self.model.start_from(init_from._net())
         idx = np.array([i for i in idx if len(data.rects[i])])
@@ -169,10 +183,10 @@ class GraspDetector:
                     view = rng.integers(views, size=len(pos))
                     x = tuple(torch.stack([feats[v][level][idx[p]] for v, p in zip(view, pos)]).float()
                               for level in range(4))
-                    targets = [self.codec.encode_crop(GraspRectangle.from_corners(r[choose(r)]))
-                               for r in (rects[p][v] for v, p in zip(view, pos))]
-                    yield x, torch.from_numpy(np.stack(targets))
-            module: nn.Module = FeatureDecoder(self.model)
+                    targets = [self._target(data, int(idx[p]), rects[p][v][choose(rects[p][v])], int(v))
+                               for v, p in zip(view, pos)]
+                    yield x, self._collate(targets)
+            module: nn.Module = FeatureDecoder(self.model, tasks=self._tasks())
         else:
             translate = 20 * cfg.input_size / THESIS_CROP_PX  # 4.4.2: 20 px at the thesis's crop scale
 
@@ -187,18 +201,36 @@ class GraspDetector:
                             if len(r2):
                                 img, r = img2, r2
                         images.append(img)
-                        targets.append(self.codec.encode_crop(GraspRectangle.from_corners(r[choose(r)])))
-                    yield normalize(np.stack(images)), torch.from_numpy(np.stack(targets))
-            module = self.model
+                        targets.append(self._target(data, int(i), r[choose(r)], 0))
+                    yield normalize(np.stack(images)), self._collate(targets)
+            module = ImageTasks(self.model) if self._tasks() else self.model
 
         settings = train_settings(cfg, math.ceil(len(idx) / cfg.batch_size))
         if epochs is not None:
             settings = replace(settings, epochs=epochs)
         hook = None if after_epoch is None else (lambda epoch, _net: after_epoch(epoch, self))
-        self.history = fit(module, batches, lambda p, t: meta_loss(p, t, fg_weight=cfg.fg_weight), settings,
-                           progress, desc=f"FCRN M={m}", after_epoch=hook)
+        self.history = fit(module, batches, self._loss(cfg), settings, progress, desc=f"FCRN M={m}", after_epoch=hook)
         self.model.eval()
         return self
+
+    # What a subclass with more heads (thesis chapter 5's multi-task FCRN) changes: the
+    # network, each sample's target, how targets are batched, the loss and whether the
+    # training module returns every head's output.
+    def _build(self, cfg: FCRNConfig, hypotheses: int, pretrained: bool) -> FCRN:
+        return build_fcrn(cfg, hypotheses, pretrained)
+
+    def _target(self, data: Prepared, i: int, rect: np.ndarray, view: int) -> Any:
+        """The training target of crop ``i`` (in dihedral ``view``) for its chosen rectangle."""
+        return self.codec.encode_crop(GraspRectangle.from_corners(rect))
+
+    def _collate(self, targets: list) -> Any:
+        return torch.from_numpy(np.stack(targets))
+
+    def _loss(self, cfg: FCRNConfig) -> Callable[[Any, Any], torch.Tensor]:
+        return lambda p, t: meta_loss(p, t, fg_weight=cfg.fg_weight)
+
+    def _tasks(self) -> bool:
+        return False
 
     def predict_maps(self, crops: np.ndarray, batch_size: int = 8) -> np.ndarray:
         """Belief maps (N, M, S/2, S/2) of crops (N, S, S, 3)."""
@@ -228,30 +260,49 @@ class GraspDetector:
     def save(self, path: str | os.PathLike) -> Path:
         """The network's weights, M and the config that built it, in one file of tensors and
         plain values (loaded with ``weights_only=True``: opening it runs no code)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        blob = {"format": MODEL_FORMAT, "state_dict": self._net().state_dict(), "hypotheses": self.hypotheses,
-                "fcrn": asdict(self.cfg)}
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        torch.save(blob, tmp)
-        os.replace(tmp, path)
-        return path
+        return write_model(path, {"format": MODEL_FORMAT, "state_dict": self._net().state_dict(),
+                                  "hypotheses": self.hypotheses, "fcrn": asdict(self.cfg)})
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "GraspDetector":
         """A detector from :meth:`save`'s file; a clear error naming the file if it is not one."""
-        path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f"{path}: no such model file")
-        try:
-            blob = torch.load(path, map_location="cpu", weights_only=True)
-            if not isinstance(blob, dict) or blob.get("format") != MODEL_FORMAT:
-                raise ValueError(f"format {blob.get('format') if isinstance(blob, dict) else type(blob).__name__!r}, "
-                                 f"expected {MODEL_FORMAT!r}")
-            cfg = FCRNConfig(**{**blob["fcrn"], "hypotheses": tuple(blob["fcrn"]["hypotheses"])})
+        def build(blob: dict) -> "GraspDetector":
+            cfg = fcrn_config(blob["fcrn"])
             det = cls(cfg, blob["hypotheses"], build_fcrn(cfg, blob["hypotheses"], pretrained=False))
             det.model.load_state_dict(blob["state_dict"])
-        except Exception as exc:  # any failure means the file is not one of ours
-            raise ValueError(f"{path}: not an FCRN model saved by visgrasp-lite ({exc})") from exc
+            return det
+        det = read_model(path, MODEL_FORMAT, "an FCRN model", build)
         det.model.eval()
         return det
+
+
+def fcrn_config(d: dict) -> FCRNConfig:
+    """An :class:`FCRNConfig` from its saved dictionary."""
+    return FCRNConfig(**{**d, "hypotheses": tuple(d["hypotheses"])})
+
+
+def write_model(path: str | os.PathLike, blob: dict) -> Path:
+    """Save a model file (tensors and plain values only) atomically: written beside, then renamed."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    torch.save(blob, tmp)
+    os.replace(tmp, path)
+    return path
+
+
+def read_model(path: str | os.PathLike, fmt: str, what: str, build: Callable[[dict], Any]) -> Any:
+    """``build(blob)`` of the model file at ``path`` whose format is ``fmt``, loaded with
+    ``weights_only=True`` (no pickled objects, so opening it runs no code); any failure is one
+    error naming the file and saying it is not ``what`` saved by visgrasp-lite."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such model file")
+    try:
+        blob = torch.load(path, map_location="cpu", weights_only=True)
+        if not isinstance(blob, dict) or blob.get("format") != fmt:
+            raise ValueError(f"format {blob.get('format') if isinstance(blob, dict) else type(blob).__name__!r}, "
+                             f"expected {fmt!r}")
+        return build(blob)
+    except Exception as exc:  # any failure means the file is not one of ours
+        raise ValueError(f"{path}: not {what} saved by visgrasp-lite ({exc})") from exc

@@ -19,7 +19,7 @@ from ..training import init_seed, make_optimizer, step
 from . import thesis
 from .detector import FeatureDecoder, GraspDetector, build_fcrn, caches_features, largest, prepare, train_settings
 from .evaluation import CellResult, aggregate, evaluate, grasp_splits
-from .geometry import GraspRectangle, cornell_match, rectangles_from_array
+from .geometry import GraspRectangle
 from .loss import meta_loss
 from .peer import GGCNNDetector, aggregate_peer
 

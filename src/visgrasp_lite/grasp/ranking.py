@@ -25,10 +25,12 @@ class GMMFit:
 
 
 def _log_gauss(x: np.ndarray, mean: np.ndarray, cov: np.ndarray) -> np.ndarray:
-    d = x - mean
-    inv = np.linalg.inv(cov)
-    _, logdet = np.linalg.slogdet(cov)
-    return -0.5 * (np.einsum("ni,ij,nj->n", d, inv, d) + logdet + 2 * np.log(2 * np.pi))
+    """Log-density of a 2-D Gaussian at points ``x`` (n, 2), with the 2 x 2 inverse written out."""
+    dx, dy = x[:, 0] - mean[0], x[:, 1] - mean[1]
+    a, b, c = cov[0, 0], cov[0, 1], cov[1, 1]
+    det = a * c - b * b
+    quad = (c * dx * dx - 2 * b * dx * dy + a * dy * dy) / det
+    return -0.5 * (quad + np.log(det) + 2 * np.log(2 * np.pi))
 
 
 def fit_gmm(m: np.ndarray, k: int = 2, iters: int = 30, reg: float = 0.25, floor: float = 0.0) -> GMMFit:

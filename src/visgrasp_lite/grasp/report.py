@@ -6,7 +6,7 @@ from __future__ import annotations
 import pandas as pd
 
 from ..results import ResultRecord
-from ..verdicts import Verdict, fmt, higher
+from ..verdicts import Verdict, higher
 from . import thesis
 
 

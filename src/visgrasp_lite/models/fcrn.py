@@ -92,12 +92,22 @@ class ResNetEncoder(nn.Module):
 
 
 class FCRN(nn.Module):
-    """Encoder, a 1x1 bottleneck, four up-projections to half the input resolution, M maps."""
+    """Encoder, a 1x1 bottleneck, four up-projections to half the input resolution, M maps.
+
+    Thesis chapter 5's heads are optional: ``depth`` adds a one-channel depth map beside the M
+    grasp maps (the multi-task FCRN, Fig 5.1); ``classes > 0`` adds a grip classifier on pooled
+    features (design A2): of the encoder's last map (``class_from="encoder"``, the thesis) or of
+    the first up-projection (``"decoder"``, a shared layer that trains when the encoder is frozen).
+    :meth:`forward` returns the grasp maps only; :meth:`forward_tasks` every head's output."""
 
     def __init__(self, hypotheses: int = 1, encoder: str = "lite0", pretrained: bool = True, skips: bool = False,
-                 width: int = 256, dropout: float = 0.0):
+                 width: int = 256, dropout: float = 0.0, depth: bool = False, classes: int = 0,
+                 class_from: str = "encoder"):
         super().__init__()
+        if class_from not in ("encoder", "decoder"):
+            raise ValueError(f"class_from must be 'encoder' or 'decoder', got {class_from!r}")
         self.hypotheses, self.encoder_name, self.skips, self.width = hypotheses, encoder, skips, width
+        self.has_depth, self.classes, self.class_from = bool(depth), int(classes), class_from
         self.encoder_frozen = False
         if encoder == "lite0":
             self.encoder, chans = LiteEncoderFeatures(pretrained), LITE_CHANNELS
@@ -114,6 +124,9 @@ class FCRN(nn.Module):
         self.head = nn.Conv2d(widths[4], hypotheses, 3, padding=1)
         nn.init.normal_(self.head.weight, std=1e-3)  # start near the empty map, not at a loss of hundreds
         nn.init.zeros_(self.head.bias)
+        self.depth_head = nn.Conv2d(widths[4], 1, 3, padding=1) if depth else None
+        pooled = chans[3] if class_from == "encoder" else widths[1]
+        self.class_head = nn.Sequential(nn.Dropout(0.5), nn.Linear(pooled, classes)) if classes else None
 
     def start_from(self, other: "FCRN") -> "FCRN":
         """Start from ``other``'s weights (a network of the same shape and M): fine-tuning."""
@@ -140,14 +153,32 @@ class FCRN(nn.Module):
     def decode(self, features: list[torch.Tensor] | tuple[torch.Tensor, ...]) -> torch.Tensor:
         """The M belief maps (N, M, H/2, W/2) from :meth:`features`: with a frozen encoder,
         features computed once can be decoded for every epoch."""
+        return self.decode_tasks(features)["maps"]
+
+    def decode_tasks(self, features: list[torch.Tensor] | tuple[torch.Tensor, ...]) -> dict[str, torch.Tensor]:
+        """Every head's output from :meth:`features`: ``maps`` (N, M, H/2, W/2), and where the
+        network has them ``depth`` (N, H/2, W/2) and the grip ``logits`` (N, classes)."""
         f4, f8, f16, f32 = features
         y = self.bottleneck(f32)
         skips = [f16, f8, f4]
+        out: dict[str, torch.Tensor] = {}
         for i, up in enumerate(self.up):
             y = up(y)
+            if i == 0 and self.class_head is not None and self.class_from == "decoder":
+                out["logits"] = self.class_head(y.mean((2, 3)))
             if self.skip_proj is not None and i < 3:
                 y = y + self.skip_proj[i](skips[i])
-        return self.head(self.dropout(y))
+        y = self.dropout(y)
+        out["maps"] = self.head(y)
+        if self.depth_head is not None:
+            out["depth"] = self.depth_head(y)[:, 0]
+        if self.class_head is not None and self.class_from == "encoder":
+            out["logits"] = self.class_head(f32.mean((2, 3)))
+        return out
+
+    def forward_tasks(self, x: torch.Tensor) -> dict[str, torch.Tensor]:
+        """:meth:`decode_tasks` of a batch of images."""
+        return self.decode_tasks(self.features(x))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.decode(self.features(x))  # (N, M, H/2, W/2)
