@@ -126,6 +126,31 @@ class FCRNConfig:
 
 
 @dataclass(frozen=True)
+class FusionConfig:
+    """Thesis chapter 5: the multi-task FCRN (5.2.1) and the grip classifiers A1 to A6 (5.2.2).
+    The FCRN itself is the ``fcrn`` section's recipe with M = ``hypotheses``."""
+
+    input_size: int  # classifier input, px (the thesis: 224; maps 112 resized to it)
+    epochs: int  # classifier training epochs (the thesis: 40)
+    folds: int  # WOC (image-wise) and BOC (object-wise, stratified by grip) folds evaluated
+    hypotheses: int = 5
+    depth_weight: float = 0.5  # loss = 1 x grasp (Eq 4.4) + depth_weight x depth (Eq 4.2), 5.2.1
+    grip_weight: float = 10.0  # A2's third task: + grip_weight x cross-entropy (the thesis: not stated)
+    class_from: str = "encoder"  # A2's grip head pools "encoder" features (the thesis) or the first "decoder" layer
+    freeze_backbone: bool = False  # classifiers: train only new layers (first convolution, head, voter)
+    optimizer: str = "sgd"
+    lr: float = 1e-5
+    momentum: float = 0.9
+    weight_decay: float = 1e-3
+    dropout: float = 0.8  # before each classifier's last layer (the thesis's 0.8; read as the drop rate)
+    batch_size: int = 10
+    blend_weight: float = 0.5  # A4: w G(m) + (1 - w) I, Eq 5.1
+    voter_hidden: int = 16  # A5 / A6: hidden units of the one-hidden-layer voter
+    voter_folds: int = 2  # A5 / A6: the voter learns from out-of-fold scores of inner folds of the training set
+    folds_total: int = 5  # WOC / BOC folds drawn (the first ``folds`` are evaluated)
+
+
+@dataclass(frozen=True)
 class Config:
     """All sizes of one profile plus the seed.  Build it with :func:`get_config`."""
 
@@ -138,6 +163,7 @@ class Config:
     classical: ClassicalConfig
     transfer: TransferConfig
     fcrn: FCRNConfig
+    fusion: FusionConfig
     extra: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
@@ -154,6 +180,11 @@ class Config:
 _CPU_FCRN: dict[str, Any] = dict(skips=True, freeze_encoder=True, fg_weight=20.0, decoder_width=128, augment=False,
                                  lr=2e-3, schedule="onecycle")
 
+# The classifier recipe of the CPU profiles: the pretrained backbone frozen (only new layers learn),
+# Adam at a rate a linear head learns at in a few epochs, A2's grip head on a layer that trains.
+_CPU_FUSION: dict[str, Any] = dict(freeze_backbone=True, optimizer="adam", lr=3e-3, weight_decay=1e-4, dropout=0.5,
+                                   batch_size=16, class_from="decoder")
+
 _SIZES: dict[str, dict[str, Any]] = {
     "smoke": dict(
         turntable=TurntableConfig(objects_per_family=3, n_views=8, image_size=64),
@@ -164,6 +195,7 @@ _SIZES: dict[str, dict[str, Any]] = {
         transfer=TransferConfig(image_size=64, finetune_folds=1, finetune_epochs=1, view_step=2),
         fcrn=FCRNConfig(input_size=64, epochs=1, folds=2, hypotheses=(1, 3), batch_size=8, workers=1,
                         **_CPU_FCRN),
+        fusion=FusionConfig(input_size=32, epochs=1, folds=1, **_CPU_FUSION),
     ),
     "fast": dict(
         turntable=TurntableConfig(objects_per_family=8, n_views=24, image_size=128),
@@ -174,6 +206,7 @@ _SIZES: dict[str, dict[str, Any]] = {
         transfer=TransferConfig(image_size=96, finetune_folds=1, finetune_epochs=3, view_step=4, batch_size=16,
                                 finetune_woc=False),
         fcrn=FCRNConfig(input_size=96, epochs=7, folds=2, **_CPU_FCRN),
+        fusion=FusionConfig(input_size=64, epochs=6, folds=2, **_CPU_FUSION),
     ),
     "full": dict(
         turntable=TurntableConfig(objects_per_family=36, n_views=72, image_size=128),
@@ -185,6 +218,7 @@ _SIZES: dict[str, dict[str, Any]] = {
         fcrn=FCRNConfig(input_size=256, epochs=50, folds=5, hypotheses=(1, 5, 10), batch_size=5, batch_size_single=20,
                         weight_decay=5e-4,
                         dropout=0.5),
+        fusion=FusionConfig(input_size=224, epochs=40, folds=5),
     ),
 }
 
@@ -250,6 +284,20 @@ THESIS_SETTINGS: dict[str, ThesisSetting] = {
     "fcrn.skips": ThesisSetting(False, "4.5.4", "skips are the ablation, 3 % worse"),
     "fcrn.freeze_encoder": ThesisSetting(False, "4.4.2", "all layers trained"),
     "fcrn.fg_weight": ThesisSetting(0.0, "Eq 4.2", "plain L2"),
+    "fusion.input_size": ThesisSetting(224, "5.3.3", "RGB 224, maps and depth 112 resized to 224"),
+    "fusion.epochs": ThesisSetting(40, "5.3.3"),
+    "fusion.folds": ThesisSetting(NOT_STATED, "5.3.2", "\"the same splits\" as chapter 3; their number is not given"),
+    "fusion.folds_total": ThesisSetting(NOT_STATED, "5.3.2"),
+    "fusion.grip_weight": ThesisSetting(NOT_STATED, "5.2.2", "A2's three-task loss weights are not given"),
+    "fusion.class_from": ThesisSetting("encoder", "5.2.2", "A2 pools the encoder's 2048-d features"),
+    "fusion.freeze_backbone": ThesisSetting(False, "5.3.3", "every design trained end to end, FCRN frozen"),
+    "fusion.optimizer": ThesisSetting("sgd", "5.3.3", "momentum 0.9"),
+    "fusion.lr": ThesisSetting(1e-5, "5.3.3"),
+    "fusion.weight_decay": ThesisSetting(1e-3, "5.3.3"),
+    "fusion.dropout": ThesisSetting(0.8, "5.3.3", "0.8: a drop rate or a keep probability, not said"),
+    "fusion.batch_size": ThesisSetting(10, "5.3.3"),
+    "fusion.voter_hidden": ThesisSetting(NOT_STATED, "5.2.2", "A5 / A6 voter architecture not given"),
+    "fusion.voter_folds": ThesisSetting(NOT_STATED, "5.2.2", "what the voter is trained on is not said"),
     "fcrn.decoder_width": ThesisSetting(1024, "4.3.2", "Laina et al.'s decoder after ResNet-50's 2048 channels"),
 }
 
@@ -265,6 +313,11 @@ FIXED_DIFFERENCES: tuple[tuple[tuple[str, ...], str, str, str, str], ...] = (
      "3.4: the ALOI grip labels and the Newcastle library are not public"),
     (("fcrn",), "grasp data", "Cornell, 885 images of 240 objects (4.4.1)",
      "synthetic grasp scenes (Cornell when given)", "4.4.1"),
+    (("fusion",), "multi-task FCRN", "ResNet-50 encoder trained, 320 px centre crop, Adam lr 1e-3, 60 epochs, "
+     "batch 5, 5 augmented copies per image", "the fcrn section's recipe (object-centred crop, M = 5); "
+     "no augmentation (depth is not transformed with the image)", "5.2.1, 5.3.1"),
+    (("fusion",), "grip data", "Cornell with DeGol et al.'s labels (5.3.1)",
+     "synthetic grasp scenes labelled by the generator's DeGol rule (Cornell when given)", "5.3.1"),
 )
 
 

@@ -38,14 +38,6 @@ class ThesisItem:
             raise ValueError(f"{self.ref}: status {self.status!r} is not one of {', '.join(STATUSES)}")
 
 
-# Thesis chapter 5 has no part yet: listed here until the fusion part declares its own.
-NOT_YET = (
-    ThesisItem("Table 5.1", "5.3.5", "not reproduced", "-", "multi-task depth and grasp maps: the fusion part is planned"),
-    ThesisItem("Table 5.2", "5.4", "not reproduced", "-", "the six fusion designs A1 to A6: the fusion part is planned"),
-    ThesisItem("Figs 5.8 to 5.11", "5.3 to 5.4", "not reproduced", "-", "the fusion part is planned"),
-)
-
-
 def collect(config: Config | None = None) -> list[ThesisItem]:
     """Every part's items for ``config`` (default: the active profile), in thesis order."""
     config = config or get_config()
@@ -57,8 +49,6 @@ def collect(config: Config | None = None) -> list[ThesisItem]:
             module = importlib.import_module(name)
             if hasattr(module, "coverage"):
                 items.extend(module.coverage(config))
-    if not any(i.ref.startswith("Table 5") for i in items):
-        items.extend(NOT_YET)
     return sorted(items, key=lambda i: _order(i.section))
 
 

@@ -1,0 +1,164 @@
+"""The fusion chapter's tables and verdicts, computed from the ``multitask`` and ``fusion``
+records (Tables 5.1 and 5.2 beside the thesis, and the claims of 5.3.4 and 5.3.5)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ..results import ResultRecord
+from ..verdicts import Verdict, fmt, higher, within
+from . import thesis
+from .designs import BASELINE
+
+COST_RANGE = (0.0, 5.0)  # "about 2 %" (5.3.4) read as a drop of 0 to 5 points
+KIND_NAMES = {"woc": "WOC (image-wise)", "boc": "BOC (object-wise)"}
+
+
+def _kinds(rec: ResultRecord) -> list[str]:
+    return [k for k in ("woc", "boc") if k in rec.metrics]
+
+
+def _pm(mean: float | None, std: float | None) -> str:
+    return fmt(mean, "") + ("" if std is None else f" ± {std:.1f}")
+
+
+def table51(rec: ResultRecord):
+    """Table 5.1: grasp accuracy of the multi-task and single-task FCRN, the depth errors,
+    and times (ms per image one at a time; training seconds per fold), beside the thesis."""
+    import pandas as pd
+
+    t = thesis.T51
+    rows = []
+    for net, key in (("multi", "grasp concurrent"), ("single", "grasp single-task")):
+        row = {"row": f"grasp top-ranked % ({'multi-task' if net == 'multi' else 'single-task'})"}
+        for k in _kinds(rec):
+            c = rec.metrics[k][net]
+            row[f"{k.upper()} (this run)"] = _pm(c["accuracy_top"], c["accuracy_top_std"])
+            row[f"{k.upper()} (thesis)"] = t[key][k]
+        first = rec.metrics[_kinds(rec)[0]][net]
+        row["ms per image (this run, CPU)"] = round(first["ms_per_image"]["total"], 1)
+        row["s per image (thesis, GPU)"] = t[key]["seconds"]
+        row["training s per fold (this run)"] = round(first["train_seconds"], 1)
+        rows.append(row)
+    for key, name, unit in (("depth_mare", "depth MARE (multi-task)", "depth MARE"),
+                            ("depth_rmse_cm", "depth RMSE, cm (multi-task)", "depth RMSE cm")):
+        row = {"row": name}
+        for k in _kinds(rec):
+            vals = rec.metrics[k]["multi"][f"{key}_folds"]
+            row[f"{k.upper()} (this run)"] = " / ".join(f"{v:.2f}" for v in vals)
+            row[f"{k.upper()} (thesis)"] = t[unit][k]
+        rows.append(row)
+    return pd.DataFrame(rows).set_index("row")
+
+
+def table52(rec: ResultRecord):
+    """Table 5.2: grip accuracy (%, mean ± s.d. over folds) WOC and BOC, and seconds per image
+    (one image at a time, with the FCRN where a design reads its maps), beside the thesis's;
+    then the majority class of the test images and DeGol et al.'s quoted 20 %."""
+    import pandas as pd
+
+    kinds = _kinds(rec)
+    names = rec.metrics["protocol"]["designs"]
+    rows = []
+    for name in names:
+        row = {"design": name}
+        th = thesis.T52.get(name)
+        for i, k in enumerate(kinds):
+            c = rec.metrics[k][name]
+            row[f"{k.upper()} (this run)"] = _pm(c["accuracy"], c["accuracy_std"])
+            row[f"{k.upper()} (thesis)"] = None if th is None else th[0 if k == "woc" else 1]
+        row["s per image (this run, CPU)"] = round(rec.metrics[kinds[0]][name]["seconds_per_image"], 3)
+        row["s per image (thesis)"] = None if th is None else th[2]
+        rows.append(row)
+    maj = {"design": "majority grip of the test images"}
+    for k in kinds:
+        maj[f"{k.upper()} (this run)"] = fmt(rec.metrics[k]["majority"]["accuracy"], "")
+    rows.append(maj)
+    rows.append({"design": "DeGol et al. 2016, unseen objects (quoted)", "BOC (thesis)": thesis.DEGOL_UNSEEN})
+    return pd.DataFrame(rows).set_index("design")
+
+
+def best_design(rec: ResultRecord, kind: str = "boc") -> str:
+    """The design (of A1-1 to A6) with the highest accuracy on ``kind`` (WOC if BOC was not run)."""
+    kind = kind if kind in rec.metrics else _kinds(rec)[0]
+    names = [n for n in rec.metrics["protocol"]["designs"] if n != BASELINE]
+    return max(names, key=lambda n: rec.metrics[kind][n]["accuracy"])
+
+
+def per_grip_table(rec: ResultRecord, design: str):
+    """Per-grip accuracy (%) of one design on each fold kind, with the images per grip."""
+    import pandas as pd
+
+    rows = []
+    for k in _kinds(rec):
+        c = rec.metrics[k][design]
+        rows.append({"folds": KIND_NAMES[k], **{g: fmt(v, "") for g, v in c["per_grip"].items()},
+                     "test images per grip": ", ".join(str(sum(r)) for r in c["confusion"])})
+    return pd.DataFrame(rows).set_index("folds")
+
+
+def _acc(rec: ResultRecord, kind: str, name: str) -> float | None:
+    c = rec.metrics.get(kind, {}).get(name)
+    return None if c is None else c["accuracy"]
+
+
+def fusion_verdicts(rec: ResultRecord, mt: ResultRecord | None = None) -> list[Verdict]:
+    """The chapter's claims decided by this run's numbers, per fold kind: grasp maps add at
+    least 2 points (the better of A5 and A6 against A1-1, 5.4.2: "2 to 3 %"); depth does not
+    help (A3 and A2 not above A1-1); and, with the ``multitask`` record, multi-task learning
+    costs grasp accuracy (single-task above multi-task) and about twice the training time
+    (at least 1.5 times)."""
+    out = []
+    lo, _hi = thesis.MAPS_GAIN
+    for k in _kinds(rec):
+        name = KIND_NAMES[k]
+        a11 = _acc(rec, k, "A1-1")
+        fused = [(n, _acc(rec, k, n)) for n in ("A5", "A6") if _acc(rec, k, n) is not None]
+        if fused and a11 is not None:
+            n, v = max(fused, key=lambda t: t[1])
+            t52 = thesis.T52
+            out.append(higher(f"{name}: grasp maps add at least {lo:g} points (Table 5.2: A5 {t52['A5'][0 if k == 'woc' else 1]}"
+                              f", A6 {t52['A6'][0 if k == 'woc' else 1]} against A1-1 {t52['A1-1'][0 if k == 'woc' else 1]} %)",
+                              f"{n} (the better of A5 and A6)", v, "A1-1", a11, margin=lo))
+        for n in ("A3", "A2"):
+            v = _acc(rec, k, n)
+            if v is not None and a11 is not None:
+                what = "RGB, maps and depth stacked" if n == "A3" else "depth and maps learnt beside the grip"
+                out.append(higher(f"{name}: depth does not help the grip ({n}, {what}, not above A1-1; Table 5.2: "
+                                  f"{thesis.T52[n][0 if k == 'woc' else 1]} against {thesis.T52['A1-1'][0 if k == 'woc' else 1]} %)",
+                                  n, v, "A1-1", a11, expect=False))
+    if mt is not None:
+        for k in _kinds(mt):
+            s, m = mt.metrics[k]["single"], mt.metrics[k]["multi"]
+            t51 = thesis.T51
+            out.append(higher(f"{KIND_NAMES[k]}: learning depth beside the grasp maps costs grasp accuracy (Table 5.1: "
+                              f"{t51['grasp single-task'][k]} single-task, {t51['grasp concurrent'][k]} multi-task)",
+                              "single-task", s["accuracy_top"], "multi-task", m["accuracy_top"]))
+            out.append(within(f"{KIND_NAMES[k]}: the cost is small, about {thesis.MULTITASK_COST:g} points (5.3.4; "
+                              f"taken here as 0 to {COST_RANGE[1]:g} points)", "single-task minus multi-task",
+                              s["accuracy_top"] - m["accuracy_top"], *COST_RANGE))
+            out.append(higher(f"{KIND_NAMES[k]}: the multi-task network takes about twice the training time (5.3.4; "
+                              "taken here as at least 1.5 times)", "multi-task / single-task training time",
+                              mt.metrics[k]["train_time_ratio"], "the threshold", 1.5, unit=" x", margin=-1e-9))
+    return out
+
+
+def disagreements(by_dataset: dict[str, list[Verdict]]) -> list[str]:
+    """Claims decided differently on two datasets: one sentence each, naming both outcomes."""
+    names = list(by_dataset)
+    out = []
+    if len(names) < 2:
+        return out
+    a, b = names[:2]
+    verdicts_b = {v.claim: v for v in by_dataset[b]}
+    for v in by_dataset[a]:
+        w = verdicts_b.get(v.claim)
+        if w is not None and v.holds is not None and w.holds is not None and v.holds != w.holds:
+            out.append(f"{v.claim}: {v.label} on {a}, {w.label} on {b}.")
+    return out
+
+
+def summary(rec: ResultRecord) -> dict[str, Any]:
+    """Accuracy of every design per fold kind (for quick reading and the closing note)."""
+    return {k: {n: round(rec.metrics[k][n]["accuracy"], 1) for n in rec.metrics["protocol"]["designs"]}
+            for k in _kinds(rec)}

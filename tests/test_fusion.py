@@ -1,0 +1,278 @@
+"""Thesis chapter 5: grip labels and folds, depth normalisation, the multi-task FCRN and its
+loss, the six designs, the voter, model files and ``predict-grip``."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch
+from hypothesis import given, settings, strategies as st
+
+from .conftest import CORNELL_DIR, needs_cornell
+
+
+@pytest.fixture(scope="module")
+def grip_scenes():
+    """Smoke-size synthetic scenes with three-grip labels (key dropped)."""
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.data import load_dataset
+    from visgrasp_lite.fusion.data import grip_dataset
+
+    return grip_dataset(load_dataset("synthetic-scenes", get_config("smoke"), progress=False))
+
+
+@pytest.fixture(scope="module")
+def fold_inputs(grip_scenes):
+    """A BOC fold's inputs from a multi-task FCRN trained for one epoch (smoke)."""
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.fusion.data import grip_splits
+    from visgrasp_lite.fusion.designs import fusion_inputs
+    from visgrasp_lite.fusion.multitask import MultiTaskDetector, prepare_tasks
+
+    cfg = get_config("smoke")
+    prep = prepare_tasks(grip_scenes, cfg.fcrn.input_size)
+    fold = grip_splits(grip_scenes, "boc", 1, 5, 0).folds[0]
+    det = MultiTaskDetector(cfg.fcrn, cfg.fusion.hypotheses).fit(prep, fold.train, 0, progress=False)
+    size = cfg.fusion.input_size
+    return (cfg, prep, fold, det, fusion_inputs(det, prep, fold.train, size), fusion_inputs(det, prep, fold.test, size))
+
+
+def test_degol_mapping_gives_three_grips_with_tool_in_power(grip_scenes):
+    from visgrasp_lite.data.labels import GRIPS3, degol_to_grip3
+
+    assert degol_to_grip3("tool") == "power" and degol_to_grip3("3 jaw chuck") == "tripod"
+    assert degol_to_grip3("key") is None and degol_to_grip3("pinch") == "pinch"
+    assert tuple(grip_scenes.classes) == GRIPS3 and set(np.unique(grip_scenes.labels)) <= {0, 1, 2}
+    assert grip_scenes.meta["dropped_key"] > 0  # cards and coins are key objects in the generator
+    families = set(grip_scenes.families)
+    assert "card" not in families  # every card is a key object
+
+
+def test_boc_folds_share_no_object_and_test_every_grip(grip_scenes):
+    from visgrasp_lite.fusion.data import grip_splits
+
+    for f in grip_splits(grip_scenes, "boc", 2, 5, 0).folds:
+        assert not set(grip_scenes.object_ids[f.train]) & set(grip_scenes.object_ids[f.test])
+        assert set(grip_scenes.labels[f.test]) == {0, 1, 2}
+    woc = grip_splits(grip_scenes, "woc", 2, 5, 0).folds
+    assert len(woc) == 2 and not set(woc[0].train) & set(woc[0].test)
+
+
+@needs_cornell
+def test_cornell_label_noise_is_reported():
+    from visgrasp_lite.data.cornell import load_cornell
+    from visgrasp_lite.fusion.data import describe, grip_dataset
+
+    ds = grip_dataset(load_cornell(CORNELL_DIR, progress=False))
+    d = describe(ds)
+    assert d["images"] == 75 and set(d["objects_with_two_labels"]) == {"6", "11", "16"}
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(0.2, 3.0), st.floats(0.001, 1.0), st.integers(0, 10_000))
+def test_depth_normalisation_round_trips(lo, span, seed):
+    from visgrasp_lite.fusion.depth import DepthScale
+
+    rng = np.random.default_rng(seed)
+    d = (lo + span * rng.random((12, 12))).astype(np.float32)
+    d[rng.random((12, 12)) < 0.2] = 0  # holes: no reading
+    s = DepthScale.of(d)
+    n = s.normalise(d)
+    valid = d > 0
+    assert n[valid].min() >= -1e-6 and n[valid].max() <= 1 + 1e-6 and np.all(n[~valid] == 0)
+    np.testing.assert_allclose(s.metres(n)[valid], d[valid], rtol=1e-5, atol=1e-5)
+
+
+def test_depth_errors_are_masked_where_there_is_no_ground_truth():
+    from visgrasp_lite.fusion.depth import depth_errors
+
+    truth = np.array([[1.0, 0.0], [2.0, 0.0]])
+    pred = np.array([[1.1, 9.0], [1.8, 9.0]])
+    e = depth_errors(pred, truth)
+    assert e["pixels"] == 2
+    assert e["rmse_cm"] == pytest.approx(100 * np.sqrt((0.01 + 0.04) / 2))
+    assert e["mare"] == pytest.approx((0.1 / 1 + 0.2 / 2) / 2)
+
+
+def test_multitask_loss_is_one_grasp_plus_half_depth():
+    from visgrasp_lite.fusion.multitask import TaskTargets, multitask_loss, multitask_terms
+    from visgrasp_lite.grasp.loss import meta_loss
+
+    g = torch.Generator().manual_seed(0)
+    out = {"maps": torch.rand(2, 3, 8, 8, generator=g), "depth": torch.rand(2, 8, 8, generator=g),
+           "logits": torch.randn(2, 3, generator=g)}
+    mask = (torch.rand(2, 8, 8, generator=g) > 0.3).float()
+    t = TaskTargets(torch.rand(2, 8, 8, generator=g), torch.rand(2, 8, 8, generator=g), mask, torch.tensor([0, 2]))
+    terms = multitask_terms(out, t)
+    depth = (((out["depth"] - t.depth) ** 2) * mask).flatten(1).sum(1).mean()
+    assert terms["grasp"] == pytest.approx(meta_loss(out["maps"], t.maps).item())
+    assert terms["depth"] == pytest.approx(depth.item())
+    assert multitask_loss({k: terms[k] for k in ("grasp", "depth")}).item() == pytest.approx(
+        (terms["grasp"] + 0.5 * terms["depth"]).item())
+    ce = torch.nn.functional.cross_entropy(out["logits"], t.labels)
+    assert multitask_loss(terms, 0.5, 2.0).item() == pytest.approx((terms["grasp"] + 0.5 * depth + 2 * ce).item(), rel=1e-6)
+
+
+def test_fcrn_heads_shapes_and_forward_returns_the_maps_only():
+    from visgrasp_lite.models.fcrn import FCRN
+
+    net = FCRN(5, pretrained=False, width=32, depth=True, classes=3, class_from="decoder").eval()
+    x = torch.randn(2, 3, 64, 64)
+    out = net.forward_tasks(x)
+    assert out["maps"].shape == (2, 5, 32, 32) and out["depth"].shape == (2, 32, 32) and out["logits"].shape == (2, 3)
+    torch.testing.assert_close(net(x), out["maps"])
+    enc = FCRN(5, pretrained=False, width=32, classes=3).eval()
+    assert enc.forward_tasks(x)["logits"].shape == (2, 3) and "depth" not in enc.forward_tasks(x)
+    with pytest.raises(ValueError, match="class_from"):
+        FCRN(1, pretrained=False, classes=3, class_from="middle")
+
+
+@pytest.mark.parametrize("channels", [5, 9])
+def test_new_first_layer_takes_its_channels_and_keeps_the_pretrained_weights(channels):
+    from visgrasp_lite.fusion.designs import Backbone
+    from visgrasp_lite.models.pretrained import efficientnet_lite0
+
+    ref = efficientnet_lite0(True).state_dict()
+    net = Backbone(channels, 3, pretrained=True, freeze=True)
+    assert net(torch.randn(2, channels, 32, 32)).shape == (2, 3)
+    own = net.trunk.state_dict()
+    assert own["_conv_stem.weight"].shape[1] == channels
+    same = [k for k in ref if k in own and not k.startswith("_conv_stem") and not k.startswith("_fc")]
+    assert len(same) > 100 and all(torch.equal(ref[k], own[k]) for k in same)
+    trainable = {n for n, p in net.named_parameters() if p.requires_grad}
+    assert trainable == {"trunk._conv_stem.weight", "head.1.weight", "head.1.bias"}
+    with pytest.raises(RuntimeError):
+        net(torch.randn(2, 3, 32, 32))  # an RGB image does not fit a 5- or 9-channel first layer
+
+
+def test_voter_arrays_predict_as_scikit_learn_does():
+    from visgrasp_lite.fusion.designs import Voter
+
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(60, 8)) * [1, 10, 100, 1, 1, 1, 1, 1]
+    y = (X[:, 0] > 0).astype(int) + (X[:, 1] > 5)
+    v = Voter(8, 0).fit(X, y)
+    np.testing.assert_allclose(v.predict_proba(X), v.sklearn.predict_proba(X), atol=1e-10)
+    w = Voter.from_state(v.state())
+    np.testing.assert_allclose(w.predict_proba(X), v.predict_proba(X))
+    two = Voter(4, 0).fit(X, (X[:, 0] > 0).astype(int) * 2)  # only grips 0 and 2 in training
+    p = two.predict_proba(X)
+    assert p.shape == (60, 3) and np.all(p[:, 1] == 0)
+    np.testing.assert_allclose(p[:, [0, 2]], two.sklearn.predict_proba(X), atol=1e-10)
+
+
+def test_every_design_fits_and_predicts_a_few_images(fold_inputs):
+    from visgrasp_lite.fusion.designs import BASELINE, DESIGNS, make_design
+
+    cfg, prep, fold, det, xtr, xte = fold_inputs
+    ytr = prep.labels[fold.train]
+    assert xtr.maps.shape[1:] == (cfg.fusion.hypotheses, cfg.fusion.input_size, cfg.fusion.input_size)
+    for name in DESIGNS + (BASELINE,):
+        m = make_design(name, cfg.fusion, cfg.fcrn, cfg.cnn, 0).fit(xtr, ytr)
+        p = m.predict_proba(xte)
+        assert p.shape == (len(xte), 3) and np.allclose(p.sum(1), 1), name
+        assert np.array_equal(m.predict(xte), p.argmax(1)), name
+    with pytest.raises(ValueError, match="unknown design"):
+        make_design("A7", cfg.fusion, cfg.fcrn, cfg.cnn)
+
+
+@pytest.mark.parametrize("name", ["A3", "A5", "A6", "A2"])
+def test_saved_design_predicts_the_same_and_runs_no_code(fold_inputs, tmp_path, name):
+    from visgrasp_lite.fusion.designs import load_design, make_design, save_design
+
+    cfg, prep, fold, det, xtr, xte = fold_inputs
+    m = make_design(name, cfg.fusion, cfg.fcrn, cfg.cnn, 0).fit(xtr, prep.labels[fold.train])
+    path = save_design(tmp_path / "grip.pt", name, m, det, cfg.fusion, cfg.cnn)
+    name2, m2, det2, _ = load_design(path)
+    assert name2 == name
+    np.testing.assert_allclose(m2.predict_proba(xte), m.predict_proba(xte), atol=1e-6)
+    torch.testing.assert_close(det2.predict_tasks(prep.images[:2])["depth"], det.predict_tasks(prep.images[:2])["depth"])
+
+
+def test_a_pickled_payload_is_refused_and_does_not_run(tmp_path):
+    from visgrasp_lite.fusion.designs import load_design
+
+    flag = tmp_path / "ran"
+
+    class Payload:
+        def __reduce__(self):
+            import os
+            return (os.system, (f"touch {flag}",))
+
+    bad = tmp_path / "bad.pt"
+    torch.save({"format": "visgrasp-lite grip model 1", "x": Payload()}, bad)
+    with pytest.raises(ValueError, match="bad.pt"):
+        load_design(bad)
+    assert not flag.exists()
+
+
+def test_experiments_train_on_all_and_predict_grip_cli(tmp_path, capsys):
+    import cv2
+
+    from visgrasp_lite import registry
+    from visgrasp_lite.cli import main
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.registry import ParamError
+
+    cfg = get_config("smoke")
+    mt, _ = registry.run("multitask", config=cfg, progress=False, out=tmp_path, folds=1, split="boc")
+    c = mt.metrics["boc"]
+    assert {"single", "multi", "train_time_ratio"} <= set(c) and np.isfinite(c["multi"]["depth_rmse_cm"])
+    fu, _ = registry.run("fusion", config=cfg, progress=False, out=tmp_path, folds=1, split="boc",
+                         designs=["A1-1", "A4"])
+    assert set(fu.metrics["boc"]) >= {"A1-1", "A4", "majority"}
+    conf = np.array(fu.metrics["boc"]["A4"]["confusion"])
+    assert fu.metrics["boc"]["A4"]["accuracy"] == pytest.approx(100 * np.trace(conf) / conf.sum())
+    with pytest.raises(ParamError, match="save_model_to"):
+        registry.run("fusion", config=cfg, progress=False, out=tmp_path, train_on="all")
+    model = tmp_path / "grip.pt"
+    rec, _ = registry.run("fusion", config=cfg, progress=False, out=tmp_path, train_on="all", designs=["A5"],
+                          save_model_to=str(model))
+    assert model.is_file() and rec.metrics["design"] == "A5"
+    folder = tmp_path / "imgs"
+    folder.mkdir()
+    rng = np.random.default_rng(1)
+    for k in range(2):
+        cv2.imwrite(str(folder / f"pcd020{k}r.png"), rng.integers(0, 255, (120, 160, 3), dtype=np.uint8))
+    (folder / "broken.png").write_bytes(b"\x89PNG not really")
+    out = tmp_path / "preds"
+    assert main(["predict-grip", str(folder), "--model", str(model), "--out", str(out), "--draw"]) == 1
+    assert "broken.png" in capsys.readouterr().err
+    doc = json.loads((out / "pcd0200r.json").read_text())
+    assert doc["grip"] in ("pinch", "power", "tripod") and sum(doc["probabilities"].values()) == pytest.approx(1)
+    assert doc["design"] == "A5" and (doc["grasp"] is None or np.array(doc["grasp"]).shape == (4, 2))
+    assert (out / "pcd0200r_grip.png").is_file()
+    assert main(["predict-grip", str(folder), "--model", str(tmp_path / "nope.pt"), "--out", str(out)]) == 2
+    assert "nope.pt" in capsys.readouterr().err
+
+
+def _records(a11=75.0, a5=80.0, a6=83.0, a3=70.0, a2=72.0, single=90.0, multi=88.0, ratio=2.0):
+    from visgrasp_lite.results import ResultRecord
+
+    def cell(acc):
+        return {"accuracy": acc, "accuracy_std": 1.0, "accuracy_folds": [acc, acc], "per_grip": {}, "confusion": [],
+                "seconds_per_image": 0.01, "train_seconds": 1.0}
+
+    names = ["A1-1", "A2", "A3", "A5", "A6"]
+    kind = {n: cell(v) for n, v in zip(names, (a11, a2, a3, a5, a6))} | {"majority": {"accuracy": 60.0}}
+    fu = ResultRecord(experiment="fusion", profile="smoke", dataset="synthetic-scenes",
+                      metrics={"woc": kind, "boc": kind, "protocol": {"designs": names}})
+    net = lambda acc: {"accuracy_top": acc, "accuracy_top_std": 1.0}  # noqa: E731
+    mtk = {"single": net(single), "multi": net(multi), "train_time_ratio": ratio}
+    mt = ResultRecord(experiment="multitask", profile="smoke", dataset="synthetic-scenes",
+                      metrics={"woc": mtk, "boc": mtk})
+    return fu, mt
+
+
+def test_fusion_verdicts_come_out_the_other_way_when_the_numbers_do():
+    from visgrasp_lite.fusion.report import disagreements, fusion_verdicts
+
+    fu, mt = _records()
+    v = [x.holds for x in fusion_verdicts(fu, mt)]
+    assert all(v) and len(v) == 12
+    fu2, mt2 = _records(a5=70.0, a6=76.0, a3=80.0, a2=90.0, single=90.0, multi=95.0, ratio=1.0)
+    assert not any(x.holds for x in fusion_verdicts(fu2, mt2))
+    split = disagreements({"a": fusion_verdicts(fu, mt), "b": fusion_verdicts(fu2, mt2)})
+    assert len(split) == 12 and "agrees on a, disagrees on b" in split[0]
