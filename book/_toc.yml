@@ -19,6 +19,9 @@ parts:
     chapters:
       - file: chapters/06_beliefmaps
       - file: chapters/07_fcrn
+  - caption: Depth, grasp maps and the grip (thesis chapter 5)
+    chapters:
+      - file: chapters/08_fusion
   - caption: Back matter
     chapters:
       - file: book/bibliography
