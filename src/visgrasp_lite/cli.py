@@ -53,6 +53,7 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--kind", required=True, choices=("coil100", "aloi", "cornell"))
     check.add_argument("path")
     check.add_argument("--json", action="store_true", help="print the report as JSON")
+    check.add_argument("--strict", action="store_true", help="exit with status 1 when any input had a problem")
     prep = dsub.add_parser("prepare", help="generate and cache the synthetic data of a profile")
     prep.add_argument("--profile", choices=PROFILES)
 
@@ -148,9 +149,9 @@ def cmd_data(args) -> int:
     if args.json:
         print(json.dumps(rep, indent=2, default=str))
     else:
-        print(f"{args.kind} at {args.path}: layout ok")
+        print(f"{args.kind} at {args.path}: layout ok, {rep['problem_count']} problem(s) with its files")
         print(format_report(rep))
-    return 0
+    return 1 if (args.strict and rep["problem_count"]) else 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -319,6 +319,10 @@ def run(name: str, profile: str | None = None, dataset: str | None = None,
     resolved = exp.resolve_params({**(params or {}), **kwargs})
     if threads is None and os.environ.get(THREADS_ENV):
         threads = int(os.environ[THREADS_ENV])
+    if save:
+        from .results import check_writable
+
+        check_writable(out)
     ctx = Context(cfg, ds_name, data or {}, progress, out, save)
     with torch_threads(threads) as n_threads:
         seed_everything(cfg.seed)

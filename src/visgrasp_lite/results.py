@@ -87,8 +87,11 @@ class ResultRecord:
             self.created = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
         path = out / self.filename
         tmp = path.with_suffix(f".tmp{os.getpid()}")
-        tmp.write_text(json.dumps(self.to_dict(), indent=2, sort_keys=False, default=_json_default))
-        os.replace(tmp, path)
+        try:  # written beside, then renamed: an interrupted write leaves the previous record as it was
+            tmp.write_text(json.dumps(self.to_dict(), indent=2, sort_keys=False, default=_json_default))
+            os.replace(tmp, path)
+        finally:
+            tmp.unlink(missing_ok=True)
         return path
 
     @classmethod
@@ -97,13 +100,35 @@ class ResultRecord:
         path = Path(path)
         try:
             data = json.loads(path.read_text())
-        except json.JSONDecodeError as e:
-            raise ValueError(f"{path}: not a valid results record ({e})") from None
+        except (json.JSONDecodeError, UnicodeDecodeError) as e:
+            raise RecordError(f"{path}: not a valid results record ({e})") from None
+        except OSError as e:
+            raise RecordError(f"{path}: cannot read the results record ({e.strerror or e})") from None
+        if not isinstance(data, dict):
+            raise RecordError(f"{path}: not a valid results record (a JSON {type(data).__name__}, not an object)")
         missing = [k for k in REQUIRED_FIELDS if k not in data]
         if missing:
-            raise ValueError(f"{path}: results record lacks {', '.join(missing)}")
+            raise RecordError(f"{path}: results record lacks {', '.join(missing)}")
         known = {f.name for f in dataclasses.fields(cls)}
         return cls(**{k: v for k, v in data.items() if k in known})
+
+
+class RecordError(ValueError):
+    """A results record that cannot be read; the message names the file."""
+
+
+def check_writable(directory: str | os.PathLike | None = None) -> Path:
+    """The results folder, created if needed, after checking that a file can be written there
+    (a read-only or full folder is an error before a run starts, not after it)."""
+    out = results_dir(directory)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / f".write-test-{os.getpid()}"
+        probe.write_text("ok")
+        probe.unlink()
+    except OSError as e:
+        raise RecordError(f"{out}: cannot write results records here ({e.strerror or e})") from None
+    return out
 
 
 def record_filename(experiment: str, dataset: str, profile: str, params: Mapping[str, Any] | None = None,

@@ -40,11 +40,59 @@ def check_dataset(kind: str, path: str | os.PathLike, progress: bool = False) ->
         out["nan_rectangles_skipped"] = rep.get("nan_rectangles_skipped", 0)
         out["nan_rectangles"] = rep.get("nan_rectangles", {})
         out["objects_known"] = bool((ds.object_ids >= 0).all())
-        for key in ("dropped_key", "unlabelled", "missing_cneg", "depth_from_pcd", "missing_depth", "not_in_object_table"):
+        for key in ("dropped_key", "unlabelled", "missing_cneg", "depth_from_pcd", "missing_depth", "not_in_object_table",
+                    "no_positive_rectangles", "all_zero_depth", "labels_without_image"):
             out[key] = len(rep.get(key, []))
+        for key in ("rectangles_outside", "rectangles_partly_outside", "nonfinite_depth"):
+            out[key] = int(sum(rep.get(key, {}).values()))
         out["labels_file"] = rep.get("labels")
         out["object_table"] = rep.get("object_table")
+    out["problems"] = problems(kind, Path(path), rep)
+    out["problem_count"] = len(out["problems"])
     out["warnings"] = [str(w.message) for w in caught]
+    return out
+
+
+def problems(kind: str, root: Path, rep: dict[str, Any]) -> list[dict[str, str]]:
+    """Each bad input a loader met (and what it did with it), as ``{"file", "problem"}``: what
+    ``visgrasp data check`` lists and ``--strict`` fails on."""
+    out: list[dict[str, str]] = []
+
+    def add(file: str | Path, problem: str) -> None:
+        out.append({"file": str(file), "problem": problem})
+
+    if kind == "cornell":
+        for f, lines in rep.get("nan_rectangles", {}).items():
+            add(f, f"rectangle(s) with a NaN corner at line(s) {lines}: skipped")
+        for f, n in rep.get("rectangles_outside", {}).items():
+            add(f, f"{n} rectangle(s) wholly outside the image: dropped")
+        for sid in rep.get("no_positive_rectangles", []):
+            add(f"{sid}cpos.txt", "no positive grasp rectangle: image left out")
+        for f, n in rep.get("nonfinite_depth", {}).items():
+            add(f, f"{n} non-finite depth value(s): read as 0 (no reading)")
+        for sid in rep.get("all_zero_depth", []):
+            add(f"{sid}d.tiff", "depth is all zero (no reading): the crop is centred on the image")
+        for sid in rep.get("missing_depth", []):
+            add(f"{sid}r.png", "no depth (pcdXXXXd.tiff or pcdXXXX.txt): read as 0")
+        gone = rep.get("labels_without_image", [])
+        if gone:
+            add(rep.get("labels") or "labels", f"grasp-type labels for {len(gone)} image(s) not in the folder "
+                                               f"(a subset of the dataset?): {', '.join(g + 'r.png' for g in gone[:5])}"
+                                               + (" ..." if len(gone) > 5 else ""))
+        for sid in rep.get("unlabelled", []):
+            add(f"{sid}r.png", "no grasp-type label: image left out")
+        for sid in rep.get("not_in_object_table", []):
+            add(f"{sid}r.png", f"not in the object table {rep.get('object_table')}: object id -1")
+    else:
+        for obj, size in rep.get("resized_objects", {}).items():
+            add(f"object {obj}", f"{size} image(s) of another size than the rest: resized")
+        modes = rep.get("image_modes", {})
+        if len(modes) > 1:
+            add(root, f"images stored in several modes {modes}: all read as 8-bit RGB")
+        for obj in rep.get("skipped_unlabelled_objects", []):
+            add(f"object {obj}", "no grip label: left out")
+        for f in rep.get("other_files", [])[:50] if isinstance(rep.get("other_files"), list) else []:
+            add(f, "not an image of this layout: ignored")
     return out
 
 
@@ -65,11 +113,13 @@ def format_report(rep: dict[str, Any]) -> str:
     """The report as indented text lines."""
     lines = []
     for k, v in rep.items():
-        if k == "warnings":
+        if k in ("warnings", "problems"):
             continue
         if isinstance(v, dict) and len(v) > 12:
             v = dict(list(v.items())[:12]) | {"...": f"{len(v) - 12} more"}
         lines.append(f"  {k}: {v}")
-    for w in rep.get("warnings", []):
-        lines.append(f"  warning: {w}")
+    probs = rep.get("problems", [])
+    if probs:
+        lines.append(f"  {len(probs)} problem(s):")
+        lines += [f"    {p['file']}: {p['problem']}" for p in probs]
     return "\n".join(lines)

@@ -22,7 +22,7 @@ from tqdm.auto import tqdm
 
 from .rectangles import read_cornell_rectangles
 from .base import GraspDataset
-from .io import DataError, LayoutError, read_depth_tiff, read_rgb
+from .io import DataError, LayoutError, read_depth_tiff_checked, read_rgb, read_text
 from .labels import GRIPS3, GRIPS_DEGOL, degol_to_grip3, normalize_degol
 
 SAMPLE_PATTERN = re.compile(r"^pcd(\d{4})r\.png$")
@@ -89,16 +89,18 @@ def scan_cornell(root: str | os.PathLike) -> list[tuple[str, Path]]:
 def read_object_table(path: str | os.PathLike) -> dict[str, int]:
     """Sample -> object id from a CSV with columns ``sample,object``."""
     path = Path(path)
-    with open(path, newline="") as fh:
-        rows = list(csv.DictReader(fh))
+    rows = list(csv.DictReader(read_text(path, "a CSV object table 'sample,object'").splitlines()))
     if not rows or not {"sample", "object"} <= set(rows[0]):
         raise DataError(f"{path}: object table needs the columns 'sample,object'")
     out = {}
     for no, row in enumerate(rows, start=2):
+        sample, obj = row.get("sample"), row.get("object")
+        if sample is None or obj is None:
+            raise DataError(f"{path}:{no}: a row without both 'sample' and 'object'")
         try:
-            out[row["sample"].strip()] = int(row["object"])
+            out[sample.strip()] = int(obj)
         except ValueError:
-            raise DataError(f"{path}:{no}: object id {row['object']!r} is not an integer") from None
+            raise DataError(f"{path}:{no}: object id {obj!r} is not an integer") from None
     return out
 
 
@@ -106,14 +108,20 @@ def read_degol_labels(path: str | os.PathLike) -> dict[str, str]:
     """Sample -> DeGol grasp type (``power``, ``3 jaw chuck``, ``pinch``, ``tool``, ``key``)."""
     path = Path(path)
     try:
-        data = json.loads(Path(path).read_text())
+        data = json.loads(read_text(path, "DeGol grasp-type labels as JSON"))
     except json.JSONDecodeError as e:
         raise DataError(f"{path}: not valid JSON ({e})") from None
+    if not isinstance(data, dict):
+        raise DataError(f"{path}: expected {{'pcdXXXXr.png': {{'grip': ...}}}}, got a JSON {type(data).__name__}")
     out = {}
     for key, val in data.items():
         m = re.match(r"^(pcd\d{4})", key)
         if not m or not isinstance(val, dict) or "grip" not in val:
             raise DataError(f"{path}: entry {key!r} is not {{'pcdXXXXr.png': {{'grip': ...}}}}")
+        try:
+            normalize_degol(str(val["grip"]))
+        except ValueError as e:
+            raise DataError(f"{path}: entry {key!r}: {e}") from None
         out[m.group(1)] = str(val["grip"])
     return out
 
@@ -124,6 +132,20 @@ def _find_beside(root: Path, name_glob: str) -> Path | None:
         if hits:
             return hits[0]
     return None
+
+
+def split_outside(rects: np.ndarray, shape: tuple[int, int]) -> tuple[np.ndarray, int, int]:
+    """The rectangles (k, 4, 2) that reach into an image of ``shape`` (rows, cols); the number
+    lying wholly outside it (dropped: no pixel of theirs is in the image) and the number
+    crossing its border (kept as they are: the metric and the maps take them)."""
+    h, w = shape
+    r = np.asarray(rects, float).reshape(-1, 4, 2)
+    if not len(r):
+        return r, 0, 0
+    lo, hi = r.min(1), r.max(1)
+    out = (hi[:, 0] < 0) | (lo[:, 0] > w - 1) | (hi[:, 1] < 0) | (lo[:, 1] > h - 1)
+    inside = (lo[:, 0] >= 0) & (hi[:, 0] <= w - 1) & (lo[:, 1] >= 0) & (hi[:, 1] <= h - 1)
+    return r[~out], int(out.sum()), int((~out & ~inside).sum())
 
 
 def load_cornell(root: str | os.PathLike, scheme: str = "grip3", labels: str | os.PathLike | None = None,
@@ -151,7 +173,15 @@ def load_cornell(root: str | os.PathLike, scheme: str = "grip3", labels: str | o
     report: dict = {"layout": "cornell", "samples": len(samples), "labels": str(label_path) if label_path else None,
                     "object_table": str(object_path) if object_path else None, "nan_rectangles": {},
                     "dropped_key": [], "unlabelled": [], "missing_cneg": [], "depth_from_pcd": [],
-                    "missing_depth": [], "not_in_object_table": []}
+                    "missing_depth": [], "not_in_object_table": [], "no_positive_rectangles": [],
+                    "rectangles_outside": {}, "rectangles_partly_outside": {}, "nonfinite_depth": {},
+                    "all_zero_depth": [], "labels_without_image": []}
+    if degol is not None:
+        present = {sid for sid, _ in samples}
+        report["labels_without_image"] = sorted(set(degol) - present)
+        if report["labels_without_image"]:
+            warnings.warn(f"{label_path}: labels for {len(report['labels_without_image'])} image(s) that are not in "
+                          f"{root}: {report['labels_without_image'][:5]}", stacklevel=2)
     images, depths, pos, neg, labs, oids, ids = [], [], [], [], [], [], []
     for sid, folder in tqdm(samples, desc="reading cornell", disable=not progress, leave=False):
         label = -1
@@ -182,6 +212,17 @@ def load_cornell(root: str | os.PathLike, scheme: str = "grip3", labels: str | o
             warnings.warn(str(w.message), stacklevel=2)
         if skipped:
             report["nan_rectangles"][f"{sid}cpos.txt"] = [line for line, _ in skipped]
+        rects, outside, partly = split_outside(rects, img.shape[:2])
+        if outside:
+            report["rectangles_outside"][f"{sid}cpos.txt"] = outside
+            warnings.warn(f"{cpos}: dropping {outside} rectangle(s) lying wholly outside the "
+                          f"{img.shape[1]} x {img.shape[0]} image", stacklevel=2)
+        if partly:
+            report["rectangles_partly_outside"][f"{sid}cpos.txt"] = partly  # kept as they are
+        if len(rects) == 0:
+            report["no_positive_rectangles"].append(sid)
+            warnings.warn(f"{cpos}: no positive grasp rectangle left: image {sid}r.png left out", stacklevel=2)
+            continue
         cneg = folder / f"{sid}cneg.txt"
         if cneg.is_file():
             nrects, nskipped = read_cornell_rectangles(cneg)
@@ -193,7 +234,10 @@ def load_cornell(root: str | os.PathLike, scheme: str = "grip3", labels: str | o
         if with_depth:
             tiff, cloud = folder / f"{sid}d.tiff", folder / f"{sid}.txt"
             if tiff.is_file():
-                d = read_depth_tiff(tiff)
+                d, bad = read_depth_tiff_checked(tiff)
+                if bad:
+                    report["nonfinite_depth"][tiff.name] = bad
+                    warnings.warn(f"{tiff}: {bad} non-finite depth value(s) read as 0 (no reading)", stacklevel=2)
             elif cloud.is_file():
                 d = depth_from_pcd(cloud, img.shape[:2])
                 report["depth_from_pcd"].append(sid)
@@ -202,6 +246,10 @@ def load_cornell(root: str | os.PathLike, scheme: str = "grip3", labels: str | o
                 report["missing_depth"].append(sid)
             if d.shape != img.shape[:2]:
                 raise DataError(f"{folder}: depth of {sid} is {d.shape}, image is {img.shape[:2]}")
+            if sid not in report["missing_depth"] and not (d > 0).any():
+                report["all_zero_depth"].append(sid)
+                warnings.warn(f"{folder / (sid + 'd.tiff')}: depth has no reading (all zero): the crop of {sid} is "
+                              f"centred on the image", stacklevel=2)
             depths.append(d)
         oid = -1
         if table is not None:

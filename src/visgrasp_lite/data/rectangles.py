@@ -51,6 +51,8 @@ def read_cornell_rectangles(path: str | os.PathLike, warn: bool = True
         text = path.read_text()
     except UnicodeDecodeError:
         raise RectangleFileError(f"{path}: not a text file of 'x y' corner lines") from None
+    except OSError as e:
+        raise RectangleFileError(f"{path}: cannot read the rectangle file ({e.strerror or e})") from None
     corners, lines = [], []
     for no, line in enumerate(text.splitlines(), start=1):
         if not line.strip():

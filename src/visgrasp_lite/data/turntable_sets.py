@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import os
 import re
+import warnings
 from collections import Counter, defaultdict
 from importlib import resources
 from pathlib import Path
@@ -21,7 +22,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from .base import GraspDataset
-from .io import DataError, LayoutError, read_rgb
+from .io import DataError, LayoutError, read_rgb, read_text
 from .labels import GRIPS4
 
 COIL_PATTERN = re.compile(r"^obj(\d+)__(\d+)\.png$", re.IGNORECASE)
@@ -37,15 +38,14 @@ def read_grip_csv(path: str | os.PathLike | None = None) -> dict[int, str]:
         text, where = ref.read_text(), "visgrasp_lite/data/resources/coil100_grasp.csv"
     else:
         where = str(path)
-        try:
-            text = Path(path).read_text()
-        except OSError as e:
-            raise DataError(f"{path}: cannot read grip labels ({e.strerror})") from None
+        text = read_text(path, "grip labels as CSV 'object,grasp'")
     rows = list(csv.DictReader(text.splitlines()))
     if not rows or not {"object", "grasp"} <= set(rows[0]):
         raise DataError(f"{where}: grip label CSV needs the columns 'object,grasp'")
     out: dict[int, str] = {}
     for no, row in enumerate(rows, start=2):
+        if row.get("grasp") is None or row.get("object") is None:
+            raise DataError(f"{where}:{no}: a row without both 'object' and 'grasp'")
         grip = row["grasp"].strip()
         if grip not in GRIPS4:
             raise DataError(f"{where}:{no}: unknown grip {grip!r}; expected one of {', '.join(GRIPS4)}")
@@ -73,9 +73,9 @@ def _assemble(name: str, root: Path, files: list[tuple[Path, int, int]], size: i
         files = [f for f in files if f[1] in grips]
     if not files:
         raise DataError(f"{root}: no images left to load")
-    images, shapes_seen, resized = [], Counter(), defaultdict(int)
+    images, shapes_seen, resized, modes = [], Counter(), defaultdict(int), {}
     for path, obj, _ in tqdm(files, desc=f"reading {name}", disable=not progress, leave=False):
-        img = read_rgb(path)
+        img = read_rgb(path, modes)
         shapes_seen[img.shape[:2]] += 1
         if size is not None and img.shape[:2] != (size, size):
             resized[obj] += 1
@@ -86,6 +86,9 @@ def _assemble(name: str, root: Path, files: list[tuple[Path, int, int]], size: i
         raise DataError(f"{root}: images of several sizes {dict(shapes_seen)}; pass size= to resize them")
     report["image_sizes"] = {f"{h}x{w}": n for (h, w), n in shapes_seen.items()}
     report["resized_objects"] = {int(o): n for o, n in sorted(resized.items())}
+    report["image_modes"] = modes  # grey / rgb / rgba files, all read as RGB
+    if len(modes) > 1:
+        warnings.warn(f"{root}: images stored in several modes {modes}: all read as 8-bit RGB", stacklevel=3)
     labels = np.array([GRIPS4.index(grips[o]) if grips is not None else -1 for _, o, _ in files], int)
     return GraspDataset(
         name=name, images=np.stack(images), labels=labels, classes=GRIPS4,

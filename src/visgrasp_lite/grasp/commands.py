@@ -12,6 +12,7 @@ import numpy as np
 
 from ..registry import command
 
+MIN_SIDE = 32  # the smallest image side the predict commands accept, px
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
 
 
@@ -90,6 +91,9 @@ def predict_each(args, load: Callable[[str], Any], predict: Callable[[Any, np.nd
     for path in images:
         try:
             img = read_rgb(path)
+            if min(img.shape[:2]) < MIN_SIDE:
+                raise DataError(f"{path}: an image of {img.shape[1]} x {img.shape[0]} px is too small "
+                                f"(at least {MIN_SIDE} px a side)")
             dpath = depth_for(path, len(images)) if depth_for is not None else depth_beside(path)
             depth = read_depth_tiff(dpath) if dpath is not None else None
             if depth is not None and depth.shape != img.shape[:2]:

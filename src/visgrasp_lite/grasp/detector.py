@@ -282,12 +282,18 @@ def fcrn_config(d: dict) -> FCRNConfig:
 
 
 def write_model(path: str | os.PathLike, blob: dict) -> Path:
-    """Save a model file (tensors and plain values only) atomically: written beside, then renamed."""
+    """Save a model file (tensors and plain values only, with the package version) atomically:
+    written beside, then renamed."""
+    from .. import __version__
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    torch.save(blob, tmp)
-    os.replace(tmp, path)
+    try:  # an interrupted write leaves the previous file as it was
+        torch.save({**blob, "package_version": __version__}, tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
     return path
 
 

@@ -1,0 +1,250 @@
+"""Reliability: model files that cannot run code, every bad input named, readers fuzzed,
+nothing lost when a write is interrupted."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+import torch
+from hypothesis import HealthCheck, given, settings, strategies as st
+
+from .conftest import ROOT
+
+FUZZ = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+
+
+def test_every_torch_load_in_the_package_is_weights_only():
+    calls = []
+    for path in (ROOT / "src" / "visgrasp_lite").rglob("*.py"):
+        for m in re.finditer(r"torch\.load\(([^)]*)\)", path.read_text()):
+            calls.append((path.name, m.group(1)))
+    assert calls and all("weights_only=True" in args for _, args in calls), calls
+
+
+def _payload_file(tmp_path: Path, fmt: str) -> tuple[Path, Path]:
+    flag = tmp_path / "payload-ran"
+
+    class Payload:
+        def __reduce__(self):
+            import os
+            return (os.system, (f"touch {flag}",))
+
+    bad = tmp_path / "shared-model.pt"
+    torch.save({"format": fmt, "state_dict": Payload()}, bad)
+    return bad, flag
+
+
+def test_a_crafted_fcrn_file_is_refused_and_its_payload_does_not_run(tmp_path, capsys):
+    from visgrasp_lite.cli import main
+    from visgrasp_lite.grasp.detector import MODEL_FORMAT, GraspDetector
+
+    bad, flag = _payload_file(tmp_path, MODEL_FORMAT)
+    with pytest.raises(ValueError, match="shared-model.pt"):
+        GraspDetector.load(bad)
+    img = tmp_path / "x.png"
+    cv2.imwrite(str(img), np.zeros((64, 64, 3), np.uint8))
+    assert main(["predict-grasp", str(img), "--model", str(bad)]) == 2
+    assert "shared-model.pt" in capsys.readouterr().err
+    assert not flag.exists()
+
+
+def test_model_files_carry_the_package_version(tmp_path):
+    from visgrasp_lite import __version__
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.grasp.detector import GraspDetector, build_fcrn
+
+    cfg = get_config("smoke").fcrn
+    path = GraspDetector(cfg, 1, build_fcrn(cfg, 1, pretrained=False)).save(tmp_path / "m.pt")
+    assert torch.load(path, weights_only=True)["package_version"] == __version__
+
+
+def _cornell_folder(root: Path) -> Path:
+    """Four samples with the usual oddities, labels for a fifth that is not there."""
+    folder = root / "cornell" / "01"
+    folder.mkdir(parents=True)
+    rng = np.random.default_rng(0)
+    good = "100 100\n140 100\n140 120\n100 120\n"
+    for sid, cpos, depth in (("pcd0100", good, np.full((120, 160), 0.7, np.float32)),
+                             ("pcd0101", "", np.full((120, 160), 0.7, np.float32)),  # no positive rectangle
+                             ("pcd0102", good + "9000 9000\n9040 9000\n9040 9020\n9000 9020\n",  # one wholly outside
+                              np.full((120, 160), 0.7, np.float32)),
+                             ("pcd0103", good, np.full((120, 160), np.nan, np.float32))):  # all-NaN depth
+        cv2.imwrite(str(folder / f"{sid}r.png"), rng.integers(0, 255, (120, 160, 3), dtype=np.uint8))
+        (folder / f"{sid}cpos.txt").write_text(cpos)
+        cv2.imwrite(str(folder / f"{sid}d.tiff"), depth)
+    labels = {f"pcd01{k:02d}r.png": {"grip": "power"} for k in (0, 1, 2, 3, 99)}  # pcd0199 is not there
+    (root / "cornell" / "degol_grasp_types.json").write_text(json.dumps(labels))
+    return root / "cornell"
+
+
+def test_data_check_names_every_bad_cornell_input_and_strict_fails(tmp_path, capsys):
+    from visgrasp_lite.cli import main
+    from visgrasp_lite.data.cornell import load_cornell
+
+    root = _cornell_folder(tmp_path)
+    assert main(["data", "check", "--kind", "cornell", str(root)]) == 0
+    text = capsys.readouterr().out
+    for name in ("pcd0101cpos.txt", "pcd0102cpos.txt", "pcd0103d.tiff", "pcd0199r.png"):
+        assert name in text, name
+    assert "problem(s)" in text
+    assert main(["data", "check", "--kind", "cornell", str(root), "--strict"]) == 1
+    capsys.readouterr()
+    assert main(["data", "check", "--kind", "cornell", str(root), "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["no_positive_rectangles"] == 1 and rep["rectangles_outside"] == 1 and rep["all_zero_depth"] == 1
+    assert rep["nonfinite_depth"] == 120 * 160 and rep["labels_without_image"] == 1
+    with pytest.warns(UserWarning):
+        ds = load_cornell(root, progress=False)
+    assert list(ds.image_ids) == ["pcd0100", "pcd0102", "pcd0103"]  # the image without a rectangle is left out
+    assert [len(r) for r in ds.rectangles] == [1, 1, 1]
+    assert ds.meta["report"]["rectangles_outside"] == {"pcd0102cpos.txt": 1}
+
+
+def test_mixed_image_modes_are_reported(tmp_path):
+    from visgrasp_lite.data.check import check_dataset
+
+    rng = np.random.default_rng(0)
+    for k, angle in enumerate(range(0, 360, 5)):
+        img = rng.integers(0, 255, (32, 32, 3), dtype=np.uint8)
+        cv2.imwrite(str(tmp_path / f"obj1__{angle}.png"), img if k % 2 else img[:, :, 0])
+    rep = check_dataset("coil100", tmp_path)
+    assert any("several modes" in p["problem"] for p in rep["problems"])
+
+
+@pytest.mark.parametrize("kind", ["grey", "rgba", "16-bit", "jpeg"])
+def test_read_rgb_takes_what_users_have(tmp_path, kind):
+    from visgrasp_lite.data.io import read_rgb
+
+    base = np.tile(np.arange(64, dtype=np.uint8)[None, :, None] * 4, (48, 1, 3))
+    if kind == "grey":
+        path, data = tmp_path / "g.png", base[:, :, 0]
+    elif kind == "rgba":
+        path, data = tmp_path / "a.png", np.dstack([base, np.full((48, 64), 255, np.uint8)])
+    elif kind == "16-bit":
+        path, data = tmp_path / "s.png", base.astype(np.uint16) * 257
+    else:
+        path, data = tmp_path / "j.jpg", base
+    cv2.imwrite(str(path), data)
+    img = read_rgb(path)
+    assert img.shape == (48, 64, 3) and img.dtype == np.uint8
+    assert abs(int(img[0, 40, 0]) - 160) <= 3  # the same brightness as the 8-bit original
+
+
+def test_predict_refuses_tiny_and_non_images_and_writes_inside_out(tmp_path, capsys):
+    from visgrasp_lite.cli import main
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.grasp.detector import GraspDetector, build_fcrn
+
+    cfg = get_config("smoke").fcrn
+    model = GraspDetector(cfg, 1, build_fcrn(cfg, 1, pretrained=False)).save(tmp_path / "m.pt")
+    folder = tmp_path / "in"
+    (folder / "sub").mkdir(parents=True)
+    cv2.imwrite(str(folder / "tiny.png"), np.zeros((10, 10, 3), np.uint8))
+    (folder / "notes.jpg").write_text("not an image at all")
+    cv2.imwrite(str(folder / "ok.png"), np.zeros((64, 80), np.uint8))  # grey is fine
+    out = tmp_path / "out"
+    assert main(["predict-grasp", str(folder), "--model", str(model), "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "tiny.png" in err and "too small" in err and "notes.jpg" in err
+    assert sorted(p.name for p in out.iterdir()) == ["ok.json"]
+    assert main(["predict-grasp", str(folder / "sub" / ".." / "ok.png"), "--model", str(model), "--out", str(out)]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in", "m.pt", "out"]  # nothing written outside --out
+
+
+@FUZZ
+@given(st.binary(max_size=300))
+def test_fuzzed_bytes_give_the_readers_own_error(tmp_path, blob):
+    from visgrasp_lite.data.cornell import read_degol_labels, read_object_table
+    from visgrasp_lite.data.io import DataError, read_depth_tiff, read_rgb
+    from visgrasp_lite.data.rectangles import read_cornell_rectangles
+    from visgrasp_lite.data.turntable_sets import read_grip_csv
+    from visgrasp_lite.results import RecordError, ResultRecord
+
+    for name, reader, errors in (("r.txt", lambda p: read_cornell_rectangles(p, warn=False), DataError),
+                                 ("i.png", read_rgb, DataError), ("d.tiff", read_depth_tiff, DataError),
+                                 ("l.json", read_degol_labels, DataError), ("o.csv", read_object_table, DataError),
+                                 ("g.csv", read_grip_csv, DataError), ("rec.json", ResultRecord.load, RecordError)):
+        path = tmp_path / name
+        path.write_bytes(blob)
+        try:
+            reader(path)
+        except errors as e:
+            assert name in str(e)
+
+
+_line = st.one_of(st.tuples(st.floats(allow_nan=True, allow_infinity=True), st.floats(allow_nan=True))
+                  .map(lambda t: f"{t[0]} {t[1]}"), st.text(alphabet="0123456789.-e naNx,", max_size=12))
+
+
+@FUZZ
+@given(st.lists(_line, max_size=14))
+def test_fuzzed_near_valid_text_gives_the_readers_own_error(tmp_path, lines):
+    import warnings
+
+    from visgrasp_lite.data.cornell import read_degol_labels, read_object_table
+    from visgrasp_lite.data.io import DataError
+    from visgrasp_lite.data.rectangles import read_cornell_rectangles
+    from visgrasp_lite.data.turntable_sets import read_grip_csv
+
+    text = "\n".join(lines)
+    cases = (("r.txt", text, lambda p: read_cornell_rectangles(p, warn=False)),
+             ("o.csv", "sample,object\n" + text.replace(" ", ","), read_object_table),
+             ("g.csv", "object,grasp\n" + text.replace(" ", ","), read_grip_csv),
+             ("l.json", json.dumps({f"pcd{k:04d}r.png": {"grip": ln} for k, ln in enumerate(lines)}), read_degol_labels))
+    for name, content, reader in cases:
+        path = tmp_path / name
+        path.write_text(content)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                out = reader(path)
+            except DataError as e:
+                assert name in str(e)
+                continue
+        if name == "r.txt":
+            assert out[0].ndim == 3 and np.isfinite(out[0]).all()
+
+
+def test_an_interrupted_write_leaves_the_previous_file(tmp_path, monkeypatch):
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.grasp import detector as det_mod
+    from visgrasp_lite.results import ResultRecord
+
+    rec = ResultRecord(experiment="x", profile="smoke", dataset="d", metrics={"a": 1})
+    path = rec.save(tmp_path)
+    before = path.read_text()
+    rec.metrics = {"a": 2}
+    monkeypatch.setattr("visgrasp_lite.results.json.dumps", lambda *a, **k: (_ for _ in ()).throw(KeyboardInterrupt))
+    with pytest.raises(KeyboardInterrupt):
+        rec.save(tmp_path)
+    assert path.read_text() == before and sorted(p.name for p in tmp_path.iterdir()) == [path.name]
+    monkeypatch.undo()
+    cfg = get_config("smoke").fcrn
+    d = det_mod.GraspDetector(cfg, 1, det_mod.build_fcrn(cfg, 1, pretrained=False))
+    model = d.save(tmp_path / "m" / "net.pt")
+    size = model.stat().st_size
+
+    def broken_save(obj, f):
+        Path(f).write_bytes(b"half a file")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(det_mod.torch, "save", broken_save)
+    with pytest.raises(OSError):
+        d.save(model)
+    assert model.stat().st_size == size and [p.name for p in model.parent.iterdir()] == ["net.pt"]
+    assert det_mod.GraspDetector.load(model).hypotheses == 1
+
+
+def test_an_unwritable_results_folder_fails_before_the_run(tmp_path):
+    from visgrasp_lite import registry
+    from visgrasp_lite.results import RecordError
+
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    with pytest.raises(RecordError, match="cannot write results records"):
+        registry.run("dataset-summary", profile="smoke", out=blocker / "results", progress=False)
