@@ -61,6 +61,9 @@ def test_model_files_carry_the_package_version(tmp_path):
     cfg = get_config("smoke").fcrn
     path = GraspDetector(cfg, 1, build_fcrn(cfg, 1, pretrained=False)).save(tmp_path / "m.pt")
     assert torch.load(path, weights_only=True)["package_version"] == __version__
+    side = json.loads(path.with_name("m.pt.json").read_text())
+    assert side["format"] == "visgrasp-lite fcrn 2" and side["fcrn"]["input_size"] == cfg.input_size
+    assert side["package_version"] == __version__ and side["state_dict"]["head.weight"].startswith("tensor")
 
 
 def _cornell_folder(root: Path) -> Path:
@@ -153,7 +156,7 @@ def test_predict_refuses_tiny_and_non_images_and_writes_inside_out(tmp_path, cap
     assert "tiny.png" in err and "too small" in err and "notes.jpg" in err
     assert sorted(p.name for p in out.iterdir()) == ["ok.json"]
     assert main(["predict-grasp", str(folder / "sub" / ".." / "ok.png"), "--model", str(model), "--out", str(out)]) == 0
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["in", "m.pt", "out"]  # nothing written outside --out
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in", "m.pt", "m.pt.json", "out"]  # nothing outside --out
 
 
 @FUZZ
@@ -236,7 +239,7 @@ def test_an_interrupted_write_leaves_the_previous_file(tmp_path, monkeypatch):
     monkeypatch.setattr(det_mod.torch, "save", broken_save)
     with pytest.raises(OSError):
         d.save(model)
-    assert model.stat().st_size == size and [p.name for p in model.parent.iterdir()] == ["net.pt"]
+    assert model.stat().st_size == size and sorted(p.name for p in model.parent.iterdir()) == ["net.pt", "net.pt.json"]
     assert det_mod.GraspDetector.load(model).hypotheses == 1
 
 

@@ -15,8 +15,9 @@ returns the rectangles in the image's own pixels, best first.
 
 from __future__ import annotations
 
-import os
+import json
 import math
+import os
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Iterable
@@ -283,18 +284,36 @@ def fcrn_config(d: dict) -> FCRNConfig:
 
 def write_model(path: str | os.PathLike, blob: dict) -> Path:
     """Save a model file (tensors and plain values only, with the package version) atomically:
-    written beside, then renamed."""
+    written beside, then renamed; ``PATH.json`` beside it describes it (format, configuration,
+    version, tensor shapes) for people and tools that do not load it."""
     from .. import __version__
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    blob = {**blob, "package_version": __version__}
+    side = path.with_name(path.name + ".json")
+    side_tmp = side.with_name(f".{side.name}.{os.getpid()}.tmp")
     try:  # an interrupted write leaves the previous file as it was
-        torch.save({**blob, "package_version": __version__}, tmp)
+        torch.save(blob, tmp)
+        side_tmp.write_text(json.dumps(_plain(blob), indent=2))
         os.replace(tmp, path)
+        os.replace(side_tmp, side)
     finally:
         tmp.unlink(missing_ok=True)
+        side_tmp.unlink(missing_ok=True)
     return path
+
+
+def _plain(obj: Any) -> Any:
+    """A model file's contents for its JSON description: tensors as their shapes."""
+    if isinstance(obj, torch.Tensor):
+        return f"tensor {list(obj.shape)}"
+    if isinstance(obj, dict):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    return obj
 
 
 def read_model(path: str | os.PathLike, fmt: str, what: str, build: Callable[[dict], Any]) -> Any:
