@@ -251,3 +251,18 @@ def test_an_unwritable_results_folder_fails_before_the_run(tmp_path):
     blocker.write_text("")
     with pytest.raises(RecordError, match="cannot write results records"):
         registry.run("dataset-summary", profile="smoke", out=blocker / "results", progress=False)
+
+
+def test_records_count_what_the_loader_dropped(tmp_path):
+    import warnings
+
+    from visgrasp_lite import registry
+
+    root = _cornell_folder(tmp_path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rec, _ = registry.run("dataset-summary", profile="smoke", dataset="cornell", data={"cornell": str(root)},
+                              out=tmp_path / "results", progress=False)
+    r = rec.data_report
+    assert r["no_positive_rectangles"] == 1 and r["rectangles_outside"] == 1 and r["all_zero_depth"] == 1
+    assert r["labels_without_image"] == 1 and r["nonfinite_depth"] == 120 * 160

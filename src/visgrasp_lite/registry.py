@@ -333,10 +333,20 @@ def run(name: str, profile: str | None = None, dataset: str | None = None,
                           thesis=outcome.thesis, config={**cfg.to_dict(), "params": resolved}, seed=cfg.seed,
                           data_fingerprint=outcome.data_fingerprint, commit=git_commit(), wall_s=round(wall, 3),
                           notes=outcome.notes, params=exp.variant(resolved), code=source_fingerprint(),
-                          threads=n_threads, depends_on=ctx.depends_on)
+                          threads=n_threads, depends_on=ctx.depends_on,
+                          data_report=_data_report(outcome))
     if save:
         record.save(out)
     return record, outcome
+
+
+def _data_report(outcome: Outcome) -> dict[str, Any]:
+    """The load report of the dataset an experiment ran on (what its loader dropped or repaired)."""
+    from .results import summarise_report
+
+    ds = outcome.artifacts.get("dataset")
+    report = getattr(ds, "meta", {}).get("report") if ds is not None else None
+    return summarise_report(report) if isinstance(report, dict) else {}
 
 
 # ----------------------------------------------------------------------------- CLI commands

@@ -51,7 +51,8 @@ class ResultRecord:
     results (they are part of the file name); ``config["params"]`` holds all of them.
     ``code`` is :func:`~visgrasp_lite.hashing.source_fingerprint` of the package that ran;
     ``depends_on`` lists the other experiments' records this one used, each saying whether it
-    was computed in this run or reused, and from which file."""
+    was computed in this run or reused, and from which file.  ``data_report`` counts what the
+    dataset's loader skipped, dropped or repaired (its load report, for real datasets)."""
 
     experiment: str
     profile: str
@@ -70,6 +71,7 @@ class ResultRecord:
     code: str = ""
     threads: int | None = None
     depends_on: list[dict[str, Any]] = field(default_factory=list)
+    data_report: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -111,6 +113,21 @@ class ResultRecord:
             raise RecordError(f"{path}: results record lacks {', '.join(missing)}")
         known = {f.name for f in dataclasses.fields(cls)}
         return cls(**{k: v for k, v in data.items() if k in known})
+
+
+def summarise_report(report: dict[str, Any]) -> dict[str, Any]:
+    """A loader's report for a record: numbers and names as they are, lists and mappings of
+    files by their size (how many files or items)."""
+    out: dict[str, Any] = {}
+    for k, v in report.items():
+        if isinstance(v, (list, tuple)):
+            out[k] = len(v)
+        elif isinstance(v, dict):
+            vals = list(v.values())
+            out[k] = int(sum(vals)) if vals and all(isinstance(x, (int, float)) for x in vals) else len(v)
+        else:
+            out[k] = v
+    return out
 
 
 class RecordError(ValueError):
