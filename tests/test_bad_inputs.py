@@ -19,11 +19,9 @@ FUZZ = settings(max_examples=60, deadline=None, suppress_health_check=[HealthChe
 
 
 def test_every_torch_load_in_the_package_is_weights_only():
-    calls = []
-    for path in (ROOT / "src" / "visgrasp_lite").rglob("*.py"):
-        for m in re.finditer(r"torch\.load\(([^)]*)\)", path.read_text()):
-            calls.append((path.name, m.group(1)))
-    assert calls and all("weights_only=True" in args for _, args in calls), calls
+    calls = [(path.name, line) for path in (ROOT / "src" / "visgrasp_lite").rglob("*.py")
+             for line in path.read_text().splitlines() if re.search(r"torch\.load\(", line)]
+    assert calls and all("weights_only=True" in line for _, line in calls), calls
 
 
 def _payload_file(tmp_path: Path, fmt: str) -> tuple[Path, Path]:

@@ -139,10 +139,10 @@ def test_new_first_layer_takes_its_channels_and_keeps_the_pretrained_weights(cha
     assert net(torch.randn(2, channels, 32, 32)).shape == (2, 3)
     own = net.trunk.state_dict()
     assert own["_conv_stem.weight"].shape[1] == channels
-    same = [k for k in ref if k in own and not k.startswith("_conv_stem") and not k.startswith("_fc")]
+    same = [k for k in ref if k in own and not k.startswith(("_conv_stem", "_bn0", "_fc"))]
     assert len(same) > 100 and all(torch.equal(ref[k], own[k]) for k in same)
     trainable = {n for n, p in net.named_parameters() if p.requires_grad}
-    assert trainable == {"trunk._conv_stem.weight", "head.1.weight", "head.1.bias"}
+    assert trainable == {"trunk._conv_stem.weight", "trunk._bn0.weight", "trunk._bn0.bias", "head.1.weight", "head.1.bias"}
     with pytest.raises(RuntimeError):
         net(torch.randn(2, 3, 32, 32))  # an RGB image does not fit a 5- or 9-channel first layer
 
@@ -271,8 +271,22 @@ def test_fusion_verdicts_come_out_the_other_way_when_the_numbers_do():
 
     fu, mt = _records()
     v = [x.holds for x in fusion_verdicts(fu, mt)]
-    assert all(v) and len(v) == 12
+    assert all(v) and len(v) == 14
     fu2, mt2 = _records(a5=70.0, a6=76.0, a3=80.0, a2=90.0, single=90.0, multi=95.0, ratio=1.0)
     assert not any(x.holds for x in fusion_verdicts(fu2, mt2))
     split = disagreements({"a": fusion_verdicts(fu, mt), "b": fusion_verdicts(fu2, mt2)})
-    assert len(split) == 12 and "agrees on a, disagrees on b" in split[0]
+    assert len(split) == 14 and "agrees on a, disagrees on b" in split[0]
+
+
+def test_pretrained_weights_read_once_equal_the_packages_own_loader():
+    import contextlib
+    import io
+
+    from efficientnet_lite_pytorch import EfficientNet
+
+    from visgrasp_lite.models.pretrained import efficientnet_lite0, weights_path
+
+    with contextlib.redirect_stdout(io.StringIO()):
+        ref = EfficientNet.from_pretrained("efficientnet-lite0", weights_path=weights_path()).eval()
+    x = torch.randn(1, 3, 64, 64)
+    torch.testing.assert_close(efficientnet_lite0(True).eval()(x), ref(x), rtol=0, atol=0)

@@ -284,6 +284,10 @@ THESIS_SETTINGS: dict[str, ThesisSetting] = {
     "fcrn.skips": ThesisSetting(False, "4.5.4", "skips are the ablation, 3 % worse"),
     "fcrn.freeze_encoder": ThesisSetting(False, "4.4.2", "all layers trained"),
     "fcrn.fg_weight": ThesisSetting(0.0, "Eq 4.2", "plain L2"),
+    "fusion.hypotheses": ThesisSetting(5, "5.2.1", "five grasp maps"),
+    "fusion.depth_weight": ThesisSetting(0.5, "5.3.3", "loss = 1 x grasp + 0.5 x depth"),
+    "fusion.blend_weight": ThesisSetting(0.5, "5.3.3", "A4's w in Eq 5.1"),
+    "fusion.momentum": ThesisSetting(0.9, "5.3.3"),
     "fusion.input_size": ThesisSetting(224, "5.3.3", "RGB 224, maps and depth 112 resized to 224"),
     "fusion.epochs": ThesisSetting(40, "5.3.3"),
     "fusion.folds": ThesisSetting(NOT_STATED, "5.3.2", "\"the same splits\" as chapter 3; their number is not given"),
@@ -316,6 +320,8 @@ FIXED_DIFFERENCES: tuple[tuple[tuple[str, ...], str, str, str, str], ...] = (
     (("fusion",), "multi-task FCRN", "ResNet-50 encoder trained, 320 px centre crop, Adam lr 1e-3, 60 epochs, "
      "batch 5, 5 augmented copies per image", "the fcrn section's recipe (object-centred crop, M = 5); "
      "no augmentation (depth is not transformed with the image)", "5.2.1, 5.3.1"),
+    (("fusion",), "classifier augmentation", "rotation +-60 degrees, translation +-20 px, scale 0.9-1.1, illumination; "
+     "5 copies per image (4250 images)", "none: each image once", "5.3.3"),
     (("fusion",), "grip data", "Cornell with DeGol et al.'s labels (5.3.1)",
      "synthetic grasp scenes labelled by the generator's DeGol rule (Cornell when given)", "5.3.1"),
 )

@@ -71,8 +71,15 @@ class GraspDataset:
         return np.unique(self.object_ids)
 
     def object_labels(self) -> dict[int, int]:
-        """Each object's label (objects have one grip, as in the thesis)."""
-        return {int(o): int(self.labels[np.flatnonzero(self.object_ids == o)[0]]) for o in self.objects}
+        """Each object's label: objects have one grip, as in the thesis; where a real dataset
+        gives an object's images different labels (Cornell's label noise), the most common one
+        (the smallest label index on a tie)."""
+        out = {}
+        for o in self.objects:
+            labs = self.labels[self.object_ids == o]
+            vals, counts = np.unique(labs, return_counts=True)
+            out[int(o)] = int(vals[np.argmax(counts)])
+        return out
 
     def subset(self, index: Sequence[int] | np.ndarray) -> "GraspDataset":
         """The images at ``index`` (int indices or a boolean mask), all fields kept aligned."""

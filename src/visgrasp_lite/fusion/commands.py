@@ -35,5 +35,5 @@ def predict_grip(args) -> int:
     from ..grasp.commands import predict_each
     from .predictor import GripPredictor
 
-    return predict_each(args, GripPredictor.load, lambda model, img, depth: model.predict(img, depth), _draw,
+    return predict_each(args, GripPredictor.load, lambda model, img, depth, path: model.predict(img, depth, path.stem), _draw,
                         "_grip.png")

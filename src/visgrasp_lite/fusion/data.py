@@ -1,6 +1,7 @@
 """Chapter 5's grip labels and folds: three grips (pinch, power, tripod) from DeGol et al.'s
-labels, key dropped and tool merged into power (5.3.1); WOC = image-wise folds, BOC =
-object-wise folds stratified by grip so every grip has test objects (5.3.2)."""
+labels, key dropped and tool merged into power (5.3.1); WOC = image-wise folds (an object may
+have images on both sides), BOC = object-wise folds (5.3.2), stratified by grip so every grip
+has test objects (this book's choice: the thesis does not say)."""
 
 from __future__ import annotations
 

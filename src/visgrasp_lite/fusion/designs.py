@@ -14,8 +14,11 @@ The pretrained backbone is EfficientNet-Lite0 with ImageNet weights where the th
 ImageNet ResNet-50 (see ``models.pretrained``).  With ``freeze_backbone`` (the CPU profiles)
 only the new layers learn: the head, a new first convolution, the voter; a backbone whose
 first convolution is its own then sees the same input every epoch, so its pooled features are
-computed once.  The voters learn from out-of-fold scores of the training images (inner folds),
-not from scores of images the scoring networks were trained on.
+computed once.  The voters learn from out-of-fold scores of the training images (inner folds,
+object-wise on BOC), not from scores of images the scoring networks were trained on.  The
+frozen FCRN's maps and depth of the training images, though, come from the FCRN trained on
+those images (as in the thesis, which froze it after training): they are cleaner than a test
+image's.
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ from typing import Any, Iterable
 import cv2
 import numpy as np
 import torch
-from sklearn.model_selection import KFold, StratifiedKFold
+from sklearn.model_selection import GroupKFold, KFold, StratifiedGroupKFold, StratifiedKFold
 from sklearn.neural_network import MLPClassifier
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import MinMaxScaler
@@ -131,10 +134,11 @@ class Backbone(nn.Module):
             stem.weight = nn.Parameter(w)
             stem.in_channels = in_channels
             self.trunk._conv_stem = stem
-        if freeze:
+        if freeze:  # a new first convolution learns with the batch norm after it (its statistics are not ImageNet's)
             self.trunk.requires_grad_(False)
             if self.new_stem:
                 self.trunk._conv_stem.requires_grad_(True)
+                self.trunk._bn0.requires_grad_(True)
         self.head = nn.Sequential(nn.Dropout(dropout), nn.Linear(N_FEATURES, n_classes))
         self.train()  # a frozen trunk keeps its batch-norm statistics from the first call on
 
@@ -147,6 +151,8 @@ class Backbone(nn.Module):
         super().train(mode)
         if self.frozen:
             self.trunk.eval()
+            if self.new_stem:
+                self.trunk._bn0.train(mode)
         return self
 
     def pooled(self, x: torch.Tensor) -> torch.Tensor:
@@ -183,7 +189,8 @@ class BackboneDesign:
             self.net.eval()
             return torch.cat([self.net.pooled(torch.from_numpy(x[s:s + batch])) for s in range(0, len(x), batch)])
 
-    def fit(self, x: FusionInputs, y: np.ndarray, progress: bool = False) -> "BackboneDesign":
+    def fit(self, x: FusionInputs, y: np.ndarray, progress: bool = False,
+            groups: np.ndarray | None = None) -> "BackboneDesign":
         torch.manual_seed(self.seed)
         g = torch.Generator().manual_seed(self.seed)
         self.net = Backbone(self.in_channels, 3, self.pretrained, self.cfg.dropout, self.cfg.freeze_backbone)
@@ -336,16 +343,22 @@ def _voter(cfg: FusionConfig, seed: int) -> Voter:
     return Voter(cfg.voter_hidden, seed)
 
 
-def out_of_fold(make, x: FusionInputs, y: np.ndarray, folds: int, seed: int, what: str = "logits") -> np.ndarray:
+def out_of_fold(make, x: FusionInputs, y: np.ndarray, folds: int, seed: int, what: str = "logits",
+                groups: np.ndarray | None = None) -> np.ndarray:
     """Scores of each training image from a model trained on the other inner folds (so a
-    voter learns what the scores look like on images a network has not seen)."""
+    voter learns what the scores look like on images a network has not seen); with
+    ``groups`` (object ids) an object's images stay in one inner fold, as on BOC."""
     counts = np.bincount(y, minlength=3)
-    k = max(2, min(folds, len(y)))
-    # stratified where every grip has an image for each inner fold, else plain shuffled folds
-    cv = StratifiedKFold(k, shuffle=True, random_state=seed) if counts[counts > 0].min() >= k else \
-        KFold(k, shuffle=True, random_state=seed)
+    k = max(2, min(folds, len(y) if groups is None else len(np.unique(groups))))
+    stratify = counts[counts > 0].min() >= k
+    if groups is not None:
+        cv = (StratifiedGroupKFold(k, shuffle=True, random_state=seed) if stratify else GroupKFold(k))
+        splits = cv.split(np.zeros(len(y)), y, groups)
+    else:
+        cv = StratifiedKFold(k, shuffle=True, random_state=seed) if stratify else KFold(k, shuffle=True, random_state=seed)
+        splits = cv.split(np.zeros(len(y)), y)
     out = np.zeros((len(y), 3))
-    for tr, te in cv.split(np.zeros(len(y)), y):
+    for tr, te in splits:
         m = make().fit(x.take(tr), y[tr])
         out[te] = getattr(m, what)(x.take(te))
     return out
@@ -360,12 +373,16 @@ class A5Voter:
     def __init__(self, cfg: FusionConfig, seed: int = 0, pretrained: bool = True):
         self.cfg, self.seed, self.pretrained = cfg, int(seed), pretrained
 
-    def _features(self, scores: np.ndarray, x: FusionInputs) -> np.ndarray:
-        return np.concatenate([np.sort(x.loglik, axis=1)[:, ::-1], scores], axis=1)
+    LOGLIK_FLOOR = -50.0  # an empty map's fit has no likelihood (-inf): it counts as this
 
-    def fit(self, x: FusionInputs, y: np.ndarray, progress: bool = False) -> "A5Voter":
+    def _features(self, scores: np.ndarray, x: FusionInputs) -> np.ndarray:
+        ll = np.where(np.isfinite(x.loglik), np.maximum(x.loglik, self.LOGLIK_FLOOR), self.LOGLIK_FLOOR)
+        return np.concatenate([np.sort(ll, axis=1)[:, ::-1], scores], axis=1)
+
+    def fit(self, x: FusionInputs, y: np.ndarray, progress: bool = False,
+            groups: np.ndarray | None = None) -> "A5Voter":
         make = lambda: A1RGB(self.cfg, self.seed, self.pretrained)  # noqa: E731
-        oof = out_of_fold(make, x, y, self.cfg.voter_folds, self.seed)
+        oof = out_of_fold(make, x, y, self.cfg.voter_folds, self.seed, groups=groups)
         self.rgb = make().fit(x, y)
         self.voter = _voter(self.cfg, self.seed).fit(self._features(oof, x), y)
         return self
@@ -386,12 +403,13 @@ class A6Parallel:
     def __init__(self, cfg: FusionConfig, seed: int = 0, pretrained: bool = True):
         self.cfg, self.seed, self.pretrained = cfg, int(seed), pretrained
 
-    def fit(self, x: FusionInputs, y: np.ndarray, progress: bool = False) -> "A6Parallel":
+    def fit(self, x: FusionInputs, y: np.ndarray, progress: bool = False,
+            groups: np.ndarray | None = None) -> "A6Parallel":
         rgb = lambda: A1RGB(self.cfg, self.seed, self.pretrained)  # noqa: E731
         maps = lambda: MapsTop3(self.cfg, self.seed + 1, self.pretrained)  # noqa: E731
         f = self.cfg.voter_folds
-        oof = np.concatenate([out_of_fold(rgb, x, y, f, self.seed, "predict_proba"),
-                              out_of_fold(maps, x, y, f, self.seed, "predict_proba")], axis=1)
+        oof = np.concatenate([out_of_fold(rgb, x, y, f, self.seed, "predict_proba", groups),
+                              out_of_fold(maps, x, y, f, self.seed, "predict_proba", groups)], axis=1)
         self.rgb, self.maps = rgb().fit(x, y), maps().fit(x, y)
         self.voter = _voter(self.cfg, self.seed).fit(oof, y)
         return self
@@ -413,13 +431,15 @@ class A2ThreeTask:
         self.cfg, self.fcrn, self.seed = cfg, fcrn, int(seed)
         self.detector: MultiTaskDetector | None = None
 
-    def fit(self, x: FusionInputs, y: np.ndarray, progress: bool = False) -> "A2ThreeTask":
+    def fit(self, x: FusionInputs, y: np.ndarray, progress: bool = False,
+            groups: np.ndarray | None = None) -> "A2ThreeTask":
         if x.prep is None or x.idx is None:
             raise ValueError("A2 trains on the detector's crops: FusionInputs needs prep and idx")
         if not np.array_equal(x.prep.labels[x.idx], y):
             raise ValueError("A2: the labels given differ from the crops' labels")
         self.detector = MultiTaskDetector(self.fcrn, self.cfg.hypotheses, self.cfg.depth_weight, self.cfg.grip_weight,
-                                          3, self.cfg.class_from).fit(x.prep, x.idx, self.seed, progress=progress)
+                                          3, self.cfg.class_from, self.cfg.dropout).fit(x.prep, x.idx, self.seed,
+                                                                                         progress=progress)
         return self
 
     def predict_proba(self, x: FusionInputs) -> np.ndarray:
@@ -442,7 +462,8 @@ class TwoLayerCNN:
         self.cnn, self.seed = cnn, int(seed)
         self.prep = Preprocess(size=(36, 48))
 
-    def fit(self, x: FusionInputs, y: np.ndarray, progress: bool = False) -> "TwoLayerCNN":
+    def fit(self, x: FusionInputs, y: np.ndarray, progress: bool = False,
+            groups: np.ndarray | None = None) -> "TwoLayerCNN":
         torch.manual_seed(self.seed)
         self.net = GripCNN("21RMN", in_shape=(36, 48), n_classes=3, filters=self.cnn.filters)
         fit_classifier(self.net, self.prep(x.rgb), y, TrainSettings.from_config(self.cnn), seed=self.seed,
@@ -530,7 +551,8 @@ def load_design(path) -> tuple[str, Any, MultiTaskDetector, FusionConfig]:
             model.maps = _restore_backbone(MapsTop3(fu), st["maps"])
             model.voter = Voter.from_state(st["voter"])
         elif isinstance(model, A2ThreeTask):
-            model.detector = MultiTaskDetector(fc, fu.hypotheses, fu.depth_weight, fu.grip_weight, 3, fu.class_from)
+            model.detector = MultiTaskDetector(fc, fu.hypotheses, fu.depth_weight, fu.grip_weight, 3, fu.class_from,
+                                               fu.dropout)
             model.detector.model = model.detector._build(fc, fu.hypotheses, pretrained=False)
             model.detector.model.load_state_dict(st["net"])
             model.detector.model.eval()

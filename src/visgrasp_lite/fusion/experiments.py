@@ -20,7 +20,7 @@ from . import thesis
 from .data import KINDS, describe, grip_dataset, grip_splits
 from .depth import depth_errors
 from .designs import BASELINE, DESIGNS, fusion_inputs, make_design, save_design
-from .multitask import fold_detector, predicted_depth_metres, prepare_tasks
+from .multitask import fold_detector, mean_scale, predicted_depth_metres, prepare_tasks
 
 _SPLIT = Param("split", "strs", None, "folds: woc (image-wise) and/or boc (object-wise, stratified by grip); "
                                       "default both", choices=KINDS)
@@ -40,6 +40,15 @@ def _folds(ctx: Context, ds, split, folds) -> list[tuple[str, Any]]:
     fu = ctx.config.fusion
     return [(kind, f) for kind in (split or KINDS)
             for f in grip_splits(ds, kind, folds or fu.folds, fu.folds_total, ctx.config.seed).folds]
+
+
+def _fold_counts(ctx: Context, ds, where) -> dict[str, Any]:
+    """How many folds of each kind were evaluated, of how many drawn (BOC draws fewer when a
+    grip has fewer objects than ``folds_total``)."""
+    fu = ctx.config.fusion
+    kinds = list(dict.fromkeys(k for k, _ in where))
+    return {k: {"evaluated": sum(1 for kk, _ in where if kk == k),
+                "of": grip_splits(ds, k, fu.folds_total, fu.folds_total, ctx.config.seed).params["k"]} for k in kinds}
 
 
 @experiment("multitask", "the multi-task FCRN (depth and M grasp maps) against the single-task one on the same "
@@ -72,17 +81,19 @@ def multitask(ctx: Context, split: tuple[str, ...] | None = None, folds: int | N
             agg["train_seconds"] = float(np.mean([r[net]["seconds"] for r in res]))
             agg["curves"] = [r[net]["history"] for r in res]
             out[net] = agg
-        for key in ("rmse_cm", "mare"):
-            vals = [r["depth"][key] for r in res]
-            out["multi"][f"depth_{key}"] = float(np.mean(vals))
-            out["multi"][f"depth_{key}_folds"] = vals
+        for src, suffix in (("depth", ""), ("depth_fixed", "_fixed_range")):
+            for key in ("rmse_cm", "mare"):
+                vals = [r[src][key] for r in res]
+                out["multi"][f"depth_{key}{suffix}"] = float(np.mean(vals))
+                out["multi"][f"depth_{key}{suffix}_folds"] = vals
         out["train_time_ratio"] = out["multi"]["train_seconds"] / max(out["single"]["train_seconds"], 1e-9)
         out["threads"] = res[0]["threads"]
         metrics[kind] = out
     metrics["data"] = describe(ds)
     metrics["protocol"] = {"fcrn": asdict(fc), "hypotheses": fu.hypotheses, "depth_weight": fu.depth_weight,
-                           "folds": {k: sum(1 for kk, _ in where if kk == k) for k in dict.fromkeys(k for k, _ in where)},
-                           "folds_total": fu.folds_total, "features_cached": caches_features(fc),
+                           "folds": _fold_counts(ctx, ds, where), "features_cached": caches_features(fc),
+                           "depth_errors": "depth_* use each test crop's own ground-truth range to undo the per-crop "
+                                           "normalisation; depth_*_fixed_range one range, the training crops' mean",
                            "single_task": "rerun at the same settings and folds (the thesis quoted chapter 4's)"}
     return Outcome(metrics=metrics, thesis={"table51": thesis.T51}, data_fingerprint=ds.fingerprint(),
                    artifacts={"dataset": ds, "prepared": prep, "folds": where, "results": done})
@@ -98,8 +109,8 @@ def _multitask_fold(job: tuple, threads: int) -> dict[str, Any]:
     """One fold: the single-task and the multi-task FCRN trained on the same crops and seed."""
     fc, fu, prep, train, test, seed, model_dir = job
     out: dict[str, Any] = {"threads": threads}
-    t0 = time.perf_counter()
-    single = GraspDetector(fc, fu.hypotheses).fit(prep, train, seed, progress=False)
+    t0 = time.perf_counter()  # the single-task network at the multi-task one's settings (no augmentation)
+    single = GraspDetector(replace(fc, augment=False), fu.hypotheses).fit(prep, train, seed, progress=False)
     out["single"] = {"seconds": time.perf_counter() - t0, "history": single.history}
     multi, seconds = fold_detector(fc, fu, prep, train, seed, model_dir, reuse=False)
     out["multi"] = {"seconds": seconds, "history": multi.history}
@@ -107,8 +118,8 @@ def _multitask_fold(job: tuple, threads: int) -> dict[str, Any]:
         cell = evaluate(det, prep, test)
         cell.detector = None
         out[name]["cell"] = cell
-    pred, truth = predicted_depth_metres(multi, prep, test)
-    out["depth"] = depth_errors(pred, truth)
+    out["depth"] = depth_errors(*predicted_depth_metres(multi, prep, test))
+    out["depth_fixed"] = depth_errors(*predicted_depth_metres(multi, prep, test, mean_scale(prep, train)))
     return out
 
 
@@ -138,7 +149,8 @@ def fusion(ctx: Context, designs: tuple[str, ...] | None = None, split: tuple[st
         seed = init_seed(ctx.config.seed, 0)
         det, _ = fold_detector(fc, fu, prep, everything, seed, _model_dir(ctx))
         x = fusion_inputs(det, prep, everything, fu.input_size)
-        model = make_design(names[0], fu, fc, ctx.config.cnn, seed).fit(x, ds.labels, ctx.progress)
+        model = make_design(names[0], fu, fc, ctx.config.cnn, seed).fit(x, ds.labels, ctx.progress,
+                                                                        groups=ds.object_ids)
         path = save_design(save_model_to, names[0], model, det, fu, ctx.config.cnn)
         train_acc = float(100 * np.mean(model.predict(x) == ds.labels))
         return Outcome(metrics={"design": names[0], "model": str(path), "images": len(ds),
@@ -146,7 +158,7 @@ def fusion(ctx: Context, designs: tuple[str, ...] | None = None, split: tuple[st
                        data_fingerprint=ds.fingerprint(), artifacts={"dataset": ds, "model": model, "detector": det})
     where = _folds(ctx, ds, split, folds)
     jobs = [(fc, fu, ctx.config.cnn, prep, f.train, f.test, init_seed(ctx.config.seed, i, f.index), names,
-             _model_dir(ctx), i == 0 or where[i - 1][0] != kind)
+             _model_dir(ctx), i == 0 or where[i - 1][0] != kind, ds.object_ids if kind == "boc" else None)
             for i, (kind, f) in enumerate(where)]
     done = map_jobs(_fusion_fold, jobs, torch.get_num_threads(), n_jobs=fc.workers or None,
                     progress=ctx.progress, desc="fusion folds")
@@ -165,14 +177,15 @@ def fusion(ctx: Context, designs: tuple[str, ...] | None = None, split: tuple[st
                          "confusion": conf.tolist(),
                          "seconds_per_image": float(np.mean([r["designs"][name]["seconds_per_image"] for r in res])),
                          "train_seconds": float(np.mean([r["designs"][name]["train_seconds"] for r in res]))}
-        test_labels = np.concatenate([ds.labels[f.test] for k, f in where if k == kind])
-        out["majority"] = {"accuracy": float(100 * np.bincount(test_labels, minlength=3).max() / len(test_labels)),
-                           "note": "share of the test images' most common grip"}
+        maj = [float(100 * np.mean(ds.labels[f.test] == np.bincount(ds.labels[f.train], minlength=3).argmax()))
+               for k, f in where if k == kind]
+        out["majority"] = {"accuracy": float(np.mean(maj)), "accuracy_folds": maj,
+                           "note": "always the training images' most common grip, scored on the test images"}
         out["threads"] = res[0]["threads"]
         metrics[kind] = out
     metrics["data"] = describe(ds)
     metrics["protocol"] = {"fusion": asdict(fu), "fcrn": asdict(fc), "classes": classes, "designs": names,
-                           "folds": {k: sum(1 for kk, _ in where if kk == k) for k in metrics if k in KINDS},
+                           "folds": _fold_counts(ctx, ds, where),
                            "fcrn_per_fold": ["reused (the multitask experiment's model file)" if r["fcrn_trained_seconds"] is None
                                              else f"trained here in {r['fcrn_trained_seconds']:.1f} s" for r in done]}
     return Outcome(metrics=metrics, thesis={"table52": thesis.T52, "degol_unseen": thesis.DEGOL_UNSEEN},
@@ -183,31 +196,36 @@ def fusion(ctx: Context, designs: tuple[str, ...] | None = None, split: tuple[st
 def _fusion_fold(job: tuple, threads: int) -> dict[str, Any]:
     """One fold: the fold's multi-task FCRN (trained, or reused from ``multitask``), its maps
     and depth for every image, then each design trained on the training images and scored
-    on the test images."""
-    fc, fu, cnn, prep, train, test, seed, names, model_dir, keep_examples = job
+    on the test images.  On BOC the voters' inner folds keep each object on one side
+    (``objects``), as the outer folds do."""
+    fc, fu, cnn, prep, train, test, seed, names, model_dir, keep_examples, objects = job
     det, fcrn_seconds = fold_detector(fc, fu, prep, train, seed, model_dir)
     xtr = fusion_inputs(det, prep, train, fu.input_size)
     xte = fusion_inputs(det, prep, test, fu.input_size)
     ytr, yte = prep.labels[train], prep.labels[test]
-    one = np.asarray(test[:1])
-    fcrn_ms = median_ms(lambda: fusion_inputs(det, prep, one, fu.input_size), repeats=3, warmup=1)
-    out: dict[str, Any] = {"threads": threads, "designs": {}, "fcrn_trained_seconds": fcrn_seconds}
+    groups = None if objects is None else np.asarray(objects)[train]
+    one = prep.images[np.asarray(test[:1])]
+    # one image at a time: the FCRN's forward pass, then the ranking of its maps (A5, A6 use it)
+    net_ms = median_ms(lambda: det.predict_tasks(one), repeats=3, warmup=1)
+    maps1 = det.predict_tasks(one)["maps"][0]
+    rank_ms = median_ms(lambda: det.rank(maps1), repeats=3, warmup=1)
+    out: dict[str, Any] = {"threads": threads, "designs": {}, "fcrn_trained_seconds": fcrn_seconds,
+                           "ms": {"fcrn": net_ms, "ranking": rank_ms}}
     probas = {}
     for name in names:
         t0 = time.perf_counter()
-        model = make_design(name, fu, fc, cnn, seed).fit(xtr, ytr)
+        model = make_design(name, fu, fc, cnn, seed).fit(xtr, ytr, groups=groups)
         seconds = time.perf_counter() - t0
         p = model.predict_proba(xte)
         probas[name] = p
         x1 = xte.take([0])
         own_ms = median_ms(lambda: model.predict_proba(x1), repeats=3, warmup=1)
-        uses_fcrn = name not in ("A1-1", "A2", BASELINE)
+        extra = {"A1-1": 0.0, "A2": 0.0, BASELINE: 0.0, "A5": net_ms + rank_ms, "A6": net_ms + rank_ms}.get(name, net_ms)
         pred = p.argmax(1)
         conf = np.zeros((3, 3), int)
         np.add.at(conf, (yte, pred), 1)
         out["designs"][name] = {"accuracy": float(100 * np.mean(pred == yte)), "confusion": conf,
-                                "train_seconds": seconds,
-                                "seconds_per_image": (own_ms + (fcrn_ms if uses_fcrn else 0.0)) / 1000}
+                                "train_seconds": seconds, "seconds_per_image": (own_ms + extra) / 1000}
     if keep_examples:  # what the chapter draws: the test images' inputs, rankings and every design's probabilities
         shown = xte.take(np.arange(len(xte)))
         shown.prep, shown.idx = None, None  # travels back without the crops

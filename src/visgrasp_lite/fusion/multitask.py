@@ -83,10 +83,10 @@ class MultiTaskDetector(GraspDetector):
     crops from :func:`prepare_tasks`.  Augmentation is off: depth is not transformed with the image."""
 
     def __init__(self, cfg: FCRNConfig, hypotheses: int, depth_weight: float = 0.5, grip_weight: float = 0.0,
-                 classes: int = 0, class_from: str = "encoder", model: FCRN | None = None):
+                 classes: int = 0, class_from: str = "encoder", class_dropout: float = 0.5, model: FCRN | None = None):
         super().__init__(replace(cfg, augment=False), hypotheses, model)
         self.depth_weight, self.grip_weight = float(depth_weight), float(grip_weight)
-        self.classes, self.class_from = int(classes), class_from
+        self.classes, self.class_from, self.class_dropout = int(classes), class_from, float(class_dropout)
 
     def fit(self, data: Prepared, idx: np.ndarray, seed: int, **kwargs: Any) -> "MultiTaskDetector":
         if data.depth is None or (self.classes and data.labels is None):
@@ -110,7 +110,8 @@ class MultiTaskDetector(GraspDetector):
 
     def _build(self, cfg: FCRNConfig, hypotheses: int, pretrained: bool) -> FCRN:
         net = FCRN(hypotheses, cfg.encoder, pretrained=pretrained, skips=cfg.skips, width=cfg.decoder_width,
-                   dropout=cfg.dropout, depth=True, classes=self.classes, class_from=self.class_from)
+                   dropout=cfg.dropout, depth=True, classes=self.classes, class_from=self.class_from,
+                   class_dropout=self.class_dropout)
         return net.freeze_encoder() if cfg.freeze_encoder else net
 
     def _target(self, data: Prepared, i: int, rect: np.ndarray, view: int) -> Any:
@@ -153,7 +154,8 @@ class MultiTaskDetector(GraspDetector):
         return write_model(path, {"format": MODEL_FORMAT, "state_dict": self._net().state_dict(),
                                   "hypotheses": self.hypotheses, "fcrn": asdict(self.cfg),
                                   "tasks": {"depth_weight": self.depth_weight, "grip_weight": self.grip_weight,
-                                            "classes": self.classes, "class_from": self.class_from}})
+                                            "classes": self.classes, "class_from": self.class_from,
+                                            "class_dropout": self.class_dropout}})
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "MultiTaskDetector":
@@ -195,10 +197,20 @@ def fold_detector(fc: FCRNConfig, fu, prep: Prepared, train: np.ndarray, seed: i
     return det, seconds
 
 
-def predicted_depth_metres(det: MultiTaskDetector, prep: Prepared, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The network's depth of crops ``idx`` back in metres (each crop's ground-truth range,
-    :class:`~visgrasp_lite.fusion.depth.DepthScale`), and the ground truth."""
+def predicted_depth_metres(det: MultiTaskDetector, prep: Prepared, idx: np.ndarray,
+                           fixed: DepthScale | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The network's depth of crops ``idx`` back in metres, and the ground truth.  The
+    network predicts depth normalised per crop; by default each crop's own ground-truth range
+    maps it back (so the errors measure the depth's shape after the true shift and scale, what
+    the per-crop normalisation of 5.2.1 implies), or, with ``fixed``, one range for every crop
+    (say the training crops' mean: an estimate that uses no test ground truth)."""
     pred = det.predict_tasks(prep.images[idx])["depth"]
     truth = prep.depth[idx]
-    out = np.stack([DepthScale.of(t).metres(p) for p, t in zip(pred, truth)])
+    out = np.stack([(fixed or DepthScale.of(t)).metres(p) for p, t in zip(pred, truth)])
     return out, truth
+
+
+def mean_scale(prep: Prepared, idx: np.ndarray) -> DepthScale:
+    """The mean depth range of crops ``idx`` (their ground truth): one range for all crops."""
+    scales = [DepthScale.of(prep.depth[i]) for i in idx]
+    return DepthScale(float(np.mean([s.lo for s in scales])), float(np.mean([s.hi for s in scales])))

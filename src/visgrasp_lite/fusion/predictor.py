@@ -26,14 +26,16 @@ class GripPredictor:
         """From a file written by ``visgrasp run fusion --param train_on=all --param save_model_to=PATH``."""
         return cls(*load_design(path))
 
-    def predict(self, image: np.ndarray, depth: np.ndarray | None = None) -> dict[str, Any]:
+    def predict(self, image: np.ndarray, depth: np.ndarray | None = None, image_id: str = "image") -> dict[str, Any]:
         """The grip of one RGB image (H, W, 3) uint8: ``grip``, ``probabilities`` per grip, and
         ``grasp``, the top-ranked rectangle's corners in the image's pixels (None if its map
-        does not decode), with every hypothesis's log-likelihood."""
+        does not decode), with every hypothesis's log-likelihood.  ``image_id`` seeds A4's
+        choice of three maps, as the image id does in training; without ``depth`` the crop is
+        centred on the image (training crops are centred on the object found from depth)."""
         size = self.detector.cfg.input_size
         c = Crop(object_centre(depth, image.shape[:2]), size, image.shape[1])
         crop, _ = c.apply(image)
-        prep = Prepared(crop[None], [np.zeros((0, 4, 2), np.float32)], np.array(["image"]), [c])
+        prep = Prepared(crop[None], [np.zeros((0, 4, 2), np.float32)], np.array([str(image_id)]), [c])
         x = fusion_inputs(self.detector, prep, np.array([0]), self.cfg.input_size)
         p = self.model.predict_proba(x)[0]
         order, rect = x.order[0], x.top[0]

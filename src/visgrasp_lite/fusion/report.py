@@ -24,7 +24,10 @@ def _pm(mean: float | None, std: float | None) -> str:
 
 def table51(rec: ResultRecord):
     """Table 5.1: grasp accuracy of the multi-task and single-task FCRN, the depth errors,
-    and times (ms per image one at a time; training seconds per fold), beside the thesis."""
+    and times (ms per image one at a time; training seconds per fold), beside the thesis.
+    The network predicts depth normalised per crop; the errors are in metres after undoing
+    that with each test crop's own ground-truth range (a shift and scale taken from the
+    truth), and, the second pair, with one range for every crop (the training crops' mean)."""
     import pandas as pd
 
     t = thesis.T51
@@ -40,8 +43,13 @@ def table51(rec: ResultRecord):
         row["s per image (thesis, GPU)"] = t[key]["seconds"]
         row["training s per fold (this run)"] = round(first["train_seconds"], 1)
         rows.append(row)
-    for key, name, unit in (("depth_mare", "depth MARE (multi-task)", "depth MARE"),
-                            ("depth_rmse_cm", "depth RMSE, cm (multi-task)", "depth RMSE cm")):
+    for key, name, unit in (("depth_mare", "depth MARE, each crop's own range (multi-task)", "depth MARE"),
+                            ("depth_rmse_cm", "depth RMSE cm, each crop's own range (multi-task)", "depth RMSE cm"),
+                            ("depth_mare_fixed_range", "depth MARE, the training crops' mean range", "depth MARE"),
+                            ("depth_rmse_cm_fixed_range", "depth RMSE cm, the training crops' mean range",
+                             "depth RMSE cm")):
+        if f"{key}_folds" not in rec.metrics[_kinds(rec)[0]]["multi"]:
+            continue
         row = {"row": name}
         for k in _kinds(rec):
             vals = rec.metrics[k]["multi"][f"{key}_folds"]
@@ -61,7 +69,7 @@ def table52(rec: ResultRecord):
     names = rec.metrics["protocol"]["designs"]
     rows = []
     for name in names:
-        row = {"design": name}
+        row = {"design": name if name != BASELINE else f"{name} (thesis: ALOI, CPU time, quoted)"}
         th = thesis.T52.get(name)
         for i, k in enumerate(kinds):
             c = rec.metrics[k][name]
@@ -104,22 +112,22 @@ def _acc(rec: ResultRecord, kind: str, name: str) -> float | None:
 
 def fusion_verdicts(rec: ResultRecord, mt: ResultRecord | None = None) -> list[Verdict]:
     """The chapter's claims decided by this run's numbers, per fold kind: grasp maps add at
-    least 2 points (the better of A5 and A6 against A1-1, 5.4.2: "2 to 3 %"); depth does not
-    help (A3 and A2 not above A1-1); and, with the ``multitask`` record, multi-task learning
-    costs grasp accuracy (single-task above multi-task) and about twice the training time
-    (at least 1.5 times)."""
+    least 2 points (A5 and A6 each against A1-1, 5.4.2: "2 to 3 %"); depth does not help (A3
+    and A2 not above A1-1, the thesis's own comparison, which changes more than depth); and,
+    with the ``multitask`` record, multi-task learning costs grasp accuracy (single-task above
+    multi-task), the cost is small (0 to 5 points), and the multi-task network takes about
+    twice the training time (at least 1.5 times)."""
     out = []
     lo, _hi = thesis.MAPS_GAIN
     for k in _kinds(rec):
         name = KIND_NAMES[k]
         a11 = _acc(rec, k, "A1-1")
-        fused = [(n, _acc(rec, k, n)) for n in ("A5", "A6") if _acc(rec, k, n) is not None]
-        if fused and a11 is not None:
-            n, v = max(fused, key=lambda t: t[1])
-            t52 = thesis.T52
-            out.append(higher(f"{name}: grasp maps add at least {lo:g} points (Table 5.2: A5 {t52['A5'][0 if k == 'woc' else 1]}"
-                              f", A6 {t52['A6'][0 if k == 'woc' else 1]} against A1-1 {t52['A1-1'][0 if k == 'woc' else 1]} %)",
-                              f"{n} (the better of A5 and A6)", v, "A1-1", a11, margin=lo))
+        t52, col = thesis.T52, 0 if k == "woc" else 1
+        for n in ("A5", "A6"):
+            v = _acc(rec, k, n)
+            if v is not None and a11 is not None:
+                out.append(higher(f"{name}: grasp maps add at least {lo:g} points ({n}; Table 5.2: {t52[n][col]} against "
+                                  f"A1-1 {t52['A1-1'][col]} %)", n, v, "A1-1", a11, margin=lo))
         for n in ("A3", "A2"):
             v = _acc(rec, k, n)
             if v is not None and a11 is not None:

@@ -65,12 +65,12 @@ def draw(img: np.ndarray, ranked: list[dict], path: Path) -> None:
     cv2.imwrite(str(path), out)
 
 
-def predict_each(args, load: Callable[[str], Any], predict: Callable[[Any, np.ndarray, np.ndarray | None], dict],
+def predict_each(args, load: Callable[[str], Any], predict: Callable[[Any, np.ndarray, np.ndarray | None, Path], dict],
                  drawer: Callable[[np.ndarray, dict, Path], None], draw_suffix: str,
                  depth_for: Callable[[Path, int], Path | None] | None = None) -> int:
     """The loop of the ``predict-*`` commands: load the model (``load(args.model)``), then for
     each image of ``args.image`` read it and its depth (``depth_for(path, n_images)``, default
-    the Cornell naming), ``predict(model, image, depth)`` a JSON document, and print it or write
+    the Cornell naming), ``predict(model, image, depth, path)`` a JSON document, and print it or write
     it (and with ``--draw`` a picture) into ``args.out``.  A bad input is one line naming the
     file; returns the exit code (0, 1 when some image failed, 2 when nothing could start)."""
     from ..data.io import DataError, read_depth_tiff, read_rgb
@@ -100,7 +100,7 @@ def predict_each(args, load: Callable[[str], Any], predict: Callable[[Any, np.nd
                 raise DataError(f"{dpath}: depth of {depth.shape[1]} x {depth.shape[0]} px for an image of "
                                 f"{img.shape[1]} x {img.shape[0]}")
             doc = {"image": str(path), "depth": None if dpath is None else str(dpath), "model": str(args.model),
-                   **predict(model, img, depth)}
+                   **predict(model, img, depth, path)}
         except (DataError, ValueError) as e:
             print(f"error: {e}", file=sys.stderr)
             failed += 1
@@ -124,5 +124,5 @@ def predict_grasp(args) -> int:
         return Path(args.depth) if (args.depth and n == 1) else depth_beside(path)
 
     return predict_each(args, GraspDetector.load,
-                        lambda det, img, depth: {"hypotheses": det.hypotheses, "grasps": det.predict(img, depth)},
+                        lambda det, img, depth, _path: {"hypotheses": det.hypotheses, "grasps": det.predict(img, depth)},
                         lambda img, doc, path: draw(img, doc["grasps"], path), "_grasps.png", depth_for)

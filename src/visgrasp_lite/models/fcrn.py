@@ -102,7 +102,7 @@ class FCRN(nn.Module):
 
     def __init__(self, hypotheses: int = 1, encoder: str = "lite0", pretrained: bool = True, skips: bool = False,
                  width: int = 256, dropout: float = 0.0, depth: bool = False, classes: int = 0,
-                 class_from: str = "encoder"):
+                 class_from: str = "encoder", class_dropout: float = 0.5):
         super().__init__()
         if class_from not in ("encoder", "decoder"):
             raise ValueError(f"class_from must be 'encoder' or 'decoder', got {class_from!r}")
@@ -126,7 +126,7 @@ class FCRN(nn.Module):
         nn.init.zeros_(self.head.bias)
         self.depth_head = nn.Conv2d(widths[4], 1, 3, padding=1) if depth else None
         pooled = chans[3] if class_from == "encoder" else widths[1]
-        self.class_head = nn.Sequential(nn.Dropout(0.5), nn.Linear(pooled, classes)) if classes else None
+        self.class_head = nn.Sequential(nn.Dropout(class_dropout), nn.Linear(pooled, classes)) if classes else None
 
     def start_from(self, other: "FCRN") -> "FCRN":
         """Start from ``other``'s weights (a network of the same shape and M): fine-tuning."""
