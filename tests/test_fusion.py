@@ -139,10 +139,10 @@ def test_new_first_layer_takes_its_channels_and_keeps_the_pretrained_weights(cha
     assert net(torch.randn(2, channels, 32, 32)).shape == (2, 3)
     own = net.trunk.state_dict()
     assert own["_conv_stem.weight"].shape[1] == channels
-    same = [k for k in ref if k in own and not k.startswith(("_conv_stem", "_bn0", "_fc"))]
+    same = [k for k in ref if k in own and not k.startswith(("_conv_stem", "_fc"))]
     assert len(same) > 100 and all(torch.equal(ref[k], own[k]) for k in same)
     trainable = {n for n, p in net.named_parameters() if p.requires_grad}
-    assert trainable == {"trunk._conv_stem.weight", "trunk._bn0.weight", "trunk._bn0.bias", "head.1.weight", "head.1.bias"}
+    assert trainable == {"trunk._conv_stem.weight", "head.1.weight", "head.1.bias"}
     with pytest.raises(RuntimeError):
         net(torch.randn(2, 3, 32, 32))  # an RGB image does not fit a 5- or 9-channel first layer
 

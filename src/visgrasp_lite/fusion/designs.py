@@ -134,11 +134,12 @@ class Backbone(nn.Module):
             stem.weight = nn.Parameter(w)
             stem.in_channels = in_channels
             self.trunk._conv_stem = stem
-        if freeze:  # a new first convolution learns with the batch norm after it (its statistics are not ImageNet's)
+        if freeze:  # only the new first convolution learns; the batch norm after it keeps ImageNet's statistics,
+            # which the new convolution learns to feed (training that batch norm too was measured worse: on the
+            # fast synthetic scenes A1-2 fell to the majority grip, 66.3 % WOC, and A3 to 62.5 %)
             self.trunk.requires_grad_(False)
             if self.new_stem:
                 self.trunk._conv_stem.requires_grad_(True)
-                self.trunk._bn0.requires_grad_(True)
         self.head = nn.Sequential(nn.Dropout(dropout), nn.Linear(N_FEATURES, n_classes))
         self.train()  # a frozen trunk keeps its batch-norm statistics from the first call on
 
@@ -151,8 +152,6 @@ class Backbone(nn.Module):
         super().train(mode)
         if self.frozen:
             self.trunk.eval()
-            if self.new_stem:
-                self.trunk._bn0.train(mode)
         return self
 
     def pooled(self, x: torch.Tensor) -> torch.Tensor:
