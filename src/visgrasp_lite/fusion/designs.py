@@ -116,6 +116,17 @@ def three_random_maps(x: FusionInputs) -> np.ndarray:
     return np.stack(out)
 
 
+class GripClassifier:
+    """What every design shares: ``predict`` is the most probable grip of ``predict_proba``."""
+
+    def predict_proba(self, x: FusionInputs) -> np.ndarray:
+        raise NotImplementedError
+
+    def predict(self, x: FusionInputs) -> np.ndarray:
+        """The most probable grip (index into pinch, power, tripod) of each image."""
+        return self.predict_proba(x).argmax(1)
+
+
 class Backbone(nn.Module):
     """The pretrained backbone with a new grip head; a new first convolution for inputs that
     are not RGB (``in_channels != 3``, randomly initialised as in the thesis); with ``freeze``
@@ -167,7 +178,7 @@ def _settings(cfg: FusionConfig, epochs: int | None = None) -> TrainSettings:
                          "constant")
 
 
-class BackboneDesign:
+class BackboneDesign(GripClassifier):
     """A design that is one :class:`Backbone` on some channels of :class:`FusionInputs`
     (A1-1, A1-2, A3, A4, and A6's map network); subclasses say which (:meth:`channels`)."""
 
@@ -219,8 +230,6 @@ class BackboneDesign:
     def predict_proba(self, x: FusionInputs) -> np.ndarray:
         return probabilities(torch.from_numpy(self.logits(x))).numpy()
 
-    def predict(self, x: FusionInputs) -> np.ndarray:
-        return self.predict_proba(x).argmax(1)
 
 
 class A1RGB(BackboneDesign):
@@ -363,7 +372,7 @@ def out_of_fold(make, x: FusionInputs, y: np.ndarray, folds: int, seed: int, wha
     return out
 
 
-class A5Voter:
+class A5Voter(GripClassifier):
     """A5: the M maps' GMM log-likelihoods (4.3.4) beside A1-1's class scores, rescaled to
     one range (min-max, fitted on the training images), into a one-hidden-layer voter."""
 
@@ -389,11 +398,9 @@ class A5Voter:
     def predict_proba(self, x: FusionInputs) -> np.ndarray:
         return self.voter.predict_proba(self._features(self.rgb.logits(x), x))
 
-    def predict(self, x: FusionInputs) -> np.ndarray:
-        return self.predict_proba(x).argmax(1)
 
 
-class A6Parallel:
+class A6Parallel(GripClassifier):
     """A6: A1-1 on RGB and a backbone on three maps (:class:`MapsTop3`), trained separately;
     a one-hidden-layer voter on their six class probabilities."""
 
@@ -416,11 +423,9 @@ class A6Parallel:
     def predict_proba(self, x: FusionInputs) -> np.ndarray:
         return self.voter.predict_proba(np.concatenate([self.rgb.predict_proba(x), self.maps.predict_proba(x)], axis=1))
 
-    def predict(self, x: FusionInputs) -> np.ndarray:
-        return self.predict_proba(x).argmax(1)
 
 
-class A2ThreeTask:
+class A2ThreeTask(GripClassifier):
     """A2: the multi-task FCRN with a grip head (depth, maps and grip trained together, on the
     crops of the training images); the grip is read from the network's logits."""
 
@@ -447,11 +452,9 @@ class A2ThreeTask:
         logits = self.detector.predict_tasks(x.prep.images[x.idx])["logits"]
         return probabilities(torch.from_numpy(logits)).numpy()
 
-    def predict(self, x: FusionInputs) -> np.ndarray:
-        return self.predict_proba(x).argmax(1)
 
 
-class TwoLayerCNN:
+class TwoLayerCNN(GripClassifier):
     """Chapter 3's two-layer grip CNN (``21RMN``: five 5 x 5 filters, 36 x 48 grey input),
     rerun on the same crops and folds (the thesis quoted its ALOI numbers)."""
 
@@ -472,8 +475,6 @@ class TwoLayerCNN:
     def predict_proba(self, x: FusionInputs) -> np.ndarray:
         return predict_proba(self.net, self.prep(x.rgb))
 
-    def predict(self, x: FusionInputs) -> np.ndarray:
-        return self.predict_proba(x).argmax(1)
 
 
 def make_design(name: str, cfg: FusionConfig, fcrn: FCRNConfig, cnn: CNNConfig, seed: int = 0) -> Any:
@@ -534,10 +535,7 @@ def load_design(path) -> tuple[str, Any, MultiTaskDetector, FusionConfig]:
 
     def build(blob: dict) -> tuple[str, Any, MultiTaskDetector, FusionConfig]:
         fu, cnn, fc = FusionConfig(**blob["fusion"]), CNNConfig(**blob["cnn"]), fcrn_config(blob["fcrn"])
-        det = MultiTaskDetector(fc, blob["hypotheses"], blob["depth_weight"])
-        det.model = det._build(det.cfg, det.hypotheses, pretrained=False)
-        det.model.load_state_dict(blob["detector"])
-        det.model.eval()
+        det = MultiTaskDetector(fc, blob["hypotheses"], blob["depth_weight"]).with_weights(blob["detector"])
         name, st = blob["design"], blob["model"]
         model = make_design(name, fu, fc, cnn)
         if isinstance(model, BackboneDesign):
@@ -551,10 +549,7 @@ def load_design(path) -> tuple[str, Any, MultiTaskDetector, FusionConfig]:
             model.voter = Voter.from_state(st["voter"])
         elif isinstance(model, A2ThreeTask):
             model.detector = MultiTaskDetector(fc, fu.hypotheses, fu.depth_weight, fu.grip_weight, 3, fu.class_from,
-                                               fu.dropout)
-            model.detector.model = model.detector._build(fc, fu.hypotheses, pretrained=False)
-            model.detector.model.load_state_dict(st["net"])
-            model.detector.model.eval()
+                                               fu.dropout).with_weights(st["net"])
         else:
             model.net = GripCNN("21RMN", in_shape=(36, 48), n_classes=3, filters=cnn.filters)
             model.net.load_state_dict(st["net"])

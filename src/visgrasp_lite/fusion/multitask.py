@@ -149,6 +149,13 @@ class MultiTaskDetector(GraspDetector):
         parts = [net.forward_tasks(normalize(crops[s:s + batch_size])) for s in range(0, len(crops), batch_size)]
         return {k: torch.cat([p[k] for p in parts]).numpy() for k in parts[0]} if parts else {}
 
+    def with_weights(self, state: dict[str, torch.Tensor]) -> "MultiTaskDetector":
+        """This detector with a network of its shape holding ``state`` (weights from a file), ready to predict."""
+        self.model = self._build(self.cfg, self.hypotheses, pretrained=False)
+        self.model.load_state_dict(state)
+        self.model.eval()
+        return self
+
     def save(self, path: str | os.PathLike) -> Path:
         """As :meth:`GraspDetector.save`, with the heads' settings."""
         return write_model(path, {"format": MODEL_FORMAT, "state_dict": self._net().state_dict(),
@@ -161,13 +168,8 @@ class MultiTaskDetector(GraspDetector):
     def load(cls, path: str | os.PathLike) -> "MultiTaskDetector":
         """A detector from :meth:`save`'s file; a clear error naming the file if it is not one."""
         def build(blob: dict) -> "MultiTaskDetector":
-            det = cls(fcrn_config(blob["fcrn"]), blob["hypotheses"], **blob["tasks"])
-            det.model = det._build(det.cfg, det.hypotheses, pretrained=False)
-            det.model.load_state_dict(blob["state_dict"])
-            return det
-        det = read_model(path, MODEL_FORMAT, "a multi-task FCRN model", build)
-        det.model.eval()
-        return det
+            return cls(fcrn_config(blob["fcrn"]), blob["hypotheses"], **blob["tasks"]).with_weights(blob["state_dict"])
+        return read_model(path, MODEL_FORMAT, "a multi-task FCRN model", build)
 
 
 def fold_detector(fc: FCRNConfig, fu, prep: Prepared, train: np.ndarray, seed: int, model_dir: str | os.PathLike,
