@@ -290,3 +290,13 @@ def test_pretrained_weights_read_once_equal_the_packages_own_loader():
         ref = EfficientNet.from_pretrained("efficientnet-lite0", weights_path=weights_path()).eval()
     x = torch.randn(1, 3, 64, 64)
     torch.testing.assert_close(efficientnet_lite0(True).eval()(x), ref(x), rtol=0, atol=0)
+
+
+def test_majority_sentence_names_the_designs_at_or_below_it():
+    from visgrasp_lite.fusion.report import majority_sentence
+
+    fu, _ = _records()
+    assert "every design is above it" in majority_sentence("x", fu)
+    low, _ = _records(a11=55.0)
+    text = majority_sentence("x", low)
+    assert "at or below it" in text and "A1-1 (WOC 55.0 %)" in text and "A5" not in text.split("below it:")[1]

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from ..results import ResultRecord
 from ..verdicts import Verdict, fmt, higher, within
 from . import thesis
@@ -170,3 +172,35 @@ def summary(rec: ResultRecord) -> dict[str, Any]:
     """Accuracy of every design per fold kind (for quick reading and the closing note)."""
     return {k: {n: round(rec.metrics[k][n]["accuracy"], 1) for n in rec.metrics["protocol"]["designs"]}
             for k in _kinds(rec)}
+
+
+def term_ratios(rec: ResultRecord, depth_weight: float) -> dict[str, tuple[float, float]]:
+    """Per fold kind of a ``multitask`` record: the weighted depth term over the grasp term of
+    the multi-task network's training loss, in its first and last epoch (mean over folds)."""
+    out = {}
+    for k in _kinds(rec):
+        curves = rec.metrics[k]["multi"]["curves"]
+        out[k] = tuple(float(np.mean([h["depth"][e] * depth_weight / h["grasp"][e] for h in curves])) for e in (0, -1))
+    return out
+
+
+def depth_weight_table(runs: dict[str, ResultRecord], kind: str = "woc"):
+    """The first fold of ``kind`` of several ``multitask`` records (say the thesis's depth weight
+    and a smaller one): grasp accuracy of both networks and the multi-task depth RMSE."""
+    import pandas as pd
+
+    rows = [{"first " + kind.upper() + " fold": name, "grasp % single-task": r.metrics[kind]["single"]["accuracy_top_folds"][0],
+             "grasp % multi-task": r.metrics[kind]["multi"]["accuracy_top_folds"][0],
+             "depth RMSE cm": r.metrics[kind]["multi"]["depth_rmse_cm_folds"][0]} for name, r in runs.items()]
+    return pd.DataFrame(rows).set_index("first " + kind.upper() + " fold").round(2)
+
+
+def majority_sentence(label: str, rec: ResultRecord) -> str:
+    """Which designs are at or below always choosing the training fold's most common grip."""
+    kinds = _kinds(rec)
+    below = [f"{n} ({k.upper()} {rec.metrics[k][n]['accuracy']:.1f} %)" for k in kinds
+             for n in rec.metrics["protocol"]["designs"]
+             if rec.metrics[k][n]["accuracy"] <= rec.metrics[k]["majority"]["accuracy"]]
+    maj = ", ".join(f"{k.upper()} {rec.metrics[k]['majority']['accuracy']:.1f} %" for k in kinds)
+    return (f"**Against always choosing the training images' most common grip** on {label} ({maj}): "
+            + ("every design is above it." if not below else "at or below it: " + ", ".join(below) + "."))
