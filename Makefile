@@ -51,6 +51,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_synthetic.py
 	$(BIN)/python benchmarks/bench_cnn.py
 	$(BIN)/python benchmarks/bench_fcrn.py
+	$(BIN)/python benchmarks/bench_realtime.py
 
 clean:
 	rm -rf _build .pytest_cache

@@ -63,7 +63,8 @@ def test_parameters_are_declared_checked_and_listed(capsys, tmp_path):
     assert main(["run", "cnn-cv", "--profile", "smoke", "--param", "nope=1"]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["visgrasp: error: cnn-cv has no parameter 'nope'; accepted: table33 (bool, default true); "
-                   "codes (strs, default none, one of 11TAN, 11RMN, 22TAN, 22RMN, 21RMN, 22RML)"]
+                   "codes (strs, default none, one of 11TAN, 11RMN, 22TAN, 22RMN, 21RMN, 22RML); "
+                   "grips (int, default 4, one of 4, 5)"]
     assert main(["run", "cnn-cv", "--profile", "smoke", "--param", "table33=maybe"]) == 1
     assert "table33" in capsys.readouterr().err
     assert main(["run", "fcrn", "--profile", "smoke", "--param", "split=sideways"]) == 1

@@ -6,6 +6,7 @@ from visgrasp_lite.realtime.controller import (Controller, ControllerConfig, dri
 from visgrasp_lite.realtime.emg import Calibration, EMGSimulator, activation_profile, control_signal
 from visgrasp_lite.realtime.hand import PRESHAPES, digit_flexion
 from visgrasp_lite.realtime.snapshot import SnapshotPipeline
+from visgrasp_lite.data.labels import GRIPS5
 
 STEP = 0.1  # Eq 3.1 gives a control value every 100 ms
 
@@ -158,27 +159,79 @@ def test_emg_processing_and_calibration():
         sim.simulate(np.zeros((3, 10)))
 
 
-def test_snapshot_pipeline_finds_the_largest_blob_and_reports_empty_frames():
+def test_snapshot_pipeline_keeps_the_aimed_object_and_reports_empty_frames():
     frame = np.full((120, 160, 3), 90, np.uint8)
-    frame[40:90, 60:100] = (200, 30, 30)  # the object
-    frame[5:12, 5:12] = (20, 200, 20)  # a small distractor
+    frame[50:90, 70:100] = (230, 230, 60)  # the object, under the frame's centre
+    frame[8:50, 8:50] = 250  # a larger distractor off-centre
     res = SnapshotPipeline(out_size=64)(frame)
-    assert res.found and res.bbox[0] in range(55, 65)
+    assert res.found and res.bbox[0] in range(65, 75)
     assert set(res.stages) >= {"grey", "edges", "dilated", "filled", "eroded", "masked", "recentred"}
     assert res.image.shape == (64, 64, 3)
     rows = np.flatnonzero(res.image.any(axis=(1, 2)))
     assert rows.max() == pytest.approx(0.73 * 64, abs=3)  # the object's bottom sits at the lower centre
+    largest = SnapshotPipeline(out_size=64, select="largest")(frame)  # the first version's rule keeps the distractor
+    assert largest.found and largest.bbox[0] < 15
     empty = SnapshotPipeline()(np.full((120, 160, 3), 90, np.uint8))
     assert not empty.found and "no edges" in empty.reason
     with pytest.raises(ValueError):
         SnapshotPipeline()(np.zeros((10, 10), np.uint8))
+    with pytest.raises(ValueError, match="select"):
+        SnapshotPipeline(select="biggest")(frame)
+
+
+def test_snapshot_pipeline_keeps_a_thin_object_on_a_grained_table():
+    """A pen seen side-on (6 px tall) on a table with fine grain: the first pipeline keeps the
+    whole grained table; the present one finds the pen's box."""
+    h, w = 240, 320
+    yy, xx = np.mgrid[0:h, 0:w]
+    grain = (128 + 12 * np.sin(xx / 2.0 + 3 * np.sin(yy / 9.0))).astype(np.uint8)
+    frame = np.repeat(grain[..., None], 3, axis=2)
+    frame[:80] = 200  # the wall above the horizon
+    frame[128:134, 140:185] = (30, 30, 160)  # the pen, under the centre
+    from visgrasp_lite.realtime.augment import box_found
+
+    mask = np.zeros((h, w), bool)
+    mask[128:134, 140:185] = True
+    now = SnapshotPipeline(out_size=64)
+    assert box_found(now(frame), mask)
+    assert not box_found(SnapshotPipeline.first_version(now)(frame), mask)
+
+
+def test_unclosed_outline_is_filled_by_its_hull():
+    frame = np.full((120, 160, 3), 120, np.uint8)
+    frame[30:90, 60:100] = 200
+    frame[30:90, 75:85] = 120  # a gap in the middle: two bars whose outlines join at top and bottom only
+    frame[30:34, 60:100] = 200
+    frame[86:90, 60:100] = 200
+    res = SnapshotPipeline(out_size=64, open_outline=0.99)(frame)
+    assert res.found and res.mask[60, 80]  # the gap inside the hull is kept
 
 
 def test_hand_preshapes():
     assert PRESHAPES["palmar_wrist_pronated"].wrist_deg == 90 and PRESHAPES["palmar_wrist_neutral"].wrist_deg == 0
     f0, f1 = digit_flexion("pinch", 0.0), digit_flexion("pinch", 1.0)
-    assert (f1 >= f0).all() and f1[0] == 1.0 and f0[2] == 1.0  # thumb closes; middle stays tucked
+    assert (f1 >= f0).all() and f1[0] > f0[0] and f0[2] == 1.0  # thumb closes; middle stays tucked
     assert (digit_flexion(None, 0.0) == 0).all()
+    assert set(GRIPS5) <= set(PRESHAPES)
+
+
+def test_preshapes_differ_where_a_person_would_see_it():
+    """Closed, the grips put the thumb tip in different places and fold different fingers."""
+    from visgrasp_lite.realtime.hand import digit_points
+
+    def tip(g, digit):
+        k = ("thumb", "index", "middle", "ring", "little").index(digit)
+        return digit_points(digit, digit_flexion(g, 1.0)[k], PRESHAPES[g].thumb)[-1]
+
+    # pinch: thumb and index tip to tip; lateral: the thumb is not at the index tip
+    assert np.linalg.norm(tip("pinch", "thumb") - tip("pinch", "index")) < 0.3
+    assert np.linalg.norm(tip("lateral", "thumb") - tip("lateral", "index")) > 0.4
+    # pinch folds middle, ring and little; tripod uses the middle; palmar closes all round an object
+    assert digit_flexion("pinch", 0.0)[2] == 1.0 and digit_flexion("tripod", 0.0)[2] < 0.5
+    assert PRESHAPES["palmar_wrist_neutral"].holds > PRESHAPES["tripod"].holds > PRESHAPES["pinch"].holds
+    shapes = {g: np.round(digit_flexion(g, 1.0), 2).tolist() + [PRESHAPES[g].wrist_deg, PRESHAPES[g].thumb]
+              for g in GRIPS5}
+    assert len({str(v) for v in shapes.values()}) == len(GRIPS5)  # no two grips alike
 
 
 def test_widget_panel_drives_the_controller_headless():

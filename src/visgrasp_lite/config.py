@@ -151,6 +151,21 @@ class FusionConfig:
 
 
 @dataclass(frozen=True)
+class RealtimeConfig:
+    """The real-time network's training (thesis 3.4.6): the turntable library plus ``copies``
+    domain-randomised frames of every image (``augmentations``, see
+    :mod:`visgrasp_lite.realtime.augment`); ``grips`` is 4 (the thesis) or 5 (with lateral)."""
+
+    augmentations: tuple[str, ...] = ("background", "clutter", "lighting", "blur", "noise", "jitter")
+    copies: int = 3
+    epochs: int = 0  # 0: the cnn section's epochs
+    grips: int = 4
+    ablation_copies: int = 1  # randomised frames per image in the ablation's networks (one per variant)
+    ablation_view_step: int = 1  # the ablation's networks see every n-th turntable image
+    seeds: int = 1  # networks trained (initialisation and shuffling seeds seed, seed + 1, ...) for the spread
+
+
+@dataclass(frozen=True)
 class Config:
     """All sizes of one profile plus the seed.  Build it with :func:`get_config`."""
 
@@ -164,6 +179,7 @@ class Config:
     transfer: TransferConfig
     fcrn: FCRNConfig
     fusion: FusionConfig
+    realtime: RealtimeConfig = field(default_factory=RealtimeConfig)
     extra: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
@@ -196,6 +212,7 @@ _SIZES: dict[str, dict[str, Any]] = {
         fcrn=FCRNConfig(input_size=64, epochs=1, folds=2, hypotheses=(1, 3), batch_size=8, workers=1,
                         **_CPU_FCRN),
         fusion=FusionConfig(input_size=32, epochs=1, folds=1, **_CPU_FUSION),
+        realtime=RealtimeConfig(copies=1, ablation_copies=1),
     ),
     "fast": dict(
         turntable=TurntableConfig(objects_per_family=8, n_views=24, image_size=128),
@@ -207,6 +224,7 @@ _SIZES: dict[str, dict[str, Any]] = {
                                 finetune_woc=False),
         fcrn=FCRNConfig(input_size=96, epochs=7, folds=2, **_CPU_FCRN),
         fusion=FusionConfig(input_size=64, epochs=6, folds=2, **_CPU_FUSION),
+        realtime=RealtimeConfig(copies=3, epochs=10, ablation_copies=1, ablation_view_step=2, seeds=2),
     ),
     "full": dict(
         turntable=TurntableConfig(objects_per_family=36, n_views=72, image_size=128),
@@ -219,6 +237,7 @@ _SIZES: dict[str, dict[str, Any]] = {
                         weight_decay=5e-4,
                         dropout=0.5),
         fusion=FusionConfig(input_size=224, epochs=40, folds=5),
+        realtime=RealtimeConfig(copies=3, ablation_copies=3, seeds=5),
     ),
 }
 
@@ -267,6 +286,14 @@ THESIS_SETTINGS: dict[str, ThesisSetting] = {
     "webcam.width": ThesisSetting(640, "3.4.6"),
     "webcam.height": ThesisSetting(480, "3.4.6"),
     "webcam.views_per_object": ThesisSetting(7, "3.5.2"),
+    "realtime.augmentations": ThesisSetting("none", "3.4.6", "trained on ALOI photographs, whose variety a webcam "
+                                            "frame falls inside"),
+    "realtime.copies": ThesisSetting(0, "3.4.6", "no randomised frames"),
+    "realtime.epochs": ThesisSetting(NOT_STATED, "3.4.3"),
+    "realtime.grips": ThesisSetting(4, "3.4", "lateral is future work, 3.7.5"),
+    "realtime.seeds": ThesisSetting(1, "3.5.2", "one network"),
+    "realtime.ablation_copies": ThesisSetting(NOT_STATED, "-", "no ablation in the thesis"),
+    "realtime.ablation_view_step": ThesisSetting(NOT_STATED, "-", "no ablation in the thesis"),
     "scenes.width": ThesisSetting(640, "4.4.1", "Cornell"),
     "scenes.height": ThesisSetting(480, "4.4.1", "Cornell"),
     "fcrn.input_size": ThesisSetting(256, "4.4.2", "350-px crop resized to 256, maps 128"),

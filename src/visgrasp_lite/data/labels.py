@@ -9,12 +9,13 @@ tested and argued with.
 from __future__ import annotations
 
 GRIPS4 = ("pinch", "tripod", "palmar_wrist_neutral", "palmar_wrist_pronated")
+GRIPS5 = GRIPS4 + ("lateral",)  # beyond the thesis (its future work, 3.7.5): flat objects, thumb on the index's side
 GRIPS3 = ("pinch", "power", "tripod")
 GRIPS_DEGOL = ("key", "pinch", "power", "three_jaw_chuck", "tool")
-SCHEMES = {"grip4": GRIPS4, "grip3": GRIPS3, "degol5": GRIPS_DEGOL}
+SCHEMES = {"grip4": GRIPS4, "grip5": GRIPS5, "grip3": GRIPS3, "degol5": GRIPS_DEGOL}
 SHORT = {"pinch": "pinch", "tripod": "tripod", "palmar_wrist_neutral": "neutral",
          "palmar_wrist_pronated": "pronated", "power": "power", "key": "key",
-         "three_jaw_chuck": "3-jaw chuck", "tool": "tool"}
+         "three_jaw_chuck": "3-jaw chuck", "tool": "tool", "lateral": "lateral"}
 
 # Rule thresholds, cm (see grip_from_dimensions)
 THIN_CM = 1.2  # thinner than this: held between thumb and index
@@ -23,6 +24,7 @@ COMPACT_CM = 8.0  # nothing larger than this: tripod (three fingers)
 UPRIGHT_RATIO = 1.15  # taller than wide by this factor: from the side, thumb up
 SIDE_GRASP_CM = 10.0  # at most this wide to be wrapped from the side
 ELONGATED_RATIO = 4.0  # DeGol "tool": long thin handles
+LATERAL_CM = 3.0  # five grips: thin, and at least this wide across its second side: lateral (key) grip
 
 
 def grip_from_dimensions(width: float, depth: float, height: float) -> str:
@@ -47,6 +49,43 @@ def grip_from_dimensions(width: float, depth: float, height: float) -> str:
     if height >= UPRIGHT_RATIO * across and across <= SIDE_GRASP_CM:
         return "palmar_wrist_neutral"
     return "palmar_wrist_pronated"
+
+
+def grip5_from_dimensions(width: float, depth: float, height: float) -> str:
+    """Five grips: the four-class rule, except that a flat object (smallest side < 1.2 cm) at
+    least 3 cm across its second side (cards, keys, flat lids) takes the lateral grip, held
+    between the thumb and the side of the index.  Thin in two sides (pens, needles) stays pinch."""
+    g = grip_from_dimensions(width, depth, height)
+    dims = sorted((float(width), float(depth), float(height)))
+    return "lateral" if dims[0] < THIN_CM and dims[1] >= LATERAL_CM else g
+
+
+def grips_scheme(n: int) -> tuple[str, ...]:
+    """The grip classes for ``n`` grips: 4 (the thesis) or 5 (with lateral)."""
+    if int(n) not in (4, 5):
+        raise ValueError(f"grips must be 4 (the thesis's) or 5 (with lateral), got {n}")
+    return GRIPS4 if int(n) == 4 else GRIPS5
+
+
+def with_grips(ds, n: int):
+    """``ds`` (a synthetic set whose ``meta["objects"]`` lists each object's body dimensions)
+    labelled with ``n`` grips; 4 returns it as it is."""
+    import dataclasses
+
+    import numpy as np
+
+    classes = grips_scheme(n)
+    if classes == tuple(ds.classes):
+        return ds
+    table = {o["object_id"]: o for o in ds.meta.get("objects", [])}
+    missing = sorted(set(map(int, np.unique(ds.object_ids))) - set(table))
+    if missing:
+        raise ValueError(f"{ds.name}: {n} grips need each object's dimensions (meta['objects']); "
+                         f"{len(missing)} object(s) lack them, e.g. {missing[:3]}. Only the synthetic sets have them.")
+    grip = {oid: grip5_from_dimensions(o["width_cm"], o["depth_cm"], o["height_cm"]) if n == 5 else
+            grip_from_dimensions(o["width_cm"], o["depth_cm"], o["height_cm"]) for oid, o in table.items()}
+    labels = np.array([classes.index(grip[int(o)]) for o in ds.object_ids], int)
+    return dataclasses.replace(ds, labels=labels, classes=classes)
 
 
 def degol_from_dimensions(width: float, depth: float, height: float) -> str:

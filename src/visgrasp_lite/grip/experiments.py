@@ -14,6 +14,7 @@ from sklearn.preprocessing import StandardScaler
 from tqdm.auto import tqdm
 
 from ..data.base import GraspDataset
+from ..data.labels import with_grips
 from ..models.cnn import TABLE33_CODES
 from ..models.pretrained import LiteClassifier
 from ..models.resnet import ResNet18
@@ -35,13 +36,17 @@ CV_KINDS = ("woc", "boc", "object_recognition")
             datasets=TURNTABLES,
             params=(Param("table33", bool, True, "also run the other Table 3.3 variants (fewer folds and epochs)"),
                     Param("codes", "strs", None, "the Table 3.3 variants to run besides 11RMN and 21RMN",
-                          choices=TABLE33_CODES)))
-def cnn_cv(ctx: Context, table33: bool = True, codes: tuple[str, ...] | None = None) -> Outcome:
+                          choices=TABLE33_CODES),
+                    Param("grips", int, 4, "4 (the thesis's grips) or 5 (with lateral, beyond the thesis; synthetic "
+                          "data only, whose objects' dimensions decide it)", choices=(4, 5))))
+def cnn_cv(ctx: Context, table33: bool = True, codes: tuple[str, ...] | None = None, grips: int = 4) -> Outcome:
     """Metrics per architecture code: ``woc``, ``boc``, ``object_recognition`` (each with
     ``accuracy_mean``, ``per_class`` ...), ``mean_woc_boc`` and ``latency_ms``; plus ``anova``
     and ``paired_t_boc`` over the two main networks (11RMN and 21RMN)."""
     config, dataset, progress = ctx.config, ctx.dataset, ctx.progress
     ds = load_grip_data(config, dataset, ctx.data, progress)
+    if grips != 4:
+        ds = with_grips(ds, grips)
     cnn = config.cnn
     prep = preprocess_for(dataset)
     X = prep(ds.images)

@@ -61,6 +61,20 @@ def chance_table(rec: ResultRecord, code: str = "21RMN") -> pd.DataFrame:
 
 
 
+def grips_table(rec4: ResultRecord, rec5: ResultRecord) -> pd.DataFrame:
+    """WOC and BOC of the two main networks with four grips beside five (lateral added), with
+    the chance level of each (the most common grip's share of the test objects, mean over folds)."""
+    rows = {}
+    for name, r in (("4 grips (the thesis)", rec4), ("5 grips (with lateral)", rec5)):
+        m = r.metrics
+        row = {f"{cv.upper()} {layers}": m[code][cv]["accuracy_mean"] for cv in ("woc", "boc")
+               for layers, code in (("1-layer", "11RMN"), ("2-layer", "21RMN"))}
+        row.update({f"chance {cv.upper()}": max(m["chance"][cv].values()) for cv in ("woc", "boc")})
+        row["lateral, BOC 2-layer"] = m["21RMN"]["boc"]["per_class"].get("lateral", float("nan"))
+        rows[name] = row
+    return pd.DataFrame(rows).T.round(1)
+
+
 def table33(rec: ResultRecord) -> pd.DataFrame:
     """Table 3.3: object recognition, WOC and BOC (overall and per grip) of every variant, all
     under the same protocol (the main networks are rerun with the variants' budget for it), with

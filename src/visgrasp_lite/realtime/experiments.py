@@ -3,27 +3,44 @@ simulated user in the loop (3.4.9, 3.5.3, Fig 3.16, Table 3.7) with both correct
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
 
-from ..data.labels import GRIPS4
-from ..registry import Context, Outcome, experiment
+from tqdm.auto import tqdm
+
+from ..data import load_dataset
+from ..data.labels import with_grips
+from ..training import predict_proba
+from ..registry import Context, Outcome, Param, experiment
 from . import thesis
+from .augment import AUGMENTATIONS, box_found, parse_augmentations
 from .controller import shortest_trigger
 from .emg import Calibration, EMGSimulator
-from .system import prepare_realtime
+from .snapshot import SnapshotPipeline
+from .system import RealtimeSetup, prepare_realtime
 from .user import SimulatedUser, correction_by_aim, run_protocol, summarise
 
 TRIGGER_LEVELS = (0.5, 0.7, 0.9, 1.0)
 TRIGGER_SEEDS = (0, 1, 2, 3)
 
 
-@experiment("realtime", "computer-based real-time test: 24 objects x views of webcam frames through the snapshot pipeline",
-            datasets=("synthetic-webcam",))
-def realtime(ctx: Context) -> Outcome:
-    setup = prepare_realtime(ctx.config, ctx.progress)
+def _grips_param() -> Param:
+    return Param("grips", int, None, "4 (the thesis's grips) or 5 (with lateral, beyond the thesis); default the config's",
+                 choices=(4, 5))
+
+
+def _augment_param() -> Param:
+    return Param("augment", str, None, "domain randomisation: 'all', 'none', 'all-NAME' or a comma list of "
+                 f"{', '.join(AUGMENTATIONS)} (default: the config's)")
+
+
+def evaluate(setup: RealtimeSetup) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """Every test frame through the snapshot pipeline and the network: accuracy overall, on seen
+    and novel objects and per grip, per-object predictions, latencies; and the rows."""
     wc = setup.webcam
+    classes = tuple(wc.classes)
     rows, t_pre, t_cls = [], [], []
     for o in setup.objects:
         for i in setup.frames[o]:
@@ -40,18 +57,108 @@ def realtime(ctx: Context) -> Outcome:
     def acc(m: np.ndarray) -> float:
         return float(100 * (grips[m] == preds[m]).mean()) if m.any() else float("nan")
 
-    per_object = {str(o): {"grip": GRIPS4[int(wc.labels[setup.frames[o][0]])], "novel": o in setup.novel,
+    per_object = {str(o): {"grip": classes[int(wc.labels[setup.frames[o][0]])], "novel": o in setup.novel,
                            "predictions": {g: int(sum(1 for r in rows if r["object"] == o and r["pred"] == k))
-                                           for k, g in enumerate(GRIPS4)},
+                                           for k, g in enumerate(classes)},
                            "no_object": int(sum(1 for r in rows if r["object"] == o and not r["found"]))}
                   for o in setup.objects}
     metrics = {"accuracy": acc(np.ones(len(rows), bool)), "accuracy_seen": acc(~novel), "accuracy_novel": acc(novel),
-               "per_grip": {g: acc(grips == k) for k, g in enumerate(GRIPS4)},
+               "per_grip": {g: acc(grips == k) for k, g in enumerate(classes)},
+               "chance": float(100 * max(np.mean(grips == k) for k in range(len(classes)))),
                "latency_ms": {"preprocess": float(np.median(t_pre)), "classify": float(np.median(t_cls))},
                "frames": len(rows), "objects": len(setup.objects), "novel_objects": len(setup.novel),
-               "no_object_found": int(sum(not r["found"] for r in rows)), "per_object": per_object}
-    return Outcome(metrics=metrics, thesis=thesis.REALTIME, data_fingerprint=wc.fingerprint(),
+               "no_object_found": int(sum(not r["found"] for r in rows)), "per_object": per_object,
+               "classes": list(classes), "training": setup.training}
+    return metrics, rows
+
+
+def segmentation_table(setup: RealtimeSetup) -> dict[str, Any]:
+    """Per grip, the share (%) of test frames where the pipeline's box overlaps the object's own
+    (intersection over union at least 0.5), for the pipeline as first built (one edge threshold,
+    the largest blob) and as it is now."""
+    wc = setup.webcam
+    pipes = {"before": SnapshotPipeline.first_version(setup.pipeline), "after": setup.pipeline}
+    out: dict[str, Any] = {name: {} for name in pipes}
+    idx = np.concatenate([setup.frames[o] for o in setup.objects])
+    for name, pipe in pipes.items():
+        hits = np.array([box_found(pipe(wc.images[i]), wc.masks[i]) for i in idx])
+        labels = wc.labels[idx]
+        out[name] = {g: float(100 * hits[labels == k].mean()) if (labels == k).any() else float("nan")
+                     for k, g in enumerate(wc.classes)}
+        out[name]["all"] = float(100 * hits.mean())
+    return out
+
+
+def ceilings(setup: RealtimeSetup, config) -> dict[str, float]:
+    """What the network gets with perfect segmentation (each test frame cut out by its true
+    mask) and on clean images (the novel objects' turntable views): the share of the gap that
+    segmentation and the camera each leave."""
+    wc = setup.webcam
+    idx = np.concatenate([setup.frames[o] for o in setup.objects])
+    X = setup.prep(np.stack([setup.pipeline.cut_out(wc.images[i], wc.masks[i]) for i in idx]))
+    oracle = float(100 * (predict_proba(setup.model, X).argmax(1) == wc.labels[idx]).mean())
+    tt = with_grips(load_dataset("synthetic-turntable", config, progress=False), len(wc.classes))
+    nov = np.flatnonzero(np.isin(tt.object_ids, list(setup.novel)))
+    clean = float(100 * (predict_proba(setup.model, setup.prep(tt.images[nov])).argmax(1) == tt.labels[nov]).mean())
+    return {"true_mask": oracle, "novel_turntable_views": clean}
+
+
+@experiment("realtime", "computer-based real-time test: 24 objects x views of webcam frames through the snapshot pipeline",
+            datasets=("synthetic-webcam",), params=(_augment_param(), _grips_param()))
+def realtime(ctx: Context, augment: str | None = None, grips: int | None = None) -> Outcome:
+    """The test on the network trained with the config's seed, plus ``realtime.seeds - 1`` more
+    networks (other initialisation and shuffling, the same data) for the spread; where the
+    errors come from: the segmentation table, and the same network on the test objects cut out
+    by their true masks (perfect segmentation) and on the novel objects' turntable views."""
+    names = parse_augmentations(augment) if augment is not None else None
+    cfg = ctx.config
+    setup = prepare_realtime(cfg, ctx.progress, augmentations=names, grips=grips)
+    metrics, rows = evaluate(setup)
+    metrics["segmentation"] = segmentation_table(setup)
+    metrics["ceilings"] = ceilings(setup, cfg)
+    runs = [{k: metrics[k] for k in ("accuracy", "accuracy_seen", "accuracy_novel", "per_grip")}]
+    for s in tqdm(range(1, cfg.realtime.seeds), desc="networks for the spread", disable=not ctx.progress, leave=False):
+        other = prepare_realtime(cfg, False, augmentations=names, grips=grips, train_seed=cfg.seed + s)
+        m, _ = evaluate(other)
+        runs.append({k: m[k] for k in ("accuracy", "accuracy_seen", "accuracy_novel", "per_grip")})
+    metrics["seeds"] = {"train_seeds": [cfg.seed + s for s in range(len(runs))], "runs": runs,
+                        **{f"{k}_{stat}": float(fn([r[k] for r in runs]))
+                           for k in ("accuracy", "accuracy_seen", "accuracy_novel")
+                           for stat, fn in (("mean", np.mean), ("min", np.min), ("max", np.max))},
+                        "per_grip_min": {g: float(min(r["per_grip"][g] for r in runs)) for g in runs[0]["per_grip"]}}
+    return Outcome(metrics=metrics, thesis=thesis.REALTIME, data_fingerprint=setup.webcam.fingerprint(),
                    artifacts={"setup": setup, "rows": rows})
+
+
+ABLATION = ("none", "all") + tuple(f"all-{a}" for a in AUGMENTATIONS)
+
+
+@experiment("realtime-ablation", "what each domain randomisation buys: the real-time test with none, all and all but one",
+            datasets=("synthetic-webcam",),
+            params=(Param("variants", "strs", None, f"variants to run (default: {', '.join(ABLATION)})"),))
+def realtime_ablation(ctx: Context, variants: tuple[str, ...] | None = None) -> Outcome:
+    """One network per variant, each trained on every ``realtime.ablation_view_step``-th clean
+    turntable image plus ``realtime.ablation_copies`` randomised frames of each (the same random
+    draws for the augmentations a variant keeps), tested on the same frames."""
+    cfg = ctx.config
+    rows: dict[str, Any] = {}
+    for v in tqdm(variants or ABLATION, desc="ablation variants", disable=not ctx.progress, leave=False):
+        setup = prepare_realtime(cfg, False, augmentations=parse_augmentations(v), copies=cfg.realtime.ablation_copies,
+                                 view_step=cfg.realtime.ablation_view_step)
+        m, _ = evaluate(setup)
+        rows[v] = {k: m[k] for k in ("accuracy", "accuracy_seen", "accuracy_novel", "per_grip", "no_object_found")}
+        rows[v]["augmentations"] = list(parse_augmentations(v))
+        rows[v]["pipeline_found_share"] = setup.training.get("pipeline_found_share")
+        if v == "none":  # and as before this work: no randomisation, the first pipeline
+            m0, _ = evaluate(dataclasses.replace(setup, pipeline=SnapshotPipeline.first_version(setup.pipeline)))
+            rows["before"] = {k: m0[k] for k in ("accuracy", "accuracy_seen", "accuracy_novel", "per_grip",
+                                                 "no_object_found")}
+            rows["before"].update(augmentations=[], pipeline="first version")
+    webcam = load_dataset("synthetic-webcam", cfg, progress=False)
+    return Outcome(metrics={"variants": rows, "copies": cfg.realtime.ablation_copies,
+                            "view_step": cfg.realtime.ablation_view_step,
+                            "epochs": cfg.realtime.epochs or cfg.cnn.epochs},
+                   thesis={}, data_fingerprint=webcam.fingerprint())
 
 
 def trigger_durations(levels=TRIGGER_LEVELS, seeds=TRIGGER_SEEDS) -> dict[str, Any]:
@@ -68,20 +175,21 @@ def trigger_durations(levels=TRIGGER_LEVELS, seeds=TRIGGER_SEEDS) -> dict[str, A
 
 
 @experiment("control", "simulated user in the loop: 6 blocks x 24 objects, EMG, controller, manual vs automatic correction",
-            datasets=("synthetic-webcam",))
-def control(ctx: Context) -> Outcome:
+            datasets=("synthetic-webcam",), params=(_grips_param(),))
+def control(ctx: Context, grips: int | None = None) -> Outcome:
     from scipy.stats import ttest_rel
 
-    setup = prepare_realtime(ctx.config, ctx.progress)
+    setup = prepare_realtime(ctx.config, ctx.progress, grips=grips)
+    classes = tuple(setup.webcam.classes)
     user = SimulatedUser()
     seed = ctx.config.seed
     manual = run_protocol(setup, user, seed, block6="manual")
     auto = run_protocol(setup, user, seed, block6="automatic")
     none = run_protocol(setup, user, seed, blocks=6, block6=None)  # the control: block 6 without correction
-    s = summarise(manual)
+    s = summarise(manual, classes)
     comp = {}
     for name, trials in (("manual", manual), ("automatic", auto), ("none", none)):
-        b6 = summarise([t for t in trials if t["block"] == 6])["per_block"]["6"]
+        b6 = summarise([t for t in trials if t["block"] == 6], classes)["per_block"]["6"]
         comp[name] = {**{k: b6[k] for k in ("success_rate", "trial_time_s", "corrections")},
                       "snapshots": float(np.mean([t["snapshots"] for t in trials if t["block"] == 6])),
                       "by_aim": correction_by_aim(trials)}
@@ -95,5 +203,7 @@ def control(ctx: Context) -> Outcome:
     s["correction"] = comp
     s["trigger"] = trigger_durations()
     s["user"] = {k: v for k, v in vars(user).items() if not k.startswith("_")}
+    s["training"] = setup.training
+    s["classes"] = list(classes)
     return Outcome(metrics=s, thesis=thesis.CONTROL, data_fingerprint=setup.webcam.fingerprint(),
                    artifacts={"setup": setup, "manual": manual, "automatic": auto, "none": none})

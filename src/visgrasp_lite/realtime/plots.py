@@ -1,5 +1,6 @@
-"""Figures of the real-time chapter: predictions per object and view (Fig 3.14) and the
-6-block protocol (Fig 3.16 A to C), from the ``realtime`` and ``control`` records."""
+"""Figures of the real-time chapter: predictions per object and view (Fig 3.14), the 6-block
+protocol (Fig 3.16 A to D) and the ablation, from the ``realtime``, ``control`` and
+``realtime-ablation`` records."""
 
 from __future__ import annotations
 
@@ -11,17 +12,22 @@ import numpy as np
 from ..data.labels import GRIPS4, SHORT
 from ..results import ResultRecord
 
-GRIP_COLOURS = ("tab:red", "tab:blue", "tab:green", "tab:purple")
+GRIP_COLOURS = ("tab:red", "tab:blue", "tab:green", "tab:purple", "tab:olive")
+
+
+def _classes(rec: ResultRecord) -> tuple[str, ...]:
+    return tuple(rec.metrics.get("classes") or GRIPS4)
 
 
 def predictions_figure(rec: ResultRecord):
     """One stacked bar per test object: how many of its views were given each grip; the true
     grip is written under the bar, novel objects have a black edge and a ``*``."""
     po = rec.metrics["per_object"]
-    objs = sorted(po, key=lambda o: (GRIPS4.index(po[o]["grip"]), po[o]["novel"]))
+    classes = _classes(rec)
+    objs = sorted(po, key=lambda o: (classes.index(po[o]["grip"]), po[o]["novel"]))
     fig, ax = plt.subplots(figsize=(11, 3.2))
     bottom = np.zeros(len(objs))
-    for k, g in enumerate(GRIPS4):
+    for k, g in enumerate(classes):
         vals = np.array([po[o]["predictions"][g] for o in objs])
         ax.bar(range(len(objs)), vals, bottom=bottom, color=GRIP_COLOURS[k], label=f"predicted {SHORT[g]}",
                edgecolor=["black" if po[o]["novel"] else "none" for o in objs], linewidth=0.8)
@@ -29,19 +35,20 @@ def predictions_figure(rec: ResultRecord):
     ax.set_xticks(range(len(objs)), [f"{SHORT[po[o]['grip']][:5]}{'*' if po[o]['novel'] else ''}" for o in objs],
                   rotation=90, fontsize=7)
     ax.set_ylabel("views")
-    ax.legend(fontsize=7, ncol=4, loc="upper center", bbox_to_anchor=(0.5, 1.2))
+    ax.legend(fontsize=7, ncol=len(classes), loc="upper center", bbox_to_anchor=(0.5, 1.2))
     ax.set_title("true grip under each bar; * novel object", fontsize=9, y=1.2)
     fig.tight_layout()
     return fig
 
 
 def protocol_figure(rec: ResultRecord, trials: list[dict[str, Any]]):
-    """Fig 3.16 A to C for the simulated user: accuracy per grip and block, the trials'
-    outcomes (success, accepted error, failure) and the trial times."""
+    """Fig 3.16 A to D for the simulated user: accuracy per grip and block, the trials'
+    outcomes (success, accepted error, failure), the trial times per block, and D, every
+    trial's snapshot, preshape and end times in order."""
     blocks = rec.metrics["per_block"]
     b = sorted(int(k) for k in blocks)
-    fig, ax = plt.subplots(1, 3, figsize=(12, 3.3))
-    for g in GRIPS4:
+    fig, ax = plt.subplots(1, 4, figsize=(15, 3.3), gridspec_kw={"width_ratios": [1, 1, 1, 1.6]})
+    for g in _classes(rec):
         ax[0].plot(b, [blocks[str(k)]["accuracy_per_grip"][g] for k in b], "o-", label=SHORT[g])
     ax[0].plot(b, [blocks[str(k)]["accuracy"] for k in b], "k-", lw=2, label="all")
     ax[0].set_title("classification accuracy (%)")
@@ -56,7 +63,17 @@ def protocol_figure(rec: ResultRecord, trials: list[dict[str, Any]]):
     ax[1].legend(fontsize=7)
     ax[2].boxplot([[t["t_end"] for t in trials if t["block"] == k] for k in b], tick_labels=b)
     ax[2].set_title("trial time (s)")
-    for a in ax:
+    for a in ax[:3]:
         a.set_xlabel("block")
+    order = sorted(trials, key=lambda t: t["block"])
+    x = np.arange(1, len(order) + 1)
+    for key, name, col in (("t_end", "end of trial", "tab:gray"), ("t_preshape", "preshape", "tab:orange"),
+                           ("t_snapshot", "snapshot", "tab:blue")):
+        ax[3].bar(x, [t[key] for t in order], width=1.0, color=col, label=name)
+    for k in b[1:]:
+        ax[3].axvline(sum(t["block"] < k for t in order) + 0.5, color="k", lw=0.6)
+    ax[3].set_xlabel("trial (blocks 1 to 6 in order)")
+    ax[3].set_title("D) times of each trial (s)")
+    ax[3].legend(fontsize=7)
     fig.tight_layout()
     return fig

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ..data.labels import SHORT
 from ..results import ResultRecord
 from ..verdicts import Verdict, at_least, fmt, higher
 
@@ -144,3 +145,86 @@ def control_verdicts(rec: ResultRecord) -> list[Verdict]:
                                          f"{'the explanation holds' if holds else 'the explanation does not hold here'}.",
                            {"advantage_misaimed": gap_bad, "advantage_well_aimed": gap_good}))
     return out
+
+
+def _grip_cols(per_grip: dict[str, float]) -> dict[str, float]:
+    return {f"{SHORT[g]} (%)": v for g, v in per_grip.items()}
+
+
+def ablation_table(rec: ResultRecord) -> pd.DataFrame:
+    """The real-time test per domain-randomisation variant: overall, seen, novel and per grip."""
+    rows = {}
+    names = {"before": "before: first pipeline, no randomisation", "none": "no randomisation", "all": "all"}
+    for v, m in rec.metrics["variants"].items():
+        name = names.get(v, f"all but {v[4:]}" if v.startswith("all-") else v)
+        rows[name] = {"overall (%)": m["accuracy"], "seen (%)": m["accuracy_seen"], "novel (%)": m["accuracy_novel"],
+                      **_grip_cols(m["per_grip"])}
+    return pd.DataFrame(rows).T.round(1)
+
+
+def ablation_sentence(rec: ResultRecord) -> str:
+    """What each augmentation buys, read off this run's ablation: the drop when it is left out."""
+    v = rec.metrics["variants"]
+    if "all" not in v:
+        return "The ablation ran without the 'all' variant; nothing to compare."
+    base = v["all"]["accuracy"]
+    drops = {k[4:]: base - m["accuracy"] for k, m in v.items() if k.startswith("all-")}
+    order = sorted(drops, key=drops.get, reverse=True)
+    text = f"With every augmentation the test gets {base:.1f} %"
+    if "none" in v:
+        text += f" against {v['none']['accuracy']:.1f} % with none"
+    if "before" in v:
+        text += f" and {v['before']['accuracy']:.1f} % with neither randomisation nor the new pipeline"
+    text += (". Leaving one out (in brackets the change against all, negative where the test lost by leaving it "
+             "out): " + "; ".join(f"without {k} {base - drops[k]:.1f} % ({-drops[k]:+.1f} points)" for k in order) + ".")
+    return text
+
+
+def segmentation_frame(rec: ResultRecord) -> pd.DataFrame:
+    """Per grip, the share of test frames whose object the pipeline found (box IoU >= 0.5), before and after."""
+    seg = rec.metrics["segmentation"]
+    return pd.DataFrame({"first pipeline (%)": seg["before"], "this pipeline (%)": seg["after"]}).rename(
+        index=lambda g: SHORT.get(g, g)).round(1)
+
+
+def spread_table(rec: ResultRecord) -> pd.DataFrame:
+    """The test for every network trained (seeds of initialisation and shuffling, same data)."""
+    sd = rec.metrics["seeds"]
+    rows = {f"train seed {s}": {"overall (%)": r["accuracy"], "seen (%)": r["accuracy_seen"],
+                                "novel (%)": r["accuracy_novel"], **_grip_cols(r["per_grip"])}
+            for s, r in zip(sd["train_seeds"], sd["runs"])}
+    return pd.DataFrame(rows).T.round(1)
+
+
+def diagnosis_sentence(rec: ResultRecord) -> str:
+    """Where the remaining errors come from, from this run's ceilings."""
+    m, c = rec.metrics, rec.metrics["ceilings"]
+    return (f"On the webcam frames this network gets {m['accuracy']:.1f} %. Cut out by their true masks (a perfect "
+            f"segmentation) the same frames give {c['true_mask']:.1f} %, and the novel objects' clean turntable views "
+            f"{c['novel_turntable_views']:.1f} %: segmentation costs {c['true_mask'] - m['accuracy']:.1f} points, "
+            f"and what the camera still changes (light, distance, blur) another "
+            f"{c['novel_turntable_views'] - c['true_mask']:.1f}.")
+
+
+def target_verdicts(rec: ResultRecord, overall: float = 75.0, novel: float = 65.0,
+                    every_grip: float = 50.0) -> list[Verdict]:
+    """The book's targets for the real-time test (issue: overall >= 75 %, novel >= 65 %, every
+    grip >= 50 %), on the mean over the trained networks and, per grip, on the worst of them."""
+    sd = rec.metrics["seeds"]
+    n = len(sd["runs"])
+    out = [at_least("Overall accuracy", f"this run (mean of {n} networks)", sd["accuracy_mean"], "the target", overall),
+           at_least("Novel objects", f"this run (mean of {n} networks)", sd["accuracy_novel_mean"], "the target", novel)]
+    worst = min(sd["per_grip_min"], key=sd["per_grip_min"].get)
+    out.append(at_least("Every grip", f"the worst grip ({SHORT[worst]}) of the worst network", sd["per_grip_min"][worst],
+                        "the target", every_grip))
+    return out
+
+
+def grips_table(rec4: ResultRecord, rec5: ResultRecord) -> pd.DataFrame:
+    """The real-time test with four grips beside five (lateral added)."""
+    rows = {}
+    for name, r in (("4 grips (the thesis)", rec4), ("5 grips (with lateral)", rec5)):
+        m = r.metrics
+        rows[name] = {"overall (%)": m["accuracy"], "seen (%)": m["accuracy_seen"], "novel (%)": m["accuracy_novel"],
+                      "chance (%)": m["chance"], **_grip_cols(m["per_grip"])}
+    return pd.DataFrame(rows).T.round(1)

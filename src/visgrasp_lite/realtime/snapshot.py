@@ -1,14 +1,27 @@
 """The real-time snapshot pipeline of thesis Fig 3.11, in OpenCV.
 
 grey -> Sobel edges -> dilation -> hole filling -> erosion and noise filtering -> the mask
-applied to the image -> the object moved to the lower centre -> downsampling.  With several
-blobs the **largest that does not touch the frame's edge** is kept (the object the user aims
-at is inside the view; a table edge or horizon crosses it), or the largest of all when every
-blob touches the edge; an empty frame gives ``found = False`` and no image.
+applied to the image -> the object moved to the lower centre -> downsampling.
+
+Choices the thesis does not state, made here so that thin objects (pens, coins, cards) and
+textured tables do not defeat it:
+
+* edges by hysteresis: weak edges (over ``edge_threshold`` of the frame's strongest) are kept
+  only where they join a strong one (over ``strong_threshold``), so table grain, which is
+  weak everywhere, drops out while a low-contrast object's outline stays whole;
+* the noise threshold is small (0.1 % of the frame), so a pen seen side-on survives;
+* the kept blob is the one **nearest the frame's centre**, where the user points the hand,
+  among those that do not touch the frame's edge (a table edge or horizon crosses it);
+* an outline the edges did not close (the blob fills under half its convex hull) is filled
+  by its hull.
+
+An empty frame gives ``found = False`` and no image.  :meth:`SnapshotPipeline.first_version`
+is the pipeline before these choices, kept for the chapter's before / after table.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import cv2
@@ -36,15 +49,27 @@ class SnapshotPipeline:
     apparent size of the training images); ``base_row`` is where the object's bottom goes in
     the output, as a fraction of its height (the lower centre)."""
 
-    edge_threshold: float = 0.18
-    blur_sigma: float = 1.5  # smooths table texture before the edges
+    edge_threshold: float = 0.25
+    strong_threshold: float | None = 0.4  # hysteresis: keep weak edges only where they touch one over this fraction
+    blur_sigma: float = 1.0  # smooths table texture before the edges
     line_fraction: float = 0.5  # edge rows or columns longer than this fraction of the frame (a horizon) are dropped
     dilate: int = 5
     erode: int = 5
-    min_area_fraction: float = 0.002
+    min_area_fraction: float = 0.001
     out_size: int = 128
     scale: float = 1.0
     base_row: float = 0.73
+    open_outline: float = 0.5  # a kept blob filling less of its convex hull than this is an outline the
+    #                            edges did not close (a thin or low-contrast object): its hull is filled
+    select: str = "aim"  # which blob: "aim" (nearest the frame's centre, where the user points) or "largest"
+
+    @classmethod
+    def first_version(cls, like: "SnapshotPipeline") -> "SnapshotPipeline":
+        """The pipeline as this book first built it (``like``'s scaling): one edge threshold, the
+        largest blob off the frame's edge, a larger noise threshold, no hull; kept to show what
+        the present one changed (it lost most thin objects)."""
+        return dataclasses.replace(like, edge_threshold=0.18, strong_threshold=None, blur_sigma=1.5,
+                                   min_area_fraction=0.002, select="largest", open_outline=0.0)
 
     def __call__(self, frame: np.ndarray) -> SnapshotResult:
         if frame is None or frame.ndim != 3 or frame.shape[2] != 3:
@@ -59,7 +84,12 @@ class SnapshotPipeline:
         peak = float(mag.max())
         if peak <= 1e-6:
             return SnapshotResult(False, st, reason="empty frame: no edges")
-        edges = (mag > self.edge_threshold * peak).astype(np.uint8) * 255
+        weak = (mag > self.edge_threshold * peak).astype(np.uint8)
+        if self.strong_threshold is not None:  # hysteresis: weak edge chains that reach a strong edge
+            n_e, lab_e = cv2.connectedComponents(weak, connectivity=8)
+            strong = np.unique(lab_e[mag > self.strong_threshold * peak])
+            weak = np.isin(lab_e, strong[strong > 0]).astype(np.uint8)
+        edges = weak * 255
         long_rows = (edges > 0).mean(axis=1) > self.line_fraction
         long_cols = (edges > 0).mean(axis=0) > self.line_fraction
         edges[long_rows] = 0  # a wall-table horizon or a table edge, not the object
@@ -76,11 +106,14 @@ class SnapshotPipeline:
         if not blobs:
             st["eroded"] = er
             return SnapshotResult(False, st, reason="no object found: no blob larger than the noise threshold")
-        H, W = er.shape
-        inside = [i for i in blobs if stats[i, 0] > 0 and stats[i, 1] > 0 and stats[i, 0] + stats[i, 2] < W
-                  and stats[i, 1] + stats[i, 3] < H]
-        keep = max(inside or blobs, key=lambda i: stats[i, cv2.CC_STAT_AREA])
+        keep = self._choose(blobs, lab, stats)
         mask = lab == keep
+        if self.open_outline > 0:
+            hull = np.zeros(mask.shape, np.uint8)
+            cv2.fillConvexPoly(hull, cv2.convexHull(cv2.findNonZero(mask.astype(np.uint8))), 1)
+            if mask.sum() < self.open_outline * hull.sum():
+                mask = hull > 0
+                st["hull filled"] = hull * 255
         st["eroded"] = (mask * 255).astype(np.uint8)
         masked = frame * mask[..., None]
         st["masked"] = masked
@@ -88,6 +121,37 @@ class SnapshotPipeline:
         out = self._recentre(masked, (x, y, w, h))
         st["recentred"] = out
         return SnapshotResult(True, st, mask, (x, y, w, h), out)
+
+    def _choose(self, blobs: list[int], lab: np.ndarray, stats: np.ndarray) -> int:
+        """The kept blob.  ``largest``: the largest that does not touch the frame's edge (or the
+        largest of all).  ``aim``: the one nearest the frame's centre, where the user points the
+        hand (distance from the centre to the blob's nearest pixel, 0 when it covers the centre),
+        among those that do not touch the edge when there are any; ties go to the larger."""
+        H, W = lab.shape
+        inside = [i for i in blobs if stats[i, 0] > 0 and stats[i, 1] > 0 and stats[i, 0] + stats[i, 2] < W
+                  and stats[i, 1] + stats[i, 3] < H]
+        pool = inside or blobs
+        if self.select == "largest":
+            return max(pool, key=lambda i: stats[i, cv2.CC_STAT_AREA])
+        if self.select != "aim":
+            raise ValueError(f"select must be 'aim' or 'largest', got {self.select!r}")
+        cy, cx = (H - 1) / 2, (W - 1) / 2
+
+        def distance(i: int) -> float:
+            x, y, w, h = stats[i, :4]
+            ys, xs = np.nonzero(lab[y:y + h, x:x + w] == i)
+            return float(np.min(np.hypot(xs + x - cx, ys + y - cy)))
+
+        return min(pool, key=lambda i: (round(distance(i)), -stats[i, cv2.CC_STAT_AREA]))
+
+    def cut_out(self, frame: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        """The network's image of an object whose mask is known: the mask applied and the object
+        moved to the lower centre, as the pipeline's last stages do (an empty mask: black)."""
+        ys, xs = np.nonzero(mask)
+        if not len(xs):
+            return np.zeros((self.out_size, self.out_size, 3), frame.dtype)
+        box = (int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1))
+        return self._recentre(frame * mask[..., None], box)
 
     def _recentre(self, masked: np.ndarray, bbox: tuple[int, int, int, int]) -> np.ndarray:
         """Cut a window of ``out_size * scale`` frame pixels that puts the object's bottom centre

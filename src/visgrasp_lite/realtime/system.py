@@ -4,6 +4,7 @@ scaled to the webcam, and the test objects' webcam frames (thesis 3.4.6, 3.5.2).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -13,13 +14,14 @@ import torch
 from ..config import Config
 from ..data import load_dataset
 from ..data.base import GraspDataset
-from ..data.labels import GRIPS4
+from ..data.labels import with_grips
 from ..data.synthetic import turntable_camera
 from ..grip.preprocess import Preprocess, preprocess_for
 from ..grip.protocol import network
 from ..models.cnn import GripCNN
 from ..timing import Stopwatch
 from ..training import TrainSettings, fit_classifier, probabilities
+from .augment import DomainRandomiser, training_inputs
 from .snapshot import SnapshotPipeline
 
 N_OBJECTS, N_NOVEL = 24, 16
@@ -47,6 +49,7 @@ class RealtimeSetup:
     novel: set[int]
     frames: dict[int, np.ndarray] = field(default_factory=dict)  # object -> webcam frame indices
     train_objects: set[int] = field(default_factory=set)  # objects whose turntable views trained the network
+    training: dict[str, Any] = field(default_factory=dict)  # what the network was trained on
 
     def classify(self, frame: np.ndarray) -> tuple[np.ndarray | None, dict[str, float], Any]:
         """Grip probabilities of one frame (None when no object is found), its timings in ms
@@ -65,15 +68,17 @@ class RealtimeSetup:
 
 def choose_objects(webcam: GraspDataset, seed: int, n: int = N_OBJECTS,
                    n_novel: int = N_NOVEL) -> tuple[list[int], set[int]]:
-    """Six objects per grip where the webcam set has them (24 in all), 16 of them novel (4 per grip)."""
+    """Six objects per grip where the webcam set has them (24 in all), 16 of them novel (4 per
+    grip); with five grips, four per grip and the rest drawn from all."""
     rng = np.random.default_rng(seed)
     labels = webcam.object_labels()
-    per = n // len(GRIPS4)
+    k = len(webcam.classes)
+    per = n // k
     chosen, novel = [], set()
-    for g in range(len(GRIPS4)):
+    for g in range(k):
         objs = list(rng.permutation([o for o, lab in labels.items() if lab == g]))[:per]
         chosen += objs
-        novel |= set(objs[: max(0, min(len(objs) - 1, n_novel // len(GRIPS4)))])
+        novel |= set(objs[: max(0, min(len(objs) - 1, n_novel // k))])
     rest = [o for o in rng.permutation(list(labels)) if o not in chosen]
     chosen += rest[: max(0, n - len(chosen))]
     # top up the novel objects to n_novel, keeping at least one seen object of every grip
@@ -87,18 +92,61 @@ def choose_objects(webcam: GraspDataset, seed: int, n: int = N_OBJECTS,
     return [int(o) for o in chosen], {int(o) for o in novel}
 
 
-def prepare_realtime(config: Config, progress: bool = True) -> RealtimeSetup:
-    """Train the between-object two-layer CNN without the novel objects and collect the test frames."""
-    tt = load_dataset("synthetic-turntable", config, progress=progress)
-    webcam = load_dataset("synthetic-webcam", config, progress=progress)
+def randomiser_for(config: Config, augmentations: tuple[str, ...] | None = None) -> DomainRandomiser:
+    """Domain randomisation making frames of the webcam's size from the turntable images."""
+    pipe = pipeline_for(config)
+    names = config.realtime.augmentations if augmentations is None else augmentations
+    return DomainRandomiser((config.webcam.height, config.webcam.width), zoom=pipe.scale, augmentations=names)
+
+
+def training_set(config: Config, tt: GraspDataset, train: np.ndarray, prep: Preprocess,
+                 augmentations: tuple[str, ...] | None = None, copies: int | None = None,
+                 progress: bool = True, view_step: int = 1) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
+    """The real-time network's inputs and labels: the turntable images ``train`` (every
+    ``view_step``-th image) as they are, plus ``copies`` domain-randomised frames of each
+    through the snapshot pipeline; and a summary for the record."""
+    names = config.realtime.augmentations if augmentations is None else tuple(augmentations)
+    copies = config.realtime.copies if copies is None else int(copies)
+    if view_step > 1:
+        train = np.intersect1d(train, np.arange(0, len(tt), view_step))
+    X = prep(tt.images[train])
+    y = tt.labels[train]
+    info: dict[str, Any] = {"augmentations": list(names), "copies": copies, "clean_images": len(train),
+                            "view_step": view_step}
+    if names and copies > 0:
+        aug = training_inputs(tt, randomiser_for(config, names), pipeline_for(config), prep, copies, config.seed,
+                              progress=progress, view_step=view_step)
+        rows = aug.of(train)
+        X = np.concatenate([X, aug.X[rows].astype(np.float32)])
+        y = np.concatenate([y, tt.labels[aug.source[rows]]])
+        info.update(randomised_frames=len(rows),
+                    pipeline_found_share=float(100 * aug.by_pipeline[rows].mean()) if len(rows) else float("nan"))
+    return X, y, info
+
+
+def prepare_realtime(config: Config, progress: bool = True, augmentations: tuple[str, ...] | None = None,
+                     copies: int | None = None, grips: int | None = None, train_seed: int | None = None,
+                     view_step: int = 1) -> RealtimeSetup:
+    """Train the between-object two-layer CNN without the novel objects (on the turntable images
+    and their domain-randomised frames) and collect the test frames; ``grips``: 4 (the thesis)
+    or 5 (with lateral), default the config's; ``train_seed`` seeds the network's initialisation
+    and shuffling (default: the config's seed; the data do not change with it)."""
+    grips = config.realtime.grips if grips is None else int(grips)
+    tt = with_grips(load_dataset("synthetic-turntable", config, progress=progress), grips)
+    webcam = with_grips(load_dataset("synthetic-webcam", config, progress=progress), grips)
     objects, novel = choose_objects(webcam, config.seed)
     train = np.flatnonzero(~np.isin(tt.object_ids, list(novel)))
     prep = preprocess_for("synthetic-turntable")
-    X = prep(tt.images[train])
-    torch.manual_seed(config.seed)
-    model = network("21RMN", "synthetic-turntable", config.cnn, prep.size, len(GRIPS4))
-    fit_classifier(model, X, tt.labels[train], TrainSettings.from_config(config.cnn), seed=config.seed,
-                   progress=progress, desc="two-layer CNN for the real-time tests")
+    X, y, info = training_set(config, tt, train, prep, augmentations, copies, progress, view_step)
+    train_seed = config.seed if train_seed is None else int(train_seed)
+    torch.manual_seed(train_seed)
+    model = network("21RMN", "synthetic-turntable", config.cnn, prep.size, len(tt.classes))
+    settings = TrainSettings.from_config(config.cnn)
+    if config.realtime.epochs:
+        settings = dataclasses.replace(settings, epochs=config.realtime.epochs)
+    fit_classifier(model, X, y, settings, seed=train_seed, progress=progress,
+                   desc="two-layer CNN for the real-time tests")
+    info.update(epochs=settings.epochs, train_seed=train_seed)
     frames = {o: np.flatnonzero(webcam.object_ids == o) for o in objects}
     return RealtimeSetup(model, prep, pipeline_for(config), webcam, objects, novel, frames,
-                         {int(o) for o in np.unique(tt.object_ids[train])})
+                         {int(o) for o in np.unique(tt.object_ids[train])}, info)

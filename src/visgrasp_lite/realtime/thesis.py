@@ -16,17 +16,23 @@ def coverage(config) -> list:
     """What the real-time chapter reproduces in ``config``'s profile."""
     from ..coverage import ThesisItem
 
-    w = config.webcam
+    w, r = config.webcam, config.realtime
     return [
-        ThesisItem("Fig 3.11", "3.4.6", "reproduced", "05_realtime", "every stage of the snapshot pipeline, OpenCV"),
+        ThesisItem("Fig 3.11", "3.4.6", "reproduced", "05_realtime",
+                   "every stage of the snapshot pipeline, OpenCV, with thin-object segmentation (before / after table)"),
         ThesisItem("Fig 3.14", "3.5.2", "simulated", "05_realtime",
-                   f"24 objects x {w.views_per_object} synthetic webcam frames ({w.width}x{w.height}), 16 novel"),
+                   f"24 objects x {w.views_per_object} synthetic webcam frames ({w.width}x{w.height}), 16 novel; the "
+                   f"network also trained on {r.copies} domain-randomised frame(s) per turntable image, "
+                   f"{r.seeds} training seed(s), with an ablation of each augmentation"),
         ThesisItem("Eq 3.1 and the 300 ms trigger", "3.4.7", "simulated", "05_realtime",
                    "simulated EMG through the thesis's processing, and the shortest flexion that fires"),
-        ThesisItem("Fig 3.16 A-C", "3.5.3", "simulated", "05_realtime",
-                   "a simulated user with stated assumptions, not the two volunteers"),
-        ThesisItem("Fig 3.16 D", "3.5.3", "not reproduced", "-", "the per-trial timeline of each volunteer"),
+        ThesisItem("Fig 3.16 A-D", "3.5.3", "simulated", "05_realtime",
+                   "a simulated user with stated assumptions, not the two volunteers; panel D without the thesis's "
+                   "per-trial times, which it gives only in the figure"),
         ThesisItem("Table 3.7", "3.5.3", "simulated", "05_realtime", "block 6 scored on the first and the final grasp"),
         ThesisItem("3.7.4 automatic correction", "3.7.4", "simulated", "05_realtime",
                    "proposed, never tested by the thesis: tested here in simulation"),
+        ThesisItem("3.7.5 lateral grip", "3.7.5", "simulated", "05_realtime",
+                   "future work in the thesis: a fifth grip in the labelling rule, hand, controller and widgets, "
+                   "the real-time test with five grips; the CNN's WOC / BOC with five grips in 02_cnn"),
     ]

@@ -50,7 +50,8 @@ class SimulatedUser:
     p_accept: float = 0.8
     p_detect: float = 0.9
     max_corrections: int = 3
-    acceptable: tuple[tuple[int, int], ...] = ((2, 3), (3, 2), (0, 1), (1, 0))  # neutral<->pronated, pinch<->tripod
+    # neutral<->pronated, pinch<->tripod, and with five grips pinch<->lateral
+    acceptable: tuple[tuple[int, int], ...] = ((2, 3), (3, 2), (0, 1), (1, 0), (0, 4), (4, 0))
 
 
 FEEDBACK = {1: ("camera", "emg"), 2: ("camera", "emg"), 3: ("emg",), 4: ("emg",), 5: (), 6: ()}
@@ -93,7 +94,8 @@ def simulate_trial(setup: RealtimeSetup, obj: int, block: int, user: SimulatedUs
         if bad:
             frame = misaim(frame, rng)
         p, _, _ = setup.classify(frame)
-        p = np.full(len(GRIPS4), 1 / len(GRIPS4)) if p is None else p
+        k = len(wc.classes)
+        p = np.full(k, 1 / k) if p is None else p
         taken.append({"probs": p, "grip": int(np.argmax(p)), "misaimed": bad})
         return p
 
@@ -159,7 +161,7 @@ def _pct(xs) -> float:
     return float(100 * np.mean(xs)) if len(xs) else float("nan")
 
 
-def summarise(trials: list[dict[str, Any]]) -> dict[str, Any]:
+def summarise(trials: list[dict[str, Any]], classes: tuple[str, ...] = GRIPS4) -> dict[str, Any]:
     """Per-block metrics as the thesis reports them (Fig 3.16 on the final grasp; Table 3.7 on
     the final and, as the thesis did for subject M in block 6, on the first grasp)."""
     out: dict[str, Any] = {"per_block": {}}
@@ -168,7 +170,7 @@ def summarise(trials: list[dict[str, Any]]) -> dict[str, Any]:
         ok = [t["success"] and t["subtype"] == 0 for t in ts]
         out["per_block"][str(b)] = {
             "accuracy": _pct([t["correct"] for t in ts]),
-            "accuracy_per_grip": {g: _pct([t["correct"] for t in ts if t["grip"] == k]) for k, g in enumerate(GRIPS4)},
+            "accuracy_per_grip": {g: _pct([t["correct"] for t in ts if t["grip"] == k]) for k, g in enumerate(classes)},
             "success_rate": _pct(ok),
             "success_first_grasp": _pct([t["first_correct"] for t in ts]),
             "success_with_acceptable": _pct([t["success"] for t in ts]),

@@ -1,6 +1,8 @@
-"""An interactive panel (ipywidgets) for the control loop: the reader drives the two muscles
-and watches raw EMG, control signals against thresholds, the snapshot, the grip
-probabilities and the hand.  Every callback is a plain method, so tests can drive it."""
+"""An interactive panel (ipywidgets) for the control loop: the reader picks an object, drives
+the two muscles and watches raw EMG, control signals against thresholds, the webcam frame, its
+segmentation, the network's crop, the grip probabilities and the hand, whose preshape can be
+played from open to closed.  Every callback is a plain method, so tests can drive it, and
+:meth:`ControlPanel.figure` is the static picture of the panel for the HTML book."""
 
 from __future__ import annotations
 
@@ -14,19 +16,34 @@ from .hand import draw_hand
 
 
 class ControlPanel:
-    """The widget panel.  ``classify_view()`` returns (probabilities, snapshot image) for a new snapshot."""
+    """The widget panel.
 
-    def __init__(self, classify_view, seed: int = 0, error_correction: bool = True):
+    ``classify_view()`` returns, for a new snapshot, either ``(probabilities, image)`` or
+    ``(probabilities, frame, snapshot)`` where ``snapshot`` is the pipeline's
+    :class:`~visgrasp_lite.realtime.snapshot.SnapshotResult` (then the panel shows the frame,
+    the kept mask and the crop).  ``objects`` (name -> anything) fills the object chooser;
+    ``on_object(name)`` is called when the reader picks one.  ``classes`` names the grips."""
+
+    def __init__(self, classify_view, seed: int = 0, error_correction: bool = True,
+                 classes: tuple[str, ...] = GRIPS4, objects: dict[str, object] | None = None, on_object=None):
         import ipywidgets as w
 
         self.classify_view = classify_view
+        self.classes = tuple(classes)
         self.last_snapshot = None
+        self.last_frame = None
+        self.last_snap = None
+        self.shown_closure: float | None = None  # the preshape animation's closure (None: the controller's)
         emg = EMGSimulator(seed=seed)
         calib = Calibration.from_block(emg)
 
         def classify():
-            p, img = self.classify_view()
-            self.last_snapshot = img
+            out = self.classify_view()
+            if len(out) == 3:
+                p, self.last_frame, self.last_snap = out
+                self.last_snapshot = self.last_snap.image if self.last_snap is not None and self.last_snap.found else None
+            else:
+                p, self.last_snapshot = out
             return p
 
         self.state: MuscleLoop = new_loop(calib, emg, ControllerConfig(error_correction=error_correction), classify)
@@ -41,21 +58,46 @@ class ControlPanel:
         self.step_button.on_click(lambda _: self.on_step())
         self.trial_button.on_click(lambda _: self.on_trial())
         self.reset_button.on_click(lambda _: self.on_reset())
-        self.widget = w.VBox([w.HBox([self.flex, self.ext, self.hold]),
-                              w.HBox([self.step_button, self.trial_button, self.reset_button]), self.log, self.out])
+        # the preshape, played from open (0) to the grip's closed posture (10)
+        self.play = w.Play(value=0, min=0, max=10, step=1, interval=150, description="preshape")
+        self.closure_slider = w.IntSlider(0, min=0, max=10, description="preshape")
+        w.jslink((self.play, "value"), (self.closure_slider, "value"))
+        self.closure_slider.observe(lambda ch: self.on_closure(ch["new"] / 10), names="value")
+        rows = [w.HBox([self.flex, self.ext, self.hold]),
+                w.HBox([self.step_button, self.trial_button, self.reset_button]),
+                w.HBox([self.play, self.closure_slider])]
+        self.on_object = on_object
+        if objects:
+            self.object_choice = w.Dropdown(options=list(objects), description="object")
+            self.object_choice.observe(lambda ch: self.choose(ch["new"]), names="value")
+            rows.insert(0, self.object_choice)
+        self.widget = w.VBox(rows + [self.log, self.out])
 
     def on_step(self) -> list[str]:
         events = [e for _, e in self.state.hold(self.flex.value, self.ext.value, self.hold.value)]
         self.refresh(events)
         return events
 
-    def on_trial(self) -> list[str]:
-        """Rest, a short flexion (snapshot), wait, close proportionally, a long extension (reset)."""
+    def on_trial(self, reset: bool = True) -> list[str]:
+        """Rest, a short flexion (snapshot), wait, close proportionally, and (``reset``) a long
+        extension that opens the hand and resets the grip."""
         events = []
-        for f, e, s in ((0.0, 0.0, 1.0), (0.9, 0.0, 0.5), (0.0, 0.0, 1.5), (0.7, 0.0, 1.2), (0.0, 0.0, 1.0), (0.0, 0.9, 3.4)):
+        steps = ((0.0, 0.0, 1.0), (0.9, 0.0, 0.5), (0.0, 0.0, 1.5), (0.7, 0.0, 1.2), (0.0, 0.0, 1.0))
+        for f, e, s in steps + (((0.0, 0.9, 3.4),) if reset else ()):
             events += [ev for _, ev in self.state.hold(f, e, s)]
         self.refresh(events)
         return events
+
+    def choose(self, name: str) -> None:
+        """The reader picked an object: the next snapshots are of it."""
+        if self.on_object is not None:
+            self.on_object(name)
+        self.refresh([f"object {name}"])
+
+    def on_closure(self, closure: float) -> None:
+        """Show the hand's present grip at ``closure`` (the preshape animation)."""
+        self.shown_closure = float(closure)
+        self.refresh([])
 
     def on_reset(self) -> None:
         c = self.state.controller
@@ -64,10 +106,12 @@ class ControlPanel:
         self.refresh([])
 
     def figure(self):
+        """The panel as one figure: EMG and control signals, the frame, the kept mask, the crop,
+        the grip probabilities and the hand."""
         raw, times, c = self.state.signals() if self.state.chunks else (np.zeros((2, int(FS))), np.zeros(0), np.zeros((2, 0)))
         ctrl = self.state.controller
-        fig = plt.figure(figsize=(11, 5.2))
-        g = fig.add_gridspec(2, 4)
+        fig = plt.figure(figsize=(13, 5.4))
+        g = fig.add_gridspec(2, 5)
         t_raw = np.arange(raw.shape[1]) / FS
         ax = fig.add_subplot(g[0, :2])
         ax.plot(t_raw, raw[0], lw=0.3, label="flexor"); ax.plot(t_raw, raw[1] - 2.5, lw=0.3, label="extensor (offset)")
@@ -79,22 +123,38 @@ class ControlPanel:
         for t, e in ctrl.events:
             ax.axvline(t, color="k", lw=0.6, alpha=0.5); ax.text(t, 1.02, e, fontsize=7, rotation=90, va="bottom")
         ax.set_ylim(0, 1.05); ax.set_xlabel("time (s)"); ax.set_title("control signals (Eq 3.1) and thresholds", fontsize=9)
-        ax = fig.add_subplot(g[0, 2])
-        if self.last_snapshot is not None:
-            ax.imshow(self.last_snapshot)
-        ax.set_title("snapshot", fontsize=9); ax.axis("off")
-        ax = fig.add_subplot(g[1, 2])
-        probs = ctrl.probs if ctrl.probs is not None else np.zeros(len(GRIPS4))
-        ax.barh([SHORT[gr] for gr in GRIPS4], probs, color=["tab:green" if i == ctrl.grip else "tab:gray" for i in range(4)])
+        panels = [("webcam frame", self.last_frame), ("segmentation (kept blob)",
+                   None if self.last_snap is None or self.last_snap.mask is None else self.last_snap.mask),
+                  ("crop for the network", self.last_snapshot)]
+        if self.last_frame is None:
+            panels = [("snapshot", self.last_snapshot)]
+        for k, (name, img) in enumerate(panels):
+            ax = fig.add_subplot(g[k // 2, 2 + k % 2]) if len(panels) > 1 else fig.add_subplot(g[0, 2])
+            if img is not None:
+                ax.imshow(img, cmap="gray" if img.ndim == 2 else None)
+            ax.set_title(name, fontsize=9); ax.axis("off")
+        ax = fig.add_subplot(g[1, 3] if len(panels) > 1 else g[1, 2])
+        probs = ctrl.probs if ctrl.probs is not None else np.zeros(len(self.classes))
+        ax.barh([SHORT[gr] for gr in self.classes], probs,
+                color=["tab:green" if i == ctrl.grip else "tab:gray" for i in range(len(self.classes))])
         ax.set_xlim(0, 1); ax.set_title("grip probabilities", fontsize=9)
-        ax = fig.add_subplot(g[:, 3])
-        draw_hand(ax, GRIPS4[ctrl.grip] if ctrl.grip is not None else None, ctrl.closure)
+        ax = fig.add_subplot(g[:, 4])
+        closure = ctrl.closure if self.shown_closure is None else self.shown_closure
+        draw_hand(ax, self.classes[ctrl.grip] if ctrl.grip is not None else None, closure)
+        fig.tight_layout()
+        return fig
+
+    def preshape_strip(self, grip: str, steps: int = 5):
+        """A static strip of ``grip``'s preshape from open to closed (the animation, for print)."""
+        fig, axes = plt.subplots(1, steps, figsize=(2.2 * steps, 2.6))
+        for ax, cl in zip(axes, np.linspace(0, 1, steps)):
+            draw_hand(ax, grip, float(cl), title=f"{SHORT[grip]}, closure {cl:.0%}")
         fig.tight_layout()
         return fig
 
     def refresh(self, events: list[str]) -> None:
         ctrl = self.state.controller
-        grip = SHORT[GRIPS4[ctrl.grip]] if ctrl.grip is not None else "none"
+        grip = SHORT[self.classes[ctrl.grip]] if ctrl.grip is not None else "none"
         self.log.value = (f"<b>state</b> {ctrl.state} &nbsp; <b>grip</b> {grip} &nbsp; <b>closure</b> {ctrl.closure:.0%}"
                           f" &nbsp; <b>events</b> {', '.join(events) or '-'}")
         self.out.clear_output(wait=True)

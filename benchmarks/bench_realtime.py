@@ -1,0 +1,52 @@
+"""Snapshot to grip on one CPU thread: the snapshot pipeline of Fig 3.11 on a webcam frame
+(grey, Sobel edges by hysteresis, dilation, hole filling, erosion, the kept blob, the crop)
+plus the network's preprocessing, then the two-layer CNN, with the package's own
+``RealtimeSetup.classify`` (the function the real-time test and the simulated user call).
+The goal is under 20 ms in all; the thesis measured about 110 ms and 40 ms on a 2014 laptop.
+
+The network is trained for one epoch without randomisation (its weights do not change the
+time); the frames are the profile's webcam frames (``$VISGRASP_PROFILE``, default fast: 320 x 240).
+
+Run: ``.venv/bin/python benchmarks/bench_realtime.py`` (``make bench``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import torch
+
+from visgrasp_lite.config import get_config
+from visgrasp_lite.data import load_dataset
+from visgrasp_lite.realtime.system import prepare_realtime
+
+GOAL_MS = 20.0
+
+
+def main() -> None:
+    torch.set_num_threads(1)
+    cfg = get_config()
+    brief = dataclasses.replace(cfg, realtime=dataclasses.replace(cfg.realtime, copies=0, epochs=1, seeds=1))
+    setup = prepare_realtime(brief, progress=False)
+    wc = load_dataset("synthetic-webcam", cfg, progress=False)
+    frames = wc.images[np.random.default_rng(0).choice(len(wc), size=min(len(wc), 100), replace=False)]
+    for f in frames[:5]:
+        setup.classify(f)  # warm up
+    pre, cls = [], []
+    for _ in range(3):
+        for f in frames:
+            _, t, _ = setup.classify(f)
+            pre.append(t["preprocess"])
+            cls.append(t["classify"])
+    p, c = float(np.median(pre)), float(np.median(cls))
+    total = np.array(pre) + np.array(cls)
+    print(f"snapshot to grip, {frames.shape[2]}x{frames.shape[1]} webcam frames, {len(total)} runs, 1 thread (ms)")
+    print(f"  pipeline + preprocessing  median {p:6.2f}")
+    print(f"  two-layer CNN             median {c:6.2f}")
+    print(f"  total                     median {np.median(total):6.2f}   95th percentile {np.percentile(total, 95):6.2f}")
+    print(f"  goal {GOAL_MS:.0f} ms: {'met' if np.percentile(total, 95) < GOAL_MS else 'NOT met'} (95th percentile)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,166 @@
+"""Domain randomisation for the real-time network, the five-grip labelling, and the real-time
+experiments' new tables (issue: the real-time test close to the thesis's 84 %)."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from visgrasp_lite.data.labels import GRIPS5, grip5_from_dimensions, grip_from_dimensions, grips_scheme, with_grips
+from visgrasp_lite.grip.preprocess import preprocess_for
+from visgrasp_lite.realtime.augment import (AUGMENTATIONS, DomainRandomiser, box_overlap, mask_box,
+                                            parse_augmentations, snapshot_input, training_inputs)
+from visgrasp_lite.realtime.snapshot import SnapshotPipeline
+
+
+def test_parse_augmentations():
+    assert parse_augmentations("all") == AUGMENTATIONS
+    assert parse_augmentations("none") == () == parse_augmentations("")
+    assert parse_augmentations("all-clutter") == tuple(a for a in AUGMENTATIONS if a != "clutter")
+    assert parse_augmentations("noise,blur") == ("blur", "noise")  # canonical order
+    with pytest.raises(ValueError, match="shadows"):
+        parse_augmentations("blur,shadows")
+    with pytest.raises(ValueError):
+        DomainRandomiser((60, 80), 1.0, augmentations=("fog",))
+
+
+def _object(size=48):
+    img = np.zeros((size, size, 3), np.uint8)
+    mask = np.zeros((size, size), bool)
+    mask[20:40, 18:30] = True
+    img[mask] = (220, 60, 40)
+    return img, mask
+
+
+def test_randomised_frames_are_deterministic_and_streams_independent():
+    img, mask = _object()
+    clutter = [_object()] * 3
+    full = DomainRandomiser((90, 120), 1.3)
+    a, ma = full.frame(img, mask, (0, 1, 2), clutter)
+    b, mb = full.frame(img, mask, (0, 1, 2), clutter)
+    assert (a == b).all() and (ma == mb).all() and a.shape == (90, 120, 3) and a.dtype == np.uint8
+    c, _ = full.frame(img, mask, (0, 1, 3), clutter)
+    assert (a != c).any()  # another key, another frame
+    # leaving one augmentation out does not change the others' draws: the object lands in the same place
+    _, m_no_clutter = DomainRandomiser((90, 120), 1.3, augmentations=parse_augmentations("all-clutter")).frame(
+        img, mask, (0, 1, 2), clutter)
+    assert (m_no_clutter == ma).all()
+    # no jitter: the object at the nominal zoom, centred
+    _, m_fixed = DomainRandomiser((90, 120), 1.3, augmentations=("background",)).frame(img, mask, (0, 1, 2))
+    assert m_fixed.sum() == pytest.approx(mask.sum() * 1.3 ** 2, rel=0.25)
+    # nothing: the object on black, exactly as pasted
+    plain, pm = DomainRandomiser((90, 120), 1.0, augmentations=()).frame(img, mask, (5,))
+    assert (plain[~pm] == 0).all() and (plain[pm] == (220, 60, 40)).all()
+
+
+@given(st.tuples(st.integers(0, 50), st.integers(0, 50), st.integers(1, 40), st.integers(1, 40)),
+       st.tuples(st.integers(0, 50), st.integers(0, 50), st.integers(1, 40), st.integers(1, 40)))
+@settings(max_examples=60, deadline=None)
+def test_box_overlap_matches_mask_counting(a, b):
+    canvas = (100, 100)
+    ma, mb = np.zeros(canvas, bool), np.zeros(canvas, bool)
+    ma[a[1]:a[1] + a[3], a[0]:a[0] + a[2]] = True
+    mb[b[1]:b[1] + b[3], b[0]:b[0] + b[2]] = True
+    assert mask_box(ma) == a
+    assert box_overlap(a, b) == pytest.approx((ma & mb).sum() / (ma | mb).sum())
+    assert box_overlap(a, b) == pytest.approx(box_overlap(b, a))
+
+
+def test_snapshot_input_falls_back_to_the_true_mask():
+    pipe, prep = SnapshotPipeline(out_size=48), preprocess_for("synthetic-turntable")
+    frame = np.full((90, 120, 3), 90, np.uint8)
+    mask = np.zeros((90, 120), bool)
+    mask[40:60, 50:70] = True
+    frame[mask] = 250
+    x, by_pipeline = snapshot_input(frame, mask, pipe, prep)
+    assert by_pipeline and x.shape == (1, 36, 48)
+    # the pipeline keeps a brighter thing at the centre, not the object: the object is cut out by its mask
+    other = np.zeros((90, 120), bool)
+    other[8:20, 10:30] = True
+    flat = frame.copy()
+    flat[other] = 95
+    x2, by2 = snapshot_input(flat, other, pipe, prep)
+    assert not by2 and np.isfinite(x2).all()
+
+
+def test_training_inputs_are_cached_and_follow_the_view_step(tiny_turntable, tmp_path, monkeypatch):
+    monkeypatch.setenv("VISGRASP_CACHE", str(tmp_path))
+    pipe, prep = SnapshotPipeline(out_size=48), preprocess_for("synthetic-turntable")
+    rand = DomainRandomiser((72, 96), 1.0)
+    a = training_inputs(tiny_turntable, rand, pipe, prep, copies=2, seed=0, progress=False, n_jobs=1)
+    assert a.X.shape == (2 * len(tiny_turntable), 1, 36, 48) and a.X.dtype == np.float16
+    assert (np.bincount(a.source) == 2).all() and "cache" in a.meta
+    b = training_inputs(tiny_turntable, rand, pipe, prep, copies=2, seed=0, progress=False, n_jobs=1)
+    assert (a.X == b.X).all() and (a.by_pipeline == b.by_pipeline).all()
+    half = training_inputs(tiny_turntable, rand, pipe, prep, copies=1, seed=0, progress=False, n_jobs=1, view_step=2)
+    assert (half.source == np.arange(0, len(tiny_turntable), 2)).all()
+    other = training_inputs(tiny_turntable, rand, pipe, prep, copies=2, seed=1, progress=False, n_jobs=1)
+    assert (other.X != a.X).any()
+    rows = a.of(np.array([0, 3]))
+    assert set(a.source[rows]) == {0, 3}
+
+
+@pytest.mark.parametrize("dims, four, five", [
+    ((5.4, 8.6, 0.08), "pinch", "lateral"),  # a card
+    ((2.3, 2.3, 0.2), "pinch", "pinch"),  # a small coin: not 3 cm across
+    ((0.9, 0.9, 14.0), "pinch", "pinch"),  # a pen: thin in two sides
+    ((6.0, 6.0, 12.0), "palmar_wrist_neutral", "palmar_wrist_neutral"),
+    ((9.0, 9.0, 0.6), "pinch", "lateral"),  # a flat lid
+])
+def test_five_grip_rule(dims, four, five):
+    assert grip_from_dimensions(*dims) == four
+    assert grip5_from_dimensions(*dims) == five
+
+
+@given(st.floats(0.05, 30), st.floats(0.05, 30), st.floats(0.05, 30))
+def test_five_grips_only_move_objects_to_lateral(w, d, h):
+    g4, g5 = grip_from_dimensions(w, d, h), grip5_from_dimensions(w, d, h)
+    assert g5 == g4 or g5 == "lateral"
+
+
+def test_with_grips_relabels_from_the_object_table(tiny_turntable):
+    ds5 = with_grips(tiny_turntable, 5)
+    assert ds5.classes == GRIPS5 and len(ds5.labels) == len(tiny_turntable)
+    fam = dict(zip(ds5.object_ids, ds5.families))
+    for o, lab in zip(ds5.object_ids, ds5.labels):
+        if fam[o] == "card":
+            assert GRIPS5[lab] == "lateral"
+        if fam[o] == "pen":
+            assert GRIPS5[lab] != "lateral"
+    assert with_grips(tiny_turntable, 4) is tiny_turntable
+    import dataclasses
+
+    bare = dataclasses.replace(tiny_turntable, meta={})
+    with pytest.raises(ValueError, match="dimensions"):
+        with_grips(bare, 5)
+    with pytest.raises(ValueError, match="4"):
+        grips_scheme(3)
+
+
+def test_realtime_record_has_the_new_tables(smoke):
+    rec, out = smoke["realtime"]
+    m = rec.metrics
+    seg = m["segmentation"]
+    assert set(seg) == {"before", "after"} and set(seg["after"]) == set(m["classes"]) | {"all"}
+    assert m["training"]["augmentations"] and m["training"]["copies"] >= 1
+    assert m["training"]["randomised_frames"] == m["training"]["copies"] * m["training"]["clean_images"]
+    sd = m["seeds"]
+    assert len(sd["runs"]) == len(sd["train_seeds"]) and sd["runs"][0]["accuracy"] == m["accuracy"]
+    assert sd["accuracy_min"] <= sd["accuracy_mean"] <= sd["accuracy_max"]
+    assert 0 <= m["ceilings"]["true_mask"] <= 100 and 0 <= m["chance"] <= 100
+
+
+def test_ablation_and_five_grip_realtime_run(tmp_path):
+    from visgrasp_lite import registry
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.realtime import report
+
+    cfg = get_config("smoke", seed=1)
+    rec, _ = registry.run("realtime-ablation", config=cfg, progress=False, out=tmp_path,
+                          params={"variants": ("none", "all-noise")})
+    assert set(rec.metrics["variants"]) == {"none", "before", "all-noise"}
+    assert rec.metrics["variants"]["all-noise"]["augmentations"] == list(parse_augmentations("all-noise"))
+    assert "all but noise" in report.ablation_table(rec).index
+    rec5, out5 = registry.run("realtime", config=cfg, progress=False, out=tmp_path, params={"grips": 5})
+    assert rec5.metrics["classes"] == list(GRIPS5) and out5.artifacts["setup"].model.n_classes == 5
+    assert set(rec5.metrics["per_grip"]) == set(GRIPS5)
