@@ -224,7 +224,7 @@ _SIZES: dict[str, dict[str, Any]] = {
                                 finetune_woc=False),
         fcrn=FCRNConfig(input_size=96, epochs=7, folds=2, **_CPU_FCRN),
         fusion=FusionConfig(input_size=64, epochs=6, folds=2, **_CPU_FUSION),
-        realtime=RealtimeConfig(copies=3, epochs=10, ablation_copies=1, ablation_view_step=2, seeds=2),
+        realtime=RealtimeConfig(copies=3, epochs=10, ablation_copies=1, ablation_view_step=3, seeds=2),
     ),
     "full": dict(
         turntable=TurntableConfig(objects_per_family=36, n_views=72, image_size=128),

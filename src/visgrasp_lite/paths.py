@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Mapping
+from typing import Any, Iterable, Mapping
 
 DATASETS = ("coil100", "aloi", "cornell")
 ENV_VARS = {name: f"VISGRASP_{name.upper()}" for name in DATASETS}
@@ -64,3 +64,21 @@ def locate_all(overrides: Mapping[str, os.PathLike | str] | None = None) -> dict
 def cache_dir() -> Path:
     """Where generated synthetic data is cached: ``$VISGRASP_CACHE`` or ``~/.cache/visgrasp-lite``."""
     return Path(os.environ.get(CACHE_ENV) or Path.home() / ".cache" / "visgrasp-lite")
+
+
+def save_npz_atomic(path: str | os.PathLike, arrays: Mapping[str, Any]) -> Path:
+    """Write ``arrays`` to ``path`` (.npz) under a temporary name and rename it, so an
+    interrupted run never leaves a file that loads half-written; the folder is made if needed."""
+    import numpy as np
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, **arrays)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path

@@ -22,7 +22,7 @@ from tqdm.auto import tqdm
 from ..config import SceneConfig, TurntableConfig, WebcamConfig
 from ..hashing import fingerprint
 from ..parallel import pool_map
-from ..paths import cache_dir
+from ..paths import cache_dir, save_npz_atomic
 from . import shapes
 from .base import GraspDataset
 from .labels import GRIPS4, grip_from_dimensions
@@ -373,15 +373,7 @@ def cached(kind: str, params: dict[str, Any], seed: int, build: Callable[[], Gra
         except Exception as e:  # a damaged cache file must not stop the book
             warnings.warn(f"cache file {path} could not be read ({e}); regenerating it")
     ds = build()
-    root.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "wb") as fh:
-            np.savez(fh, **_pack(ds))
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    save_npz_atomic(path, _pack(ds))
     ds.meta["cache"] = str(path)
     return ds
 

@@ -24,7 +24,6 @@ object's own mask is used instead and counted, so no label is attached to the wr
 
 from __future__ import annotations
 
-import os
 import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -37,7 +36,7 @@ from ..data.base import GraspDataset
 from ..grip.preprocess import Preprocess
 from ..hashing import fingerprint
 from ..parallel import pool_map
-from ..paths import cache_dir
+from ..paths import cache_dir, save_npz_atomic
 from .snapshot import SnapshotPipeline
 
 AUGMENTATIONS = ("background", "clutter", "lighting", "blur", "noise", "jitter")
@@ -308,14 +307,6 @@ def training_inputs(tt: GraspDataset, randomiser: DomainRandomiser, pipeline: Sn
     source = np.repeat(index, copies)
     out = AugmentedInputs(X, source, used, names, copies)
     if cache:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        try:
-            with open(tmp, "wb") as fh:
-                np.savez(fh, X=X, source=source, by_pipeline=used)
-            os.replace(tmp, path)
-        finally:
-            if tmp.exists():
-                tmp.unlink()
+        save_npz_atomic(path, {"X": X, "source": source, "by_pipeline": used})
         out.meta["cache"] = str(path)
     return out

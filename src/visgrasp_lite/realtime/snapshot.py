@@ -6,6 +6,8 @@ applied to the image -> the object moved to the lower centre -> downsampling.
 Choices the thesis does not state, made here so that thin objects (pens, coins, cards) and
 textured tables do not defeat it:
 
+* edge lines across most of the frame (a wall-table horizon) are dropped first, so they do not
+  set the scale the object's edges are measured on;
 * edges by hysteresis: weak edges (over ``edge_threshold`` of the frame's strongest) are kept
   only where they join a strong one (over ``strong_threshold``), so table grain, which is
   weak everywhere, drops out while a low-contrast object's outline stays whole;
@@ -59,6 +61,7 @@ class SnapshotPipeline:
     out_size: int = 128
     scale: float = 1.0
     base_row: float = 0.73
+    lines_first: bool = True  # drop edge lines across the frame before taking the strongest edge as the scale
     open_outline: float = 0.5  # a kept blob filling less of its convex hull than this is an outline the
     #                            edges did not close (a thin or low-contrast object): its hull is filled
     select: str = "aim"  # which blob: "aim" (nearest the frame's centre, where the user points) or "largest"
@@ -69,7 +72,7 @@ class SnapshotPipeline:
         largest blob off the frame's edge, a larger noise threshold, no hull; kept to show what
         the present one changed (it lost most thin objects)."""
         return dataclasses.replace(like, edge_threshold=0.18, strong_threshold=None, blur_sigma=1.5,
-                                   min_area_fraction=0.002, select="largest", open_outline=0.0)
+                                   min_area_fraction=0.002, select="largest", open_outline=0.0, lines_first=False)
 
     def __call__(self, frame: np.ndarray) -> SnapshotResult:
         if frame is None or frame.ndim != 3 or frame.shape[2] != 3:
@@ -84,6 +87,14 @@ class SnapshotPipeline:
         peak = float(mag.max())
         if peak <= 1e-6:
             return SnapshotResult(False, st, reason="empty frame: no edges")
+        if self.lines_first:  # a horizon must not set the scale the object's edges are measured on
+            first = mag > self.edge_threshold * peak
+            mag = mag.copy()
+            mag[first.mean(axis=1) > self.line_fraction] = 0
+            mag[:, first.mean(axis=0) > self.line_fraction] = 0
+            peak = float(mag.max())
+            if peak <= 1e-6:
+                return SnapshotResult(False, st, reason="no object found: only lines across the frame")
         weak = (mag > self.edge_threshold * peak).astype(np.uint8)
         if self.strong_threshold is not None:  # hysteresis: weak edge chains that reach a strong edge
             n_e, lab_e = cv2.connectedComponents(weak, connectivity=8)
