@@ -15,33 +15,36 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-import torch
-
 from visgrasp_lite.config import get_config
 from visgrasp_lite.data import load_dataset
 from visgrasp_lite.realtime.system import prepare_realtime
+from visgrasp_lite.timing import single_thread
 
 GOAL_MS = 20.0
 
 
 def main() -> None:
-    torch.set_num_threads(1)
     cfg = get_config()
     brief = dataclasses.replace(cfg, realtime=dataclasses.replace(cfg.realtime, copies=0, epochs=1, seeds=1))
     setup = prepare_realtime(brief, progress=False)
     wc = load_dataset("synthetic-webcam", cfg, progress=False)
     frames = wc.images[np.random.default_rng(0).choice(len(wc), size=min(len(wc), 100), replace=False)]
-    for f in frames[:5]:
-        setup.classify(f)  # warm up
-    pre, cls = [], []
-    for _ in range(3):
-        for f in frames:
-            _, t, _ = setup.classify(f)
-            pre.append(t["preprocess"])
-            cls.append(t["classify"])
+    pre, cls, missed = [], [], 0
+    with single_thread():  # torch and OpenCV on one thread
+        for f in frames[:5]:
+            setup.classify(f)  # warm up
+        for _ in range(3):
+            for f in frames:
+                p, t, _ = setup.classify(f)
+                if p is None:  # no object found: no classification to time
+                    missed += 1
+                    continue
+                pre.append(t["preprocess"])
+                cls.append(t["classify"])
     p, c = float(np.median(pre)), float(np.median(cls))
     total = np.array(pre) + np.array(cls)
-    print(f"snapshot to grip, {frames.shape[2]}x{frames.shape[1]} webcam frames, {len(total)} runs, 1 thread (ms)")
+    print(f"snapshot to grip, {frames.shape[2]}x{frames.shape[1]} webcam frames, {len(total)} runs with an object "
+          f"found ({missed} without, left out), 1 thread for torch and OpenCV (ms)")
     print(f"  pipeline + preprocessing  median {p:6.2f}")
     print(f"  two-layer CNN             median {c:6.2f}")
     print(f"  total                     median {np.median(total):6.2f}   95th percentile {np.percentile(total, 95):6.2f}")

@@ -88,14 +88,15 @@ def test_training_inputs_are_cached_and_follow_the_view_step(tiny_turntable, tmp
     pipe, prep = SnapshotPipeline(out_size=48), preprocess_for("synthetic-turntable")
     rand = DomainRandomiser((72, 96), 1.0)
     a = training_inputs(tiny_turntable, rand, pipe, prep, copies=2, seed=0, progress=False, n_jobs=1)
-    assert a.X.shape == (2 * len(tiny_turntable), 1, 36, 48) and a.X.dtype == np.float16
-    assert (np.bincount(a.source) == 2).all() and "cache" in a.meta
+    n = len(tiny_turntable)
+    assert a.X.shape == (2 * n - a.meta["dropped"], 1, 36, 48) and a.X.dtype == np.float16
+    assert a.meta["dropped"] < n / 4 and (np.bincount(a.source, minlength=n) <= 2).all() and "cache" in a.meta
     b = training_inputs(tiny_turntable, rand, pipe, prep, copies=2, seed=0, progress=False, n_jobs=1)
-    assert (a.X == b.X).all() and (a.by_pipeline == b.by_pipeline).all()
+    assert (a.X == b.X).all() and (a.by_pipeline == b.by_pipeline).all() and b.meta["dropped"] == a.meta["dropped"]
     half = training_inputs(tiny_turntable, rand, pipe, prep, copies=1, seed=0, progress=False, n_jobs=1, view_step=2)
-    assert (half.source == np.arange(0, len(tiny_turntable), 2)).all()
+    assert set(half.source) <= set(range(0, n, 2)) and len(set(half.source)) >= n // 2 - half.meta["dropped"]
     other = training_inputs(tiny_turntable, rand, pipe, prep, copies=2, seed=1, progress=False, n_jobs=1)
-    assert (other.X != a.X).any()
+    assert other.X.shape != a.X.shape or (other.X != a.X).any()
     rows = a.of(np.array([0, 3]))
     assert set(a.source[rows]) == {0, 3}
 
@@ -147,7 +148,9 @@ def test_realtime_record_has_the_new_tables(smoke):
     sd = m["seeds"]
     assert len(sd["runs"]) == len(sd["train_seeds"]) and sd["runs"][0]["accuracy"] == m["accuracy"]
     assert sd["accuracy_min"] <= sd["accuracy_mean"] <= sd["accuracy_max"]
-    assert 0 <= m["ceilings"]["true_mask"] <= 100 and 0 <= m["chance"] <= 100
+    assert 0 <= m["ceilings"]["true_mask"] <= 100 and 0 <= m["ceilings"]["true_mask_novel"] <= 100
+    assert 0 <= m["chance"] <= 100 and set(m["before"]["per_grip"]) == set(m["classes"])
+    assert m["training"]["clutter_images"] > 0
 
 
 def test_ablation_and_five_grip_realtime_run(tmp_path):
@@ -158,9 +161,54 @@ def test_ablation_and_five_grip_realtime_run(tmp_path):
     cfg = get_config("smoke", seed=1)
     rec, _ = registry.run("realtime-ablation", config=cfg, progress=False, out=tmp_path,
                           params={"variants": ("none", "all-noise")})
-    assert set(rec.metrics["variants"]) == {"none", "before", "all-noise"}
+    assert set(rec.metrics["variants"]) == {"none", "all-noise"}
     assert rec.metrics["variants"]["all-noise"]["augmentations"] == list(parse_augmentations("all-noise"))
     assert "all but noise" in report.ablation_table(rec).index
     rec5, out5 = registry.run("realtime", config=cfg, progress=False, out=tmp_path, params={"grips": 5})
     assert rec5.metrics["classes"] == list(GRIPS5) and out5.artifacts["setup"].model.n_classes == 5
     assert set(rec5.metrics["per_grip"]) == set(GRIPS5)
+
+
+def test_config_lists_every_augmentation_in_order():
+    from visgrasp_lite.config import get_config
+
+    for profile in ("smoke", "fast", "full"):
+        assert get_config(profile).realtime.augmentations == AUGMENTATIONS
+
+
+def test_clutter_never_comes_from_a_test_object_and_lost_objects_are_dropped(tiny_turntable, tmp_path, monkeypatch):
+    import dataclasses
+
+    from visgrasp_lite.realtime.system import clutter_pool
+
+
+    half = np.arange(len(tiny_turntable) // 2)
+    webcam_like = dataclasses.replace(tiny_turntable, images=tiny_turntable.images[half], labels=tiny_turntable.labels[half],
+                                      object_ids=tiny_turntable.object_ids[half], view_angles=tiny_turntable.view_angles[half],
+                                      image_ids=tiny_turntable.image_ids[half], families=tiny_turntable.families[half],
+                                      depth=None, masks=tiny_turntable.masks[half])
+    pool = clutter_pool(tiny_turntable, webcam_like)
+    assert len(pool) and not np.isin(tiny_turntable.object_ids[pool], webcam_like.object_ids).any()
+    monkeypatch.setenv("VISGRASP_CACHE", str(tmp_path))
+    far = DomainRandomiser((72, 96), 1.0, augmentations=("jitter",), shift_fraction=5.0)  # aim far off: objects leave
+    out = training_inputs(tiny_turntable, far, SnapshotPipeline(out_size=48), preprocess_for("synthetic-turntable"),
+                          copies=2, seed=0, progress=False, n_jobs=1, clutter=pool)
+    assert out.meta["dropped"] > 0 and len(out.X) == 2 * len(tiny_turntable) - out.meta["dropped"]
+    assert len(out.source) == len(out.X) == len(out.by_pipeline)
+
+
+def test_a_trained_network_is_reused_from_the_cache(tmp_path, monkeypatch):
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.realtime.system import train_network
+
+    monkeypatch.setenv("VISGRASP_CACHE", str(tmp_path))
+    cfg = get_config("smoke")
+    rng = np.random.default_rng(0)
+    X, y = rng.normal(size=(40, 1, 36, 48)).astype(np.float32), rng.integers(0, 4, 40)
+    a, reused_a = train_network(cfg, X, y, 4, train_seed=0, epochs=1, progress=False)
+    b, reused_b = train_network(cfg, X, y, 4, train_seed=0, epochs=1, progress=False)
+    assert not reused_a and reused_b
+    for pa, pb in zip(a.state_dict().values(), b.state_dict().values()):
+        assert (pa == pb).all()
+    c, reused_c = train_network(cfg, X, y, 4, train_seed=1, epochs=1, progress=False)
+    assert not reused_c

@@ -8,6 +8,14 @@ tested and argued with.
 
 from __future__ import annotations
 
+import dataclasses
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from .base import GraspDataset
+
 GRIPS4 = ("pinch", "tripod", "palmar_wrist_neutral", "palmar_wrist_pronated")
 GRIPS5 = GRIPS4 + ("lateral",)  # beyond the thesis (its future work, 3.7.5): flat objects, thumb on the index's side
 GRIPS3 = ("pinch", "power", "tripod")
@@ -67,13 +75,11 @@ def grips_scheme(n: int) -> tuple[str, ...]:
     return GRIPS4 if int(n) == 4 else GRIPS5
 
 
-def with_grips(ds, n: int):
+def with_grips(ds: "GraspDataset", n: int) -> "GraspDataset":
     """``ds`` (a synthetic set whose ``meta["objects"]`` lists each object's body dimensions)
-    labelled with ``n`` grips; 4 returns it as it is."""
-    import dataclasses
-
-    import numpy as np
-
+    labelled with ``n`` grips by the same rule the generator labels with (four grips:
+    :func:`grip_from_dimensions`; five: :func:`grip5_from_dimensions`); a set already labelled
+    so is returned as it is."""
     classes = grips_scheme(n)
     if classes == tuple(ds.classes):
         return ds

@@ -63,7 +63,8 @@ def chance_table(rec: ResultRecord, code: str = "21RMN") -> pd.DataFrame:
 
 def grips_table(rec4: ResultRecord, rec5: ResultRecord) -> pd.DataFrame:
     """WOC and BOC of the two main networks with four grips beside five (lateral added), with
-    the chance level of each (the most common grip's share of the test objects, mean over folds)."""
+    the chance level of each: the largest of the per-grip chance levels (each a grip's share of
+    the test objects, mean over folds)."""
     rows = {}
     for name, r in (("4 grips (the thesis)", rec4), ("5 grips (with lateral)", rec5)):
         m = r.metrics

@@ -19,7 +19,10 @@ measures transfer to a camera and not recall of the generator):
 random stream (so the set does not depend on the worker count), passes each through the
 snapshot pipeline and the network's preprocessing, and caches the network inputs on disk.
 Where the pipeline loses the object (its box overlaps the object's by less than half) the
-object's own mask is used instead and counted, so no label is attached to the wrong blob.
+object's own mask is used instead and counted, so no label is attached to the wrong blob; a
+frame whose object jitter moved out of view is dropped.  The ranges are wider than one camera
+varies (randomising more widely than the test is the point of domain randomisation); clutter
+comes only from library objects that are not among the test objects.
 """
 
 from __future__ import annotations
@@ -35,9 +38,9 @@ import numpy as np
 from ..data.base import GraspDataset
 from ..grip.preprocess import Preprocess
 from ..hashing import fingerprint
-from ..parallel import pool_map
+from ..parallel import pool_map, workers
 from ..paths import cache_dir, save_npz_atomic
-from .snapshot import SnapshotPipeline
+from .snapshot import SnapshotPipeline, SnapshotResult
 
 AUGMENTATIONS = ("background", "clutter", "lighting", "blur", "noise", "jitter")
 AUGMENT_VERSION = "1"
@@ -143,9 +146,11 @@ class DomainRandomiser:
     frame_size: tuple[int, int]
     zoom: float
     augmentations: tuple[str, ...] = AUGMENTATIONS
-    scale_range: tuple[float, float] = (0.7, 1.45)  # jitter: apparent size, log-uniform
-    shift_fraction: float = 0.08  # jitter: aim off by up to this fraction of the frame
+    scale_range: tuple[float, float] = (0.6, 1.6)  # jitter: apparent size, log-uniform (a hand 60 % to 160 %
+    #                                                of the nominal distance away: wider than any one camera)
+    shift_fraction: float = 0.1  # jitter: aim off by up to this fraction of the frame
     clutter_probability: float = 0.5
+    max_clutter: int = 3  # clutter: up to this many other objects, cut off by the frame's left or right edge
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "augmentations", _check(tuple(self.augmentations)))
@@ -168,28 +173,28 @@ class DomainRandomiser:
             dx, dy = r.uniform(-1, 1, 2) * self.shift_fraction * np.array([W, H])
         r = rng["clutter"]
         if "clutter" in aug and len(clutter) and r.uniform() < self.clutter_probability:
-            for _ in range(int(r.integers(1, 3))):
+            for _ in range(int(r.integers(1, self.max_clutter + 1))):
                 cimg, cmask = clutter[int(r.integers(len(clutter)))]
-                ci, cm = _zoomed(cimg.astype(np.float32) / 255, cmask, self.zoom * r.uniform(0.6, 1.0))
-                side = r.choice([-1.0, 1.0])
-                _paste(canvas, ci, cm, W / 2 + side * r.uniform(0.33, 0.55) * W, H / 2 + r.uniform(-0.15, 0.1) * H)
+                ci, cm = _zoomed(cimg.astype(np.float32) / 255, cmask, self.zoom * r.uniform(0.5, 1.1))
+                x = r.uniform(0.3, 0.6) * W  # its centre this far from the frame's centre, left or right
+                _paste(canvas, ci, cm, W / 2 + (x if r.uniform() < 0.5 else -x), H / 2 + r.uniform(-0.25, 0.15) * H)
         oi, om = _zoomed(image.astype(np.float32) / 255, mask, z)
         obj_mask = np.zeros((H, W), bool)
         _paste(canvas, oi, om, W / 2 + dx, H / 2 + dy, obj_mask)
         gamma = 1.0
         if "lighting" in aug:  # brightness and white balance, a light gradient; gamma below
             r = rng["lighting"]
-            gain = (r.uniform(0.6, 1.35) * np.exp(r.normal(0, 0.08, 3))).astype(np.float32)
-            a, slope = r.uniform(0, 2 * np.pi), r.uniform(-0.4, 0.4)
+            gain = (r.uniform(0.5, 1.4) * np.exp(r.uniform(-0.15, 0.15, 3))).astype(np.float32)  # exposure, white balance
+            a, slope = r.uniform(0, 2 * np.pi), r.uniform(-0.5, 0.5)
             ramp = (1 + slope * ((np.arange(W, dtype=np.float32)[None, :] - W / 2) * np.cos(a)
                                  + (np.arange(H, dtype=np.float32)[:, None] - H / 2) * np.sin(a)) / W).astype(np.float32)
             canvas = canvas * ramp[..., None] * gain
             gamma = float(np.exp(r.uniform(-0.3, 0.3)))
-        if "blur" in aug and rng["blur"].uniform() < 0.8:
-            canvas = cv2.GaussianBlur(canvas.astype(np.float32), (0, 0), float(rng["blur"].uniform(0.3, 2.0)))
-        if "noise" in aug:
+        if "blur" in aug and rng["blur"].uniform() < 0.8:  # defocus or motion: up to 2.5 px
+            canvas = cv2.GaussianBlur(canvas.astype(np.float32), (0, 0), float(rng["blur"].uniform(0.3, 2.5)))
+        if "noise" in aug:  # sensor noise up to 5 % of the range
             r = rng["noise"]
-            canvas = canvas + r.standard_normal(canvas.shape, dtype=np.float32) * np.float32(r.uniform(0.0, 0.04))
+            canvas = canvas + r.standard_normal(canvas.shape, dtype=np.float32) * np.float32(r.uniform(0.0, 0.05))
         out = np.clip(canvas * 255 + 0.5, 0, 255).astype(np.uint8)
         if gamma != 1.0:
             out = cv2.LUT(out, np.clip(255 * (np.arange(256) / 255) ** gamma + 0.5, 0, 255).astype(np.uint8))
@@ -213,23 +218,23 @@ def mask_box(mask: np.ndarray) -> tuple[int, int, int, int] | None:
     return int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1)
 
 
-def box_found(snap, mask: np.ndarray, overlap: float = 0.5) -> bool:
+def box_found(snap: SnapshotResult, mask: np.ndarray, overlap: float = 0.5) -> bool:
     """Whether a snapshot's box overlaps the object's own (``mask``) by at least ``overlap`` (IoU)."""
     box = mask_box(mask)
     return bool(snap.found and box is not None and box_overlap(snap.bbox, box) >= overlap)
 
 
 def snapshot_input(frame: np.ndarray, mask: np.ndarray, pipeline: SnapshotPipeline,
-                   prep: Preprocess) -> tuple[np.ndarray, bool]:
+                   prep: Preprocess) -> tuple[np.ndarray | None, bool]:
     """The network's input for a frame with a known object mask: the pipeline's snapshot when its
     box overlaps the object's by at least half, else the object cut out by its own mask; and
-    whether the pipeline's snapshot was used."""
+    whether the pipeline's snapshot was used.  None when the object is not in the frame at all
+    (jitter moved it out): such a frame carries no label and is dropped."""
+    if not mask.any():
+        return None, False
     snap = pipeline(frame)
-    box = mask_box(mask)
     if box_found(snap, mask):
         return prep(snap.image)[0], True
-    if box is None:  # the object left the frame: use the whole frame's snapshot or nothing
-        return prep(snap.image)[0] if snap.found else prep(np.zeros((8, 8, 3), np.uint8))[0], snap.found
     return prep(pipeline.cut_out(frame, mask))[0], False
 
 
@@ -251,41 +256,65 @@ class AugmentedInputs:
         return np.flatnonzero(np.isin(self.source, images))
 
 
-def _make_chunk(job: tuple) -> tuple[np.ndarray, np.ndarray]:
-    """Worker: the copies of a chunk of turntable images."""
-    rand, pipeline, prep, images, masks, index, clutter_images, clutter_masks, seed, copies = job
-    clutter = list(zip(clutter_images, clutter_masks))
-    xs, used = [], []
-    for img, m, i in zip(images, masks, index):
-        for c in range(copies):
-            frame, fm = rand.frame(img, m, (seed, 4242, int(i), c), clutter)
-            x, ok = snapshot_input(frame, fm, pipeline, prep)
+@dataclass(frozen=True)
+class _Chunk:
+    """One worker's share: the copies of some turntable images."""
+
+    randomiser: DomainRandomiser
+    pipeline: SnapshotPipeline
+    prep: Preprocess
+    images: np.ndarray
+    masks: np.ndarray
+    index: np.ndarray  # the images' indices in the turntable set (their random streams)
+    clutter_images: np.ndarray
+    clutter_masks: np.ndarray
+    seed: int
+    copies: int
+
+
+def _make_chunk(job: _Chunk) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Worker: inputs, pipeline-found flags and source indices of a chunk's frames."""
+    clutter = list(zip(job.clutter_images, job.clutter_masks))
+    rows, cols = job.prep.size
+    xs, used, src = [], [], []
+    for img, m, i in zip(job.images, job.masks, job.index):
+        for c in range(job.copies):
+            frame, fm = job.randomiser.frame(img, m, (job.seed, 4242, int(i), c), clutter)
+            x, ok = snapshot_input(frame, fm, job.pipeline, job.prep)
+            if x is None:
+                continue
             xs.append(x.astype(np.float16))
             used.append(ok)
-    return np.stack(xs), np.array(used, bool)
+            src.append(int(i))
+    X = np.stack(xs) if xs else np.zeros((0, 1, rows, cols), np.float16)
+    return X, np.array(used, bool), np.array(src, int)
 
 
 def training_inputs(tt: GraspDataset, randomiser: DomainRandomiser, pipeline: SnapshotPipeline, prep: Preprocess,
                     copies: int, seed: int, progress: bool = True, n_jobs: int | None = None,
-                    cache: bool = True, view_step: int = 1) -> AugmentedInputs:
+                    cache: bool = True, view_step: int = 1, clutter: np.ndarray | None = None) -> AugmentedInputs:
     """``copies`` randomised frames of every ``view_step``-th image of ``tt`` through the pipeline
-    and ``prep``, cached under the cache folder by a hash of the data, the settings, the seed
-    and the code of this module and of the pipeline."""
-    from ..data.synthetic import default_jobs
-
+    and ``prep``, with clutter cut from the images ``clutter`` (indices; default all), cached
+    under the cache folder by a hash of the data, the settings, the seed and the code of this
+    module, the pipeline and the preprocessing.  Frames whose object jitter moved out of view
+    are dropped (counted in ``meta["dropped"]``)."""
     if tt.masks is None:
         raise ValueError(f"{tt.name} has no object masks: domain randomisation needs them to cut the objects out")
     # the images and masks, not the labels: a set relabelled with five grips reuses the frames
-    code = [Path(m.__file__).read_bytes() for m in (sys.modules[__name__], sys.modules[SnapshotPipeline.__module__])]
+    code = [Path(sys.modules[m].__file__).read_bytes()
+            for m in (__name__, SnapshotPipeline.__module__, Preprocess.__module__)]
+    clutter = np.arange(len(tt)) if clutter is None else np.asarray(clutter, int)
+    # the images and masks, not the labels: a set relabelled with five grips reuses the frames
     key = fingerprint("augment", tt.name, tt.images.tobytes(), tt.masks.tobytes(), list(map(str, tt.image_ids)),
-                      asdict(randomiser), asdict(pipeline), asdict(prep), copies, int(view_step),
+                      asdict(randomiser), asdict(pipeline), asdict(prep), copies, int(view_step), clutter.tobytes(),
                       int(seed), AUGMENT_VERSION, *code)
     path = Path(cache_dir()) / f"augmented-{key}.npz"
     names = randomiser.augmentations
     if cache and path.exists():
         try:
             with np.load(path, allow_pickle=False) as z:
-                return AugmentedInputs(z["X"], z["source"], z["by_pipeline"], names, copies, {"cache": str(path)})
+                return AugmentedInputs(z["X"], z["source"], z["by_pipeline"], names, copies,
+                                       {"cache": str(path), "dropped": int(z["dropped"])})
         except Exception:  # a damaged cache file is rebuilt
             pass
     index = np.arange(0, len(tt), max(1, int(view_step)))
@@ -295,18 +324,18 @@ def training_inputs(tt: GraspDataset, randomiser: DomainRandomiser, pipeline: Sn
         return AugmentedInputs(np.zeros((0, 1, rows, cols), np.float16), np.zeros(0, int), np.zeros(0, bool),
                                names, copies)
     rng = np.random.default_rng([seed, 4243])
-    pool = rng.choice(len(tt), size=min(len(tt), 64), replace=False)  # clutter: other training objects
-    clutter = (tt.images[pool], tt.masks[pool])
+    pool = rng.choice(clutter, size=min(len(clutter), 64), replace=False) if len(clutter) else clutter
     chunk = 64
-    jobs = [(randomiser, pipeline, prep, tt.images[index[s:s + chunk]], tt.masks[index[s:s + chunk]], index[s:s + chunk],
-             *clutter, seed, copies) for s in range(0, n, chunk)]
-    n_jobs = default_jobs() if n_jobs is None else n_jobs
-    parts = pool_map(_make_chunk, jobs, n_jobs if n * copies >= 500 else 1, progress, "domain-randomised frames")
+    jobs = [_Chunk(randomiser, pipeline, prep, tt.images[index[s:s + chunk]], tt.masks[index[s:s + chunk]],
+                   index[s:s + chunk], tt.images[pool], tt.masks[pool], int(seed), int(copies))
+            for s in range(0, n, chunk)]
+    parts = pool_map(_make_chunk, jobs, workers(n_jobs) if n * copies >= 500 else 1, progress, "domain-randomised frames")
     X = np.concatenate([p[0] for p in parts])
     used = np.concatenate([p[1] for p in parts])
-    source = np.repeat(index, copies)
-    out = AugmentedInputs(X, source, used, names, copies)
+    source = np.concatenate([p[2] for p in parts])
+    dropped = n * copies - len(X)
+    out = AugmentedInputs(X, source, used, names, copies, {"dropped": dropped})
     if cache:
-        save_npz_atomic(path, {"X": X, "source": source, "by_pipeline": used})
+        save_npz_atomic(path, {"X": X, "source": source, "by_pipeline": used, "dropped": np.array(dropped)})
         out.meta["cache"] = str(path)
     return out

@@ -10,6 +10,7 @@ import numpy as np
 
 from tqdm.auto import tqdm
 
+from ..config import Config
 from ..data import load_dataset
 from ..data.labels import with_grips
 from ..training import predict_proba
@@ -89,18 +90,31 @@ def segmentation_table(setup: RealtimeSetup) -> dict[str, Any]:
     return out
 
 
-def ceilings(setup: RealtimeSetup, config) -> dict[str, float]:
-    """What the network gets with perfect segmentation (each test frame cut out by its true
-    mask) and on clean images (the novel objects' turntable views): the share of the gap that
-    segmentation and the camera each leave."""
+def ceilings(setup: RealtimeSetup, config: Config) -> dict[str, float]:
+    """What the network gets on the novel objects with perfect segmentation (their test frames
+    cut out by their true masks) and on clean images (their turntable views), beside its
+    accuracy on their webcam frames: the share of the gap that segmentation and the camera each
+    leave, on the same objects.  ``true_mask`` is the same over all 24 test objects."""
     wc = setup.webcam
-    idx = np.concatenate([setup.frames[o] for o in setup.objects])
-    X = setup.prep(np.stack([setup.pipeline.cut_out(wc.images[i], wc.masks[i]) for i in idx]))
-    oracle = float(100 * (predict_proba(setup.model, X).argmax(1) == wc.labels[idx]).mean())
+
+    def accuracy(objects: list[int]) -> float:
+        idx = np.concatenate([setup.frames[o] for o in objects])
+        X = setup.prep(np.stack([setup.pipeline.cut_out(wc.images[i], wc.masks[i]) for i in idx]))
+        return float(100 * (predict_proba(setup.model, X).argmax(1) == wc.labels[idx]).mean())
+
+    novel = [o for o in setup.objects if o in setup.novel]
     tt = with_grips(load_dataset("synthetic-turntable", config, progress=False), len(wc.classes))
-    nov = np.flatnonzero(np.isin(tt.object_ids, list(setup.novel)))
+    nov = np.flatnonzero(np.isin(tt.object_ids, novel))
     clean = float(100 * (predict_proba(setup.model, setup.prep(tt.images[nov])).argmax(1) == tt.labels[nov]).mean())
-    return {"true_mask": oracle, "novel_turntable_views": clean}
+    return {"true_mask": accuracy(setup.objects), "true_mask_novel": accuracy(novel), "novel_turntable_views": clean}
+
+
+def before(config: Config, grips: int | None) -> dict[str, Any]:
+    """The test as this book first ran it: the network trained on the clean turntable images
+    only (the cnn section's epochs, no randomised frames) and the first pipeline."""
+    setup = prepare_realtime(config, False, copies=0, grips=grips, epochs=config.cnn.epochs)
+    m, _ = evaluate(dataclasses.replace(setup, pipeline=SnapshotPipeline.first_version(setup.pipeline)))
+    return {k: m[k] for k in ("accuracy", "accuracy_seen", "accuracy_novel", "per_grip", "no_object_found")}
 
 
 @experiment("realtime", "computer-based real-time test: 24 objects x views of webcam frames through the snapshot pipeline",
@@ -116,6 +130,7 @@ def realtime(ctx: Context, augment: str | None = None, grips: int | None = None)
     metrics, rows = evaluate(setup)
     metrics["segmentation"] = segmentation_table(setup)
     metrics["ceilings"] = ceilings(setup, cfg)
+    metrics["before"] = before(cfg, grips)
     runs = [{k: metrics[k] for k in ("accuracy", "accuracy_seen", "accuracy_novel", "per_grip")}]
     for s in tqdm(range(1, cfg.realtime.seeds), desc="networks for the spread", disable=not ctx.progress, leave=False):
         other = prepare_realtime(cfg, False, augmentations=names, grips=grips, train_seed=cfg.seed + s)
@@ -138,8 +153,10 @@ ABLATION = ("none", "all") + tuple(f"all-{a}" for a in AUGMENTATIONS)
             params=(Param("variants", "strs", None, f"variants to run (default: {', '.join(ABLATION)})"),))
 def realtime_ablation(ctx: Context, variants: tuple[str, ...] | None = None) -> Outcome:
     """One network per variant, each trained on every ``realtime.ablation_view_step``-th clean
-    turntable image plus ``realtime.ablation_copies`` randomised frames of each (the same random
-    draws for the augmentations a variant keeps), tested on the same frames."""
+    turntable image plus ``realtime.ablation_copies`` frames of each made with the variant's
+    augmentations (``none``: the object on black through the pipeline, so every variant has as
+    many images; the same random draws for the augmentations a variant keeps), tested on the
+    same frames."""
     cfg = ctx.config
     rows: dict[str, Any] = {}
     for v in tqdm(variants or ABLATION, desc="ablation variants", disable=not ctx.progress, leave=False):
@@ -149,11 +166,6 @@ def realtime_ablation(ctx: Context, variants: tuple[str, ...] | None = None) -> 
         rows[v] = {k: m[k] for k in ("accuracy", "accuracy_seen", "accuracy_novel", "per_grip", "no_object_found")}
         rows[v]["augmentations"] = list(parse_augmentations(v))
         rows[v]["pipeline_found_share"] = setup.training.get("pipeline_found_share")
-        if v == "none":  # and as before this work: no randomisation, the first pipeline
-            m0, _ = evaluate(dataclasses.replace(setup, pipeline=SnapshotPipeline.first_version(setup.pipeline)))
-            rows["before"] = {k: m0[k] for k in ("accuracy", "accuracy_seen", "accuracy_novel", "per_grip",
-                                                 "no_object_found")}
-            rows["before"].update(augmentations=[], pipeline="first version")
     webcam = load_dataset("synthetic-webcam", cfg, progress=False)
     return Outcome(metrics={"variants": rows, "copies": cfg.realtime.ablation_copies,
                             "view_step": cfg.realtime.ablation_view_step,

@@ -118,8 +118,3 @@ def draw_hand(ax, grip: str | None, closure: float = 0.0, title: str | None = No
     ax.axis("off")
     label = (grip or "open").replace("_", " ")
     ax.set_title(title or f"{label}\nclosure {closure:.0%}, wrist {p.wrist_deg:.0f}°", fontsize=9)
-
-
-def preshape_frames(grip: str | None, steps: int = 6) -> list[float]:
-    """Closures from open (0) to closed (1) for an animation of ``grip``'s preshape."""
-    return list(np.linspace(0.0, 1.0, max(2, int(steps))))

@@ -1,6 +1,6 @@
 """Figures of the real-time chapter: predictions per object and view (Fig 3.14), the 6-block
-protocol (Fig 3.16 A to D) and the ablation, from the ``realtime``, ``control`` and
-``realtime-ablation`` records."""
+protocol (Fig 3.16 A to D, with the thesis's numbers where it gives them), from the ``realtime``
+and ``control`` records."""
 
 from __future__ import annotations
 
@@ -51,18 +51,29 @@ def protocol_figure(rec: ResultRecord, trials: list[dict[str, Any]]):
     for g in _classes(rec):
         ax[0].plot(b, [blocks[str(k)]["accuracy_per_grip"][g] for k in b], "o-", label=SHORT[g])
     ax[0].plot(b, [blocks[str(k)]["accuracy"] for k in b], "k-", lw=2, label="all")
-    ax[0].set_title("classification accuracy (%)")
-    ax[0].legend(fontsize=7)
+    t37 = rec.thesis.get("table_3_7", {})
+    for subject, style in (("M", "k--"), ("D", "k:")):  # the thesis: Table 3.7's seen (8) and unseen (16) objects
+        if subject in t37:
+            seen, unseen = np.array(t37[subject]["seen"], float), np.array(t37[subject]["unseen"], float)
+            ax[0].plot(b, ((8 * seen + 16 * unseen) / 24)[: len(b)], style, lw=1.2, label=f"thesis {subject}")
+    ax[0].set_title("A) accuracy (%); thesis: Table 3.7", fontsize=10)
+    ax[0].legend(fontsize=6, ncol=2)
     ok = np.array([blocks[str(k)]["success_rate"] for k in b])
     e1 = np.array([blocks[str(k)]["error_subtype_1"] for k in b])
     e2 = np.array([blocks[str(k)]["error_subtype_2"] for k in b])
     ax[1].bar(b, ok, label="success")
     ax[1].bar(b, e1, bottom=ok, label="error subtype 1 (accepted)")
     ax[1].bar(b, e2, bottom=ok + e1, label="subtype 2 (failure)")
-    ax[1].set_title("trials (%)")
+    ax[1].set_title("B) trials (%)", fontsize=10)
     ax[1].legend(fontsize=7)
-    ax[2].boxplot([[t["t_end"] for t in trials if t["block"] == k] for k in b], tick_labels=b)
-    ax[2].set_title("trial time (s)")
+    ax[2].boxplot([[t["t_end"] for t in trials if t["block"] == k] for k in b], positions=b, tick_labels=b)
+    for subject, marker in (("M", "v"), ("D", "^")):  # the thesis's mean trial times, blocks 1 and 6 (3.5.3)
+        tt = rec.thesis.get("trial_time_s", {}).get(subject)
+        if tt:
+            ax[2].plot([1, 6], [tt["block_1"], tt["block_6"]], marker, color="tab:red", label=f"thesis {subject}")
+    if rec.thesis.get("trial_time_s"):
+        ax[2].legend(fontsize=7)
+    ax[2].set_title("C) trial time (s)", fontsize=10)
     for a in ax[:3]:
         a.set_xlabel("block")
     order = sorted(trials, key=lambda t: t["block"])

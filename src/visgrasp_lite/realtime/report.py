@@ -154,7 +154,7 @@ def _grip_cols(per_grip: dict[str, float]) -> dict[str, float]:
 def ablation_table(rec: ResultRecord) -> pd.DataFrame:
     """The real-time test per domain-randomisation variant: overall, seen, novel and per grip."""
     rows = {}
-    names = {"before": "before: first pipeline, no randomisation", "none": "no randomisation", "all": "all"}
+    names = {"none": "no augmentation (object on black, through the pipeline)", "all": "all"}
     for v, m in rec.metrics["variants"].items():
         name = names.get(v, f"all but {v[4:]}" if v.startswith("all-") else v)
         rows[name] = {"overall (%)": m["accuracy"], "seen (%)": m["accuracy_seen"], "novel (%)": m["accuracy_novel"],
@@ -162,8 +162,10 @@ def ablation_table(rec: ResultRecord) -> pd.DataFrame:
     return pd.DataFrame(rows).T.round(1)
 
 
-def ablation_sentence(rec: ResultRecord) -> str:
-    """What each augmentation buys, read off this run's ablation: the drop when it is left out."""
+def ablation_sentence(rec: ResultRecord, spread: ResultRecord | None = None) -> str:
+    """What each augmentation buys, read off this run's ablation: the change when it is left out;
+    with ``spread`` (a ``realtime`` record), how far its networks trained with other seeds lie
+    apart, to read the changes against."""
     v = rec.metrics["variants"]
     if "all" not in v:
         return "The ablation ran without the 'all' variant; nothing to compare."
@@ -173,10 +175,14 @@ def ablation_sentence(rec: ResultRecord) -> str:
     text = f"With every augmentation the test gets {base:.1f} %"
     if "none" in v:
         text += f" against {v['none']['accuracy']:.1f} % with none"
-    if "before" in v:
-        text += f" and {v['before']['accuracy']:.1f} % with neither randomisation nor the new pipeline"
     text += (". Leaving one out (in brackets the change against all, negative where the test lost by leaving it "
              "out): " + "; ".join(f"without {k} {base - drops[k]:.1f} % ({-drops[k]:+.1f} points)" for k in order) + ".")
+    if spread is not None:
+        sd = spread.metrics["seeds"]
+        if len(sd["runs"]) > 1:
+            text += (f" For scale: the {len(sd['runs'])} networks of the main run, trained on the same data with "
+                     f"other seeds, lie {sd['accuracy_max'] - sd['accuracy_min']:.1f} points apart; each variant here "
+                     "is one network.")
     return text
 
 
@@ -197,19 +203,31 @@ def spread_table(rec: ResultRecord) -> pd.DataFrame:
 
 
 def diagnosis_sentence(rec: ResultRecord) -> str:
-    """Where the remaining errors come from, from this run's ceilings."""
+    """Where the remaining errors on the novel objects come from, from this run's ceilings."""
     m, c = rec.metrics, rec.metrics["ceilings"]
-    return (f"On the webcam frames this network gets {m['accuracy']:.1f} %. Cut out by their true masks (a perfect "
-            f"segmentation) the same frames give {c['true_mask']:.1f} %, and the novel objects' clean turntable views "
-            f"{c['novel_turntable_views']:.1f} %: segmentation costs {c['true_mask'] - m['accuracy']:.1f} points, "
-            f"and what the camera still changes (light, distance, blur) another "
-            f"{c['novel_turntable_views'] - c['true_mask']:.1f}.")
+    return (f"On the novel objects' webcam frames this network gets {m['accuracy_novel']:.1f} %. Cut out by their true "
+            f"masks (a perfect segmentation) the same frames give {c['true_mask_novel']:.1f} %, and the same objects' "
+            f"clean turntable views {c['novel_turntable_views']:.1f} %: on these objects segmentation costs "
+            f"{c['true_mask_novel'] - m['accuracy_novel']:+.1f} points and what the camera still changes (light, "
+            f"distance, blur, background) {c['novel_turntable_views'] - c['true_mask_novel']:+.1f}.")
 
 
-def target_verdicts(rec: ResultRecord, overall: float = 75.0, novel: float = 65.0,
-                    every_grip: float = 50.0) -> list[Verdict]:
-    """The book's targets for the real-time test (issue: overall >= 75 %, novel >= 65 %, every
-    grip >= 50 %), on the mean over the trained networks and, per grip, on the worst of them."""
+def segmentation_sentence(rec: ResultRecord) -> str:
+    """Thin objects before and after, from this run's segmentation table."""
+    seg = rec.metrics["segmentation"]
+    worst = min((g for g in seg["before"] if g != "all"), key=seg["before"].get)
+    return (f"The first pipeline found the object's box in {seg['before']['all']:.1f} % of the test frames, and for "
+            f"{SHORT.get(worst, worst)} objects, its worst grip, in {seg['before'][worst]:.1f} %; this pipeline finds "
+            f"{seg['after']['all']:.1f} % and {seg['after'][worst]:.1f} %.")
+
+
+TARGETS = {"overall": 75.0, "novel": 65.0, "every_grip": 50.0}  # the book's goals for the test (not the thesis's)
+
+
+def target_verdicts(rec: ResultRecord, overall: float = TARGETS["overall"], novel: float = TARGETS["novel"],
+                    every_grip: float = TARGETS["every_grip"]) -> list[Verdict]:
+    """The book's targets for the real-time test (overall >= 75 %, novel >= 65 %, every grip
+    >= 50 %), on the mean over the trained networks and, per grip, on the worst of them."""
     sd = rec.metrics["seeds"]
     n = len(sd["runs"])
     out = [at_least("Overall accuracy", f"this run (mean of {n} networks)", sd["accuracy_mean"], "the target", overall),
@@ -218,6 +236,20 @@ def target_verdicts(rec: ResultRecord, overall: float = 75.0, novel: float = 65.
     out.append(at_least("Every grip", f"the worst grip ({SHORT[worst]}) of the worst network", sd["per_grip_min"][worst],
                         "the target", every_grip))
     return out
+
+
+def before_after_table(rec: ResultRecord) -> pd.DataFrame:
+    """The test as first built (clean training images, first pipeline) beside this run's
+    networks (mean, and the worst per grip) and the targets."""
+    b, sd = rec.metrics["before"], rec.metrics["seeds"]
+    cols = ["overall (%)", "seen (%)", "novel (%)"] + [f"{SHORT[g]} (%)" for g in b["per_grip"]]
+    return pd.DataFrame({
+        "before (first pipeline, clean training images)": [b["accuracy"], b["accuracy_seen"], b["accuracy_novel"],
+                                                           *b["per_grip"].values()],
+        f"now (mean of {len(sd['runs'])} networks; per grip the worst)": [
+            sd["accuracy_mean"], sd["accuracy_seen_mean"], sd["accuracy_novel_mean"], *sd["per_grip_min"].values()],
+        "target": [TARGETS["overall"], None, TARGETS["novel"]] + [TARGETS["every_grip"]] * len(b["per_grip"])},
+        index=cols).T.round(1)
 
 
 def grips_table(rec4: ResultRecord, rec5: ResultRecord) -> pd.DataFrame:

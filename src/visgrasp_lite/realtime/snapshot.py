@@ -97,7 +97,7 @@ class SnapshotPipeline:
                 return SnapshotResult(False, st, reason="no object found: only lines across the frame")
         weak = (mag > self.edge_threshold * peak).astype(np.uint8)
         if self.strong_threshold is not None:  # hysteresis: weak edge chains that reach a strong edge
-            n_e, lab_e = cv2.connectedComponents(weak, connectivity=8)
+            _, lab_e = cv2.connectedComponents(weak, connectivity=8)
             strong = np.unique(lab_e[mag > self.strong_threshold * peak])
             weak = np.isin(lab_e, strong[strong > 0]).astype(np.uint8)
         edges = weak * 255

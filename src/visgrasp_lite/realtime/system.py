@@ -5,7 +5,10 @@ scaled to the webcam, and the test objects' webcam frames (thesis 3.4.6, 3.5.2).
 from __future__ import annotations
 
 import dataclasses
+import os
+import sys
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -19,6 +22,8 @@ from ..data.synthetic import turntable_camera
 from ..grip.preprocess import Preprocess, preprocess_for
 from ..grip.protocol import network
 from ..models.cnn import GripCNN
+from ..hashing import fingerprint
+from ..paths import cache_dir
 from ..timing import Stopwatch
 from ..training import TrainSettings, fit_classifier, probabilities
 from .augment import DomainRandomiser, training_inputs
@@ -66,6 +71,11 @@ class RealtimeSetup:
         return p, dict(sw.ms), snap
 
 
+def uniform_if_missing(p: np.ndarray | None, n_classes: int) -> np.ndarray:
+    """A snapshot's grip probabilities, or every grip alike when no object was found."""
+    return np.full(n_classes, 1 / n_classes) if p is None else p
+
+
 def choose_objects(webcam: GraspDataset, seed: int, n: int = N_OBJECTS,
                    n_novel: int = N_NOVEL) -> tuple[list[int], set[int]]:
     """Six objects per grip where the webcam set has them (24 in all), 16 of them novel (4 per
@@ -99,12 +109,20 @@ def randomiser_for(config: Config, augmentations: tuple[str, ...] | None = None)
     return DomainRandomiser((config.webcam.height, config.webcam.width), zoom=pipe.scale, augmentations=names)
 
 
+def clutter_pool(tt: GraspDataset, webcam: GraspDataset) -> np.ndarray:
+    """Turntable images that may be pasted as clutter: those of library objects that are not
+    among the webcam set's objects at all (neither novel nor seen test objects)."""
+    return np.flatnonzero(~np.isin(tt.object_ids, np.unique(webcam.object_ids)))
+
+
 def training_set(config: Config, tt: GraspDataset, train: np.ndarray, prep: Preprocess,
-                 augmentations: tuple[str, ...] | None = None, copies: int | None = None,
+                 clutter: np.ndarray, augmentations: tuple[str, ...] | None = None, copies: int | None = None,
                  progress: bool = True, view_step: int = 1) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """The real-time network's inputs and labels: the turntable images ``train`` (every
-    ``view_step``-th image) as they are, plus ``copies`` domain-randomised frames of each
-    through the snapshot pipeline; and a summary for the record."""
+    ``view_step``-th image) as they are, plus ``copies`` frames of each made by domain
+    randomisation (with no augmentation: the object on black through the same pipeline, so
+    every variant has as many images), ``clutter`` the images clutter is cut from; and a
+    summary for the record."""
     names = config.realtime.augmentations if augmentations is None else tuple(augmentations)
     copies = config.realtime.copies if copies is None else int(copies)
     if view_step > 1:
@@ -112,41 +130,64 @@ def training_set(config: Config, tt: GraspDataset, train: np.ndarray, prep: Prep
     X = prep(tt.images[train])
     y = tt.labels[train]
     info: dict[str, Any] = {"augmentations": list(names), "copies": copies, "clean_images": len(train),
-                            "view_step": view_step}
-    if names and copies > 0:
+                            "view_step": view_step, "clutter_images": len(clutter)}
+    if copies > 0:
         aug = training_inputs(tt, randomiser_for(config, names), pipeline_for(config), prep, copies, config.seed,
-                              progress=progress, view_step=view_step)
+                              progress=progress, view_step=view_step, clutter=clutter)
         rows = aug.of(train)
         X = np.concatenate([X, aug.X[rows].astype(np.float32)])
         y = np.concatenate([y, tt.labels[aug.source[rows]]])
-        info.update(randomised_frames=len(rows),
+        info.update(randomised_frames=len(rows), dropped_frames=int(aug.meta.get("dropped", 0)),
                     pipeline_found_share=float(100 * aug.by_pipeline[rows].mean()) if len(rows) else float("nan"))
     return X, y, info
 
 
+def train_network(config: Config, X: np.ndarray, y: np.ndarray, n_classes: int, train_seed: int,
+                  epochs: int, progress: bool = True) -> tuple[GripCNN, bool]:
+    """The two-layer CNN trained on ``X``, ``y``; a network trained from the same inputs,
+    settings, seed and torch thread count is read back from the cache instead (weights only),
+    and the second value says so."""
+    settings = dataclasses.replace(TrainSettings.from_config(config.cnn), epochs=epochs)
+    key = fingerprint("realtime-net", X.tobytes(), y.tobytes(), dataclasses.asdict(settings), n_classes, train_seed,
+                      torch.get_num_threads(), Path(sys.modules[GripCNN.__module__].__file__).read_bytes(),
+                      Path(sys.modules[fit_classifier.__module__].__file__).read_bytes())
+    path = Path(cache_dir()) / f"realtime-net-{key}.pt"
+    torch.manual_seed(train_seed)
+    model = network("21RMN", "synthetic-turntable", config.cnn, X.shape[2:], n_classes)
+    if path.exists():
+        try:
+            model.load_state_dict(torch.load(path, map_location="cpu", weights_only=True))
+            return model, True
+        except Exception:  # a damaged cache file: train again
+            pass
+    fit_classifier(model, X, y, settings, seed=train_seed, progress=progress, desc="two-layer CNN for the real-time tests")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    torch.save(model.state_dict(), tmp)
+    os.replace(tmp, path)
+    return model, False
+
+
 def prepare_realtime(config: Config, progress: bool = True, augmentations: tuple[str, ...] | None = None,
                      copies: int | None = None, grips: int | None = None, train_seed: int | None = None,
-                     view_step: int = 1) -> RealtimeSetup:
+                     view_step: int = 1, epochs: int | None = None) -> RealtimeSetup:
     """Train the between-object two-layer CNN without the novel objects (on the turntable images
     and their domain-randomised frames) and collect the test frames; ``grips``: 4 (the thesis)
     or 5 (with lateral), default the config's; ``train_seed`` seeds the network's initialisation
-    and shuffling (default: the config's seed; the data do not change with it)."""
+    and shuffling (default: the config's seed; the data do not change with it); ``epochs``
+    defaults to ``realtime.epochs`` (or the cnn section's)."""
     grips = config.realtime.grips if grips is None else int(grips)
     tt = with_grips(load_dataset("synthetic-turntable", config, progress=progress), grips)
     webcam = with_grips(load_dataset("synthetic-webcam", config, progress=progress), grips)
     objects, novel = choose_objects(webcam, config.seed)
     train = np.flatnonzero(~np.isin(tt.object_ids, list(novel)))
     prep = preprocess_for("synthetic-turntable")
-    X, y, info = training_set(config, tt, train, prep, augmentations, copies, progress, view_step)
+    X, y, info = training_set(config, tt, train, prep, clutter_pool(tt, webcam), augmentations, copies, progress,
+                              view_step)
     train_seed = config.seed if train_seed is None else int(train_seed)
-    torch.manual_seed(train_seed)
-    model = network("21RMN", "synthetic-turntable", config.cnn, prep.size, len(tt.classes))
-    settings = TrainSettings.from_config(config.cnn)
-    if config.realtime.epochs:
-        settings = dataclasses.replace(settings, epochs=config.realtime.epochs)
-    fit_classifier(model, X, y, settings, seed=train_seed, progress=progress,
-                   desc="two-layer CNN for the real-time tests")
-    info.update(epochs=settings.epochs, train_seed=train_seed)
+    epochs = (config.realtime.epochs or config.cnn.epochs) if epochs is None else int(epochs)
+    model, reused = train_network(config, X, y, len(tt.classes), train_seed, epochs, progress)
+    info.update(epochs=epochs, train_seed=train_seed, network_from_cache=reused)
     frames = {o: np.flatnonzero(webcam.object_ids == o) for o in objects}
     return RealtimeSetup(model, prep, pipeline_for(config), webcam, objects, novel, frames,
                          {int(o) for o in np.unique(tt.object_ids[train])}, info)

@@ -20,7 +20,7 @@ from ..data.labels import GRIPS4
 from ..training import init_seed
 from .controller import ControllerConfig, new_loop
 from .emg import Calibration, EMGSimulator
-from .system import RealtimeSetup
+from .system import RealtimeSetup, uniform_if_missing
 
 
 @dataclass
@@ -94,8 +94,7 @@ def simulate_trial(setup: RealtimeSetup, obj: int, block: int, user: SimulatedUs
         if bad:
             frame = misaim(frame, rng)
         p, _, _ = setup.classify(frame)
-        k = len(wc.classes)
-        p = np.full(k, 1 / k) if p is None else p
+        p = uniform_if_missing(p, len(wc.classes))
         taken.append({"probs": p, "grip": int(np.argmax(p)), "misaimed": bad})
         return p
 

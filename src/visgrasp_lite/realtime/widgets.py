@@ -6,6 +6,8 @@ played from open to closed.  Every callback is a plain method, so tests can driv
 
 from __future__ import annotations
 
+from typing import Callable
+
 import matplotlib.pyplot as plt
 import numpy as np
 
@@ -24,8 +26,9 @@ class ControlPanel:
     the kept mask and the crop).  ``objects`` (name -> anything) fills the object chooser;
     ``on_object(name)`` is called when the reader picks one.  ``classes`` names the grips."""
 
-    def __init__(self, classify_view, seed: int = 0, error_correction: bool = True,
-                 classes: tuple[str, ...] = GRIPS4, objects: dict[str, object] | None = None, on_object=None):
+    def __init__(self, classify_view: Callable[[], tuple], seed: int = 0, error_correction: bool = True,
+                 classes: tuple[str, ...] = GRIPS4, objects: dict[str, object] | None = None,
+                 on_object: Callable[[str], None] | None = None):
         import ipywidgets as w
 
         self.classify_view = classify_view
@@ -74,6 +77,7 @@ class ControlPanel:
         self.widget = w.VBox(rows + [self.log, self.out])
 
     def on_step(self) -> list[str]:
+        self.shown_closure = None  # the hand follows the controller again
         events = [e for _, e in self.state.hold(self.flex.value, self.ext.value, self.hold.value)]
         self.refresh(events)
         return events
@@ -81,6 +85,7 @@ class ControlPanel:
     def on_trial(self, reset: bool = True) -> list[str]:
         """Rest, a short flexion (snapshot), wait, close proportionally, and (``reset``) a long
         extension that opens the hand and resets the grip."""
+        self.shown_closure = None
         events = []
         steps = ((0.0, 0.0, 1.0), (0.9, 0.0, 0.5), (0.0, 0.0, 1.5), (0.7, 0.0, 1.2), (0.0, 0.0, 1.0))
         for f, e, s in steps + (((0.0, 0.9, 3.4),) if reset else ()):
@@ -102,7 +107,8 @@ class ControlPanel:
     def on_reset(self) -> None:
         c = self.state.controller
         self.state = new_loop(self.state.calib, self.state.emg, c.config, c.classify)
-        self.last_snapshot = None
+        self.last_snapshot = self.last_frame = self.last_snap = None
+        self.shown_closure = None
         self.refresh([])
 
     def figure(self):
