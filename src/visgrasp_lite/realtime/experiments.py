@@ -118,10 +118,12 @@ def before(config: Config, grips: int | None) -> dict[str, Any]:
 
 
 @experiment("realtime", "computer-based real-time test: 24 objects x views of webcam frames through the snapshot pipeline",
-            datasets=("synthetic-webcam",), params=(_augment_param(), _grips_param()))
-def realtime(ctx: Context, augment: str | None = None, grips: int | None = None) -> Outcome:
-    """The test on the network trained with the config's seed, plus ``realtime.seeds - 1`` more
-    networks (other initialisation and shuffling, the same data) for the spread; where the
+            datasets=("synthetic-webcam",),
+            params=(_augment_param(), _grips_param(),
+                    Param("seeds", int, None, "networks trained for the spread (default: the config's realtime.seeds)")))
+def realtime(ctx: Context, augment: str | None = None, grips: int | None = None, seeds: int | None = None) -> Outcome:
+    """The test on the network trained with the config's seed, plus ``seeds - 1`` (default
+    ``realtime.seeds - 1``) more networks (other initialisation and shuffling, the same data) for the spread; where the
     errors come from: the segmentation table, and the same network on the test objects cut out
     by their true masks (perfect segmentation) and on the novel objects' turntable views."""
     names = parse_augmentations(augment) if augment is not None else None
@@ -132,7 +134,8 @@ def realtime(ctx: Context, augment: str | None = None, grips: int | None = None)
     metrics["ceilings"] = ceilings(setup, cfg)
     metrics["before"] = before(cfg, grips)
     runs = [{k: metrics[k] for k in ("accuracy", "accuracy_seen", "accuracy_novel", "per_grip")}]
-    for s in tqdm(range(1, cfg.realtime.seeds), desc="networks for the spread", disable=not ctx.progress, leave=False):
+    n_seeds = cfg.realtime.seeds if seeds is None else max(1, int(seeds))
+    for s in tqdm(range(1, n_seeds), desc="networks for the spread", disable=not ctx.progress, leave=False):
         other = prepare_realtime(cfg, False, augmentations=names, grips=grips, train_seed=cfg.seed + s)
         m, _ = evaluate(other)
         runs.append({k: m[k] for k in ("accuracy", "accuracy_seen", "accuracy_novel", "per_grip")})
