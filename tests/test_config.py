@@ -72,9 +72,9 @@ def test_coverage_lists_every_part_and_the_readme_matches():
 
     items = coverage.collect(get_config("fast"))
     refs = {i.ref for i in items}
-    assert {"Table 3.3", "Table 4.1", "Fig 3.16 D", "Table 5.2"} <= refs
+    assert {"Table 3.3", "Table 4.1", "Fig 3.16 A-D", "Fig 4.7", "Table 5.2", "3.7.5 lateral grip"} <= refs
     assert {i.status for i in items} <= set(coverage.STATUSES)
-    assert [i.status for i in items if i.ref == "Fig 3.16 D"] == ["not reproduced"]
+    assert [i.status for i in items if i.ref == "Fig 4.7"] == ["not reproduced"]
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     block = readme.split(coverage.README_START)[1].split(coverage.README_END)[0].strip()
     assert block == coverage.markdown(get_config("fast")), "README list is stale: python -m visgrasp_lite.coverage README.md"
