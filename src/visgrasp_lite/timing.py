@@ -63,15 +63,23 @@ def torch_threads(n: int | None) -> Iterator[int]:
 
 
 @contextlib.contextmanager
-def single_thread() -> Iterator[None]:
-    """Run the block on one thread for both torch and OpenCV: how every "ms per image" of a
-    method is measured, so that methods are compared on the same footing."""
+def opencv_one_thread() -> Iterator[None]:
+    """Run the block with OpenCV on one thread.  Some of its parallel paths give results that
+    differ in the last bits from run to run (measured: 1 frame in about 4000 of the real-time
+    pipeline moved), so code whose output is cached or compared runs OpenCV on one thread."""
     import cv2
 
     before = cv2.getNumThreads()
     cv2.setNumThreads(1)
     try:
-        with torch_threads(1):
-            yield
+        yield
     finally:
         cv2.setNumThreads(before)
+
+
+@contextlib.contextmanager
+def single_thread() -> Iterator[None]:
+    """Run the block on one thread for both torch and OpenCV: how every "ms per image" of a
+    method is measured, so that methods are compared on the same footing."""
+    with opencv_one_thread(), torch_threads(1):
+        yield

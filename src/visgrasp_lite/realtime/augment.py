@@ -40,6 +40,7 @@ from ..grip.preprocess import Preprocess
 from ..hashing import fingerprint
 from ..parallel import pool_map, workers
 from ..paths import cache_dir, save_npz_atomic
+from ..timing import opencv_one_thread
 from .snapshot import SnapshotPipeline, SnapshotResult
 
 AUGMENTATIONS = ("background", "clutter", "lighting", "blur", "noise", "jitter")
@@ -277,15 +278,16 @@ def _make_chunk(job: _Chunk) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     clutter = list(zip(job.clutter_images, job.clutter_masks))
     rows, cols = job.prep.size
     xs, used, src = [], [], []
-    for img, m, i in zip(job.images, job.masks, job.index):
-        for c in range(job.copies):
-            frame, fm = job.randomiser.frame(img, m, (job.seed, 4242, int(i), c), clutter)
-            x, ok = snapshot_input(frame, fm, job.pipeline, job.prep)
-            if x is None:
-                continue
-            xs.append(x.astype(np.float16))
-            used.append(ok)
-            src.append(int(i))
+    with opencv_one_thread():  # the same frames on every run (the workers give the parallelism)
+        for img, m, i in zip(job.images, job.masks, job.index):
+            for c in range(job.copies):
+                frame, fm = job.randomiser.frame(img, m, (job.seed, 4242, int(i), c), clutter)
+                x, ok = snapshot_input(frame, fm, job.pipeline, job.prep)
+                if x is None:
+                    continue
+                xs.append(x.astype(np.float16))
+                used.append(ok)
+                src.append(int(i))
     X = np.stack(xs) if xs else np.zeros((0, 1, rows, cols), np.float16)
     return X, np.array(used, bool), np.array(src, int)
 

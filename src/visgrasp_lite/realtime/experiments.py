@@ -13,6 +13,7 @@ from tqdm.auto import tqdm
 from ..config import Config
 from ..data import load_dataset
 from ..data.labels import with_grips
+from ..timing import opencv_one_thread
 from ..training import predict_proba
 from ..registry import Context, Outcome, Param, experiment
 from . import thesis
@@ -43,14 +44,14 @@ def evaluate(setup: RealtimeSetup) -> tuple[dict[str, Any], list[dict[str, Any]]
     wc = setup.webcam
     classes = tuple(wc.classes)
     rows, t_pre, t_cls = [], [], []
-    for o in setup.objects:
-        for i in setup.frames[o]:
-            p, t, _ = setup.classify(wc.images[i])
-            t_pre.append(t["preprocess"])
-            t_cls.append(t["classify"])
-            pred = int(np.argmax(p)) if p is not None else -1
-            rows.append({"object": o, "frame": int(i), "grip": int(wc.labels[i]), "pred": pred, "found": p is not None,
-                         "novel": o in setup.novel, "family": wc.families[i]})
+    with opencv_one_thread():  # the same snapshots on every run
+        results = [(o, i, setup.classify(wc.images[i])) for o in setup.objects for i in setup.frames[o]]
+    for o, i, (p, t, _) in results:
+        t_pre.append(t["preprocess"])
+        t_cls.append(t["classify"])
+        pred = int(np.argmax(p)) if p is not None else -1
+        rows.append({"object": o, "frame": int(i), "grip": int(wc.labels[i]), "pred": pred, "found": p is not None,
+                     "novel": o in setup.novel, "family": wc.families[i]})
     grips = np.array([r["grip"] for r in rows])
     preds = np.array([r["pred"] for r in rows])
     novel = np.array([r["novel"] for r in rows])
@@ -82,7 +83,8 @@ def segmentation_table(setup: RealtimeSetup) -> dict[str, Any]:
     out: dict[str, Any] = {name: {} for name in pipes}
     idx = np.concatenate([setup.frames[o] for o in setup.objects])
     for name, pipe in pipes.items():
-        hits = np.array([box_found(pipe(wc.images[i]), wc.masks[i]) for i in idx])
+        with opencv_one_thread():
+            hits = np.array([box_found(pipe(wc.images[i]), wc.masks[i]) for i in idx])
         labels = wc.labels[idx]
         out[name] = {g: float(100 * hits[labels == k].mean()) if (labels == k).any() else float("nan")
                      for k, g in enumerate(wc.classes)}
@@ -198,9 +200,10 @@ def control(ctx: Context, grips: int | None = None) -> Outcome:
     classes = tuple(setup.webcam.classes)
     user = SimulatedUser()
     seed = ctx.config.seed
-    manual = run_protocol(setup, user, seed, block6="manual")
-    auto = run_protocol(setup, user, seed, block6="automatic")
-    none = run_protocol(setup, user, seed, blocks=6, block6=None)  # the control: block 6 without correction
+    with opencv_one_thread():  # the same snapshots on every run
+        manual = run_protocol(setup, user, seed, block6="manual")
+        auto = run_protocol(setup, user, seed, block6="automatic")
+        none = run_protocol(setup, user, seed, blocks=6, block6=None)  # the control: block 6 without correction
     s = summarise(manual, classes)
     comp = {}
     for name, trials in (("manual", manual), ("automatic", auto), ("none", none)):

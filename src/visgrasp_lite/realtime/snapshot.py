@@ -137,13 +137,18 @@ class SnapshotPipeline:
         """The kept blob.  ``largest``: the largest that does not touch the frame's edge (or the
         largest of all).  ``aim``: the one nearest the frame's centre, where the user points the
         hand (distance from the centre to the blob's nearest pixel, 0 when it covers the centre),
-        among those that do not touch the edge when there are any; ties go to the larger."""
+        among those that do not touch the edge when there are any; ties go to the larger, then to
+        the one further left, then higher (so the choice never depends on label numbering)."""
         H, W = lab.shape
         inside = [i for i in blobs if stats[i, 0] > 0 and stats[i, 1] > 0 and stats[i, 0] + stats[i, 2] < W
                   and stats[i, 1] + stats[i, 3] < H]
         pool = inside or blobs
+
+        def place(i: int) -> tuple[int, int, int, int]:  # ties broken by position, not by OpenCV's label numbers,
+            return tuple(int(v) for v in stats[i, :4])  # which its parallel labelling may assign in another order
+
         if self.select == "largest":
-            return max(pool, key=lambda i: stats[i, cv2.CC_STAT_AREA])
+            return min(pool, key=lambda i: (-stats[i, cv2.CC_STAT_AREA], *place(i)))
         if self.select != "aim":
             raise ValueError(f"select must be 'aim' or 'largest', got {self.select!r}")
         cy, cx = (H - 1) / 2, (W - 1) / 2
@@ -153,7 +158,7 @@ class SnapshotPipeline:
             ys, xs = np.nonzero(lab[y:y + h, x:x + w] == i)
             return float(np.min(np.hypot(xs + x - cx, ys + y - cy)))
 
-        return min(pool, key=lambda i: (round(distance(i)), -stats[i, cv2.CC_STAT_AREA]))
+        return min(pool, key=lambda i: (round(distance(i)), -stats[i, cv2.CC_STAT_AREA], *place(i)))
 
     def cut_out(self, frame: np.ndarray, mask: np.ndarray) -> np.ndarray:
         """The network's image of an object whose mask is known: the mask applied and the object
