@@ -28,8 +28,13 @@ $(STAMP): environment.txt pyproject.toml
 	$(BIN)/python -m ipykernel install --sys-prefix --name python3 --display-name "Python 3 (visgrasp-lite)" >/dev/null
 	@touch $(STAMP)
 
-## make book: set up, execute every chapter on the embedded default data (PROFILE=fast) and build the HTML book
+# chapters executed at once by `make book` (each with VISGRASP_THREADS / LANES torch threads)
+LANES ?= 2
+
+## make book: set up, execute every chapter on the embedded default data (PROFILE=fast), LANES at a
+## time, into the cache the HTML build reads, and build the HTML book
 book: $(STAMP)
+	VISGRASP_PROFILE=$(PROFILE) PATH=$(abspath $(BIN)):$$PATH $(BIN)/python book/execute.py --lanes $(LANES)
 	VISGRASP_PROFILE=$(PROFILE) PATH=$(abspath $(BIN)):$$PATH $(BIN)/jupyter-book build . \
 		--config book/_config.yml --toc book/_toc.yml -W --keep-going --all
 	@echo "Book: $(abspath _build/html/index.html)"
@@ -40,9 +45,10 @@ test: unit notebooks
 unit: $(STAMP)
 	VISGRASP_PROFILE=smoke $(BIN)/python -m pytest -q -p no:cacheprovider tests
 
+# the chapters two at a time (pytest-xdist), each kernel on one thread and one worker
 notebooks: $(STAMP)
-	VISGRASP_PROFILE=smoke PATH=$(abspath $(BIN)):$$PATH $(BIN)/python -m pytest -q \
-		--nbmake --nbmake-kernel=python3 --nbmake-timeout=600 -p no:cacheprovider chapters/*.ipynb
+	VISGRASP_PROFILE=smoke VISGRASP_THREADS=1 VISGRASP_WORKERS=1 PATH=$(abspath $(BIN)):$$PATH $(BIN)/python -m pytest -q \
+		-n 2 --nbmake --nbmake-kernel=python3 --nbmake-timeout=600 -p no:cacheprovider chapters/*.ipynb
 
 data: $(STAMP)
 	VISGRASP_PROFILE=$(PROFILE) $(BIN)/visgrasp data prepare
@@ -52,6 +58,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_cnn.py
 	$(BIN)/python benchmarks/bench_fcrn.py
 	$(BIN)/python benchmarks/bench_realtime.py
+	$(BIN)/python benchmarks/bench_grid.py
 
 clean:
 	rm -rf _build .pytest_cache

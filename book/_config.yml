@@ -7,7 +7,9 @@ only_build_toc_files: true
 exclude_patterns: [".venv/*", "_build/*", "results/*", "tests/*", "benchmarks/*", "README.md", "**/.ipynb_checkpoints", ".pytest_cache/*", "**/.pytest_cache", ".hypothesis/*", ".cache/*", "chapters/results/*", "book/drafts/*"]
 
 execute:
-  execute_notebooks: force
+  # cache: `make book` first executes every chapter into an emptied cache (book/execute.py)
+  execute_notebooks: cache
+  cache: _build/.jupyter_cache
   timeout: 1800
   allow_errors: false
 

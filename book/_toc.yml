@@ -24,4 +24,5 @@ parts:
       - file: chapters/08_fusion
   - caption: Back matter
     chapters:
+      - file: chapters/09_full_profile
       - file: book/bibliography

@@ -21,10 +21,10 @@ needs_cornell = pytest.mark.skipif(not CORNELL_DIR.is_dir(), reason=f"real Corne
 def _isolated_dirs(tmp_path_factory):
     """Caches and results of the test run go to a temporary folder, never the user's."""
     base = tmp_path_factory.mktemp("visgrasp")
-    old = {k: os.environ.get(k) for k in ("VISGRASP_CACHE", "VISGRASP_RESULTS", "VISGRASP_JOBS")}
+    old = {k: os.environ.get(k) for k in ("VISGRASP_CACHE", "VISGRASP_RESULTS", "VISGRASP_JOBS", "VISGRASP_WORKERS")}
     os.environ["VISGRASP_CACHE"] = str(base / "cache")
     os.environ["VISGRASP_RESULTS"] = str(base / "results")
-    os.environ["VISGRASP_JOBS"] = "1"
+    os.environ["VISGRASP_JOBS"] = os.environ["VISGRASP_WORKERS"] = "1"
     yield
     for k, v in old.items():
         if v is None:

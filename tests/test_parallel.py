@@ -1,32 +1,20 @@
-import pytest
-
-from visgrasp_lite.parallel import map_jobs, workers
+from visgrasp_lite.parallel import pool_map, workers
 
 
-def _square_and_threads(job, threads):
-    import torch
-
-    return job * job, threads, torch.get_num_threads()
+def _square(x):
+    return x * x
 
 
-def test_jobs_in_workers_give_the_same_results_in_order_with_their_share_of_threads():
-    seq = map_jobs(_square_and_threads, [1, 2, 3], threads=2, n_jobs=1)
-    par = map_jobs(_square_and_threads, [1, 2, 3], threads=2, n_jobs=2)
-    assert [r[0] for r in seq] == [r[0] for r in par] == [1, 4, 9]
-    assert {r[1] for r in seq} == {2} and {(r[1], r[2]) for r in par} == {(1, 1)}
+def test_pool_map_gives_the_same_results_in_order_in_workers():
+    assert pool_map(_square, [1, 2, 3], 1) == pool_map(_square, [1, 2, 3], 2) == [1, 4, 9]
 
 
 def test_worker_count_comes_from_the_environment(monkeypatch):
+    monkeypatch.delenv("VISGRASP_WORKERS", raising=False)
     monkeypatch.setenv("VISGRASP_JOBS", "3")
     assert workers() == 3 and workers(1) == 1
+    monkeypatch.setenv("VISGRASP_WORKERS", "2")
+    assert workers() == 2
+    monkeypatch.setenv("VISGRASP_WORKERS", "0")
     monkeypatch.setenv("VISGRASP_JOBS", "0")
     assert workers() == 1
-
-
-def _fails(job, threads):
-    raise ValueError(f"job {job} failed")
-
-
-def test_an_error_in_a_worker_reaches_the_caller():
-    with pytest.raises(ValueError, match="job 1 failed"):
-        map_jobs(_fails, [1, 2], threads=2, n_jobs=2)

@@ -45,6 +45,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                      help="an experiment's parameter (repeatable; 'visgrasp run --list' shows each experiment's; "
                           "lists are written 1,5)")
+    run.add_argument("--workers", type=int, help="cells of the experiment's grids at once, each with threads/workers "
+                                                 "torch threads (default: $VISGRASP_WORKERS or the cores; 1: serial)")
+    run.add_argument("--scheduler", metavar="ADDRESS", help="run the cells on the Dask cluster of this scheduler, "
+                                                          "e.g. tcp://HOST:8786 (default: $VISGRASP_DASK_SCHEDULER)")
+    run.add_argument("--device", choices=("auto", "cpu", "cuda", "mps"),
+                     help="where the networks run (default: $VISGRASP_DEVICE or auto: CUDA, then MPS, then CPU)")
     run.add_argument("--no-progress", action="store_true", help="no progress bars")
 
     data = sub.add_parser("data", help="check a dataset folder or prepare the synthetic data")
@@ -124,7 +130,8 @@ def cmd_run(args) -> int:
         return 0 if args.list else 2
     record, _ = registry.run(args.experiment, profile=args.profile, dataset=args.dataset,
                              data=parse_data_flags(args.data), out=args.out, seed=args.seed, threads=args.threads,
-                             progress=not args.no_progress, params=_params(args.param))
+                             progress=not args.no_progress, params=_params(args.param), workers=args.workers,
+                             scheduler=args.scheduler, device=args.device)
     with __import__("pandas").option_context("display.max_rows", 200, "display.width", 160):
         print(side_by_side(record).to_string())
     print(describe(record))

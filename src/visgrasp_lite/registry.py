@@ -23,10 +23,12 @@ import os
 import pkgutil
 import time
 from dataclasses import dataclass, field
+from dataclasses import replace as dc_replace
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
 from .config import Config, get_config
+from .grid import CellStore, GridOptions, GridStats, run_cells, shares
 from .hashing import source_fingerprint
 from .results import ResultRecord, git_commit, record_filename, results_dir
 from .seeding import seed_everything
@@ -146,6 +148,35 @@ class Context:
     out: str | os.PathLike | None = None
     save: bool = True
     depends_on: list[dict[str, Any]] = field(default_factory=list)
+    experiment: str = ""
+    params: Mapping[str, Any] = field(default_factory=dict)
+    grid: GridOptions = field(default_factory=GridOptions)
+    grid_stats: GridStats = field(default_factory=GridStats)
+    stores: list[CellStore] = field(default_factory=list)
+
+    def run_cells(self, fn: Callable[[Any, Any, int], Any], jobs: Sequence[Any], coords: Sequence[tuple],
+                  tag: str, fingerprint: str = "", shared: Any = None, desc: str | None = None,
+                  workers: int | None = None) -> list[Any]:
+        """The cells of one of this run's grids (see :mod:`visgrasp_lite.grid`): ``fn(shared, job,
+        threads)`` for every job, with the run's workers, Dask scheduler, device and thread budget,
+        each cell seeded from its ``coords``.  When the run saves its record, each finished cell
+        is kept under ``<results>/.cells/`` until the record is written, so an interrupted run
+        resumes where it stopped; ``tag`` names the grid and ``fingerprint`` the data.  ``workers``
+        caps the run's workers for this grid (a network that runs faster on all threads)."""
+        threads = _threads()
+        opts = self.grid if workers is None else dc_replace(self.grid, workers=min(workers, self.grid.n_workers()))
+        store = None
+        if self.save:
+            _, per_cell = shares(opts, len(jobs), threads)
+            key = {"experiment": self.experiment, "dataset": self.dataset, "grid": tag,
+                   "params": _normal(dict(self.params)), "config": _normal(self.config.to_dict()),
+                   "seed": self.config.seed, "data": fingerprint, "code": source_fingerprint(),
+                   "threads_per_cell": per_cell, "device": self.grid.device}
+            store = CellStore(results_dir(self.out) / ".cells" / f"{self.experiment}__{self.dataset}__"
+                              f"{self.config.profile}", key)
+            self.stores.append(store)
+        return run_cells(fn, jobs, coords, seed=self.config.seed, threads=threads, options=opts, shared=shared,
+                         store=store, stats=self.grid_stats, progress=self.progress, desc=desc or tag)
 
     def require(self, name: str, dataset: str | None = None, fingerprint: str | None = None,
                 **params: Any) -> ResultRecord:
@@ -158,14 +189,15 @@ class Context:
         resolved = exp.resolve_params(params)
         variant = exp.variant(resolved)
         path = results_dir(self.out) / record_filename(name, ds_name, self.config.profile, variant, self.config.seed)
-        rec, why = _matching_record(path, exp, self.config, resolved, fingerprint)
+        rec, why = _matching_record(path, exp, self.config, resolved, fingerprint, self.grid)
         entry: dict[str, Any] = {"experiment": name, "dataset": ds_name, "params": variant}
         if rec is not None:
             entry.update(reused=True, file=path.name, created=rec.created, commit=rec.commit, code=rec.code)
         else:
             with _kept_random_state():  # the calling experiment's random streams go on as if it had been reused
                 rec, _ = run(name, config=self.config, dataset=ds_name, data=self.data, out=self.out, save=self.save,
-                             progress=self.progress, threads=_threads(), params=resolved)
+                             progress=self.progress, threads=_threads(), params=resolved, workers=self.grid.workers,
+                             scheduler=self.grid.scheduler, device=self.grid.device)
             entry.update(reused=False, why_not_reused=why, file=rec.filename if self.save else None)
         self.depends_on.append(entry)
         return rec
@@ -200,9 +232,9 @@ def _normal(x: Any) -> Any:
 
 
 def _matching_record(path: Path, exp: "Experiment", config: Config, params: Mapping[str, Any],
-                     fingerprint: str | None) -> tuple[ResultRecord | None, str]:
+                     fingerprint: str | None, grid: GridOptions | None = None) -> tuple[ResultRecord | None, str]:
     """The record at ``path`` if it was made by the same experiment, parameters, config, seed,
-    data and code; else None and the first reason it does not match."""
+    data, code, device and threads per cell; else None and the first reason it does not match."""
     if not path.is_file():
         return None, f"no stored record {path.name}"
     try:
@@ -222,6 +254,13 @@ def _matching_record(path: Path, exp: "Experiment", config: Config, params: Mapp
         (rec.code == source_fingerprint(), "another code version"),
         (rec.threads == _threads(), f"{rec.threads} torch threads, not {_threads()}"),
     ]
+    if grid is not None:
+        stored_dev = rec.device.get("device", "cpu") if rec.device else "cpu"
+        per_cell = shares(grid, 10**6, _threads())[1]
+        stored_per_cell = rec.grid.get("threads_per_cell") if rec.grid else None
+        checks += [(stored_dev == grid.device, f"made on {stored_dev}, not {grid.device}"),
+                   (stored_per_cell in (None, per_cell),
+                    f"{stored_per_cell} threads per cell, not {per_cell}")]
     for ok, why in checks:
         if not ok:
             return None, f"{path.name}: {why}"
@@ -302,6 +341,7 @@ def run(name: str, profile: str | None = None, dataset: str | None = None,
         data: Mapping[str, os.PathLike | str] | None = None, out: str | os.PathLike | None = None,
         seed: int | None = None, save: bool = True, progress: bool = True,
         config: Config | None = None, threads: int | None = None, params: Mapping[str, Any] | None = None,
+        workers: int | None = None, scheduler: str | None = None, device: str | None = None,
         **kwargs: Any) -> tuple[ResultRecord, Outcome]:
     """Run experiment ``name`` and return its record (saved to ``out``, default ``results/``)
     and the full outcome (with in-memory artifacts for plotting).
@@ -310,7 +350,13 @@ def run(name: str, profile: str | None = None, dataset: str | None = None,
     called ``seed`` or ``out`` without clashing with this function's own arguments) and, for
     Python callers, as keyword arguments.  ``threads`` (default ``$VISGRASP_THREADS``, else
     torch's current setting) is the number of torch threads for the run; it changes the last
-    digits of trained networks' numbers, so the record stores it."""
+    digits of trained networks' numbers, so the record stores it.
+
+    ``workers`` (default ``$VISGRASP_WORKERS``, else the cores) cells of the experiment's grids
+    run at once, each with ``threads // workers`` threads; ``scheduler`` (default
+    ``$VISGRASP_DASK_SCHEDULER``) sends them to a Dask cluster instead; ``device`` (default
+    ``$VISGRASP_DEVICE``, else ``auto``) is where the networks run.  The record stores all three."""
+    from .devices import describe, resolve_device, using_device
     from .timing import torch_threads
 
     exp = get(name)
@@ -323,8 +369,10 @@ def run(name: str, profile: str | None = None, dataset: str | None = None,
         from .results import check_writable
 
         check_writable(out)
-    ctx = Context(cfg, ds_name, data or {}, progress, out, save)
-    with torch_threads(threads) as n_threads:
+    dev = resolve_device(device)
+    ctx = Context(cfg, ds_name, data or {}, progress, out, save, experiment=name, params=resolved,
+                  grid=GridOptions(workers, scheduler, str(dev)))
+    with torch_threads(threads) as n_threads, using_device(dev):
         seed_everything(cfg.seed)
         t0 = time.perf_counter()
         outcome = exp.func(ctx, **resolved)
@@ -334,9 +382,12 @@ def run(name: str, profile: str | None = None, dataset: str | None = None,
                           data_fingerprint=outcome.data_fingerprint, commit=git_commit(), wall_s=round(wall, 3),
                           notes=outcome.notes, params=exp.variant(resolved), code=source_fingerprint(),
                           threads=n_threads, depends_on=ctx.depends_on,
-                          data_report=_data_report(outcome))
+                          data_report=_data_report(outcome), device=describe(dev),
+                          grid=ctx.grid_stats.as_dict() if ctx.stores or ctx.grid_stats.computed else {})
     if save:
         record.save(out)
+        for store in ctx.stores:  # the cells are in the record now
+            store.clear()
     return record, outcome
 
 

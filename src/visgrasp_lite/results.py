@@ -52,7 +52,9 @@ class ResultRecord:
     ``code`` is :func:`~visgrasp_lite.hashing.source_fingerprint` of the package that ran;
     ``depends_on`` lists the other experiments' records this one used, each saying whether it
     was computed in this run or reused, and from which file.  ``data_report`` counts what the
-    dataset's loader skipped, dropped or repaired (its load report, for real datasets)."""
+    dataset's loader skipped, dropped or repaired (its load report, for real datasets).
+    ``device`` is where the networks ran (type and name); ``grid`` how its grids' cells ran
+    (engine, workers, threads per cell, cells computed and reused, seconds per cell)."""
 
     experiment: str
     profile: str
@@ -72,6 +74,8 @@ class ResultRecord:
     threads: int | None = None
     depends_on: list[dict[str, Any]] = field(default_factory=list)
     data_report: dict[str, Any] = field(default_factory=dict)
+    device: dict[str, Any] = field(default_factory=dict)
+    grid: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -232,6 +236,12 @@ def describe(record: ResultRecord) -> str:
     """One line saying how and when a record was made, to print under its table."""
     params = "".join(f", {k}={v}" for k, v in sorted(record.params.items()))
     threads = f", {record.threads} torch thread(s)" if record.threads else ""
+    g = record.grid or {}
+    if g.get("computed") or g.get("reused"):
+        threads += (f", cells on {g.get('engine')} ({g.get('workers')} at once, {g.get('threads_per_cell')} thread(s) "
+                    f"each; {g.get('computed')} computed, {g.get('reused')} reused)")
+    if record.device and record.device.get("device", "cpu") != "cpu":
+        threads += f", on {record.device.get('device')} ({record.device.get('name')})"
     deps = "".join(f"; {d['experiment']} {'reused from ' + d['file'] if d.get('reused') else 'computed in this run'}"
                    for d in record.depends_on)
     return (f"{record.experiment} on {record.dataset}{params}, profile {record.profile}, seed {record.seed}, "

@@ -17,6 +17,8 @@ import torch
 from torch import nn
 from tqdm.auto import tqdm
 
+from .devices import to_device
+
 Batch = tuple[torch.Tensor, torch.Tensor]
 
 
@@ -71,6 +73,7 @@ def step(model: nn.Module, opt: torch.optim.Optimizer, loss_fn: Callable[[torch.
          inputs: torch.Tensor, targets: torch.Tensor) -> float:
     """One optimiser step on one batch; returns the batch's loss."""
     opt.zero_grad()
+    inputs, targets = to_device(inputs), to_device(targets)
     loss = loss_fn(model(inputs), targets)
     loss.backward()
     opt.step()
@@ -85,8 +88,12 @@ def fit(model: nn.Module, batches: Callable[[int], Iterable[Batch]],
     takes one optimiser step on ``loss_fn(model(inputs), targets)``.  The model is in training
     mode during the epochs (a module may keep parts frozen in its own ``train``) and in
     evaluation mode afterwards.  ``after_epoch(epoch, model)`` is called after each epoch (to
-    look at the model on the way).  Returns the mean loss of each epoch (weighted by batch size,
+    look at the model on the way).  The model, each batch and the loss go to the run's device
+    (:func:`~visgrasp_lite.devices.to_device`).  Returns the mean loss of each epoch (weighted by batch size,
     counted from the targets: inputs may be a tuple of feature maps)."""
+    to_device(model)
+    if isinstance(loss_fn, nn.Module):
+        to_device(loss_fn)
     opt = make_optimizer(model.parameters(), settings)
     sched = make_schedule(opt, settings)
     per_batch = settings.schedule == "onecycle"
@@ -156,11 +163,13 @@ def probabilities(logits: torch.Tensor) -> torch.Tensor:
 def predict(model: nn.Module, X: np.ndarray, batch_size: int = 512,
             transform: Callable[[np.ndarray], torch.Tensor] | None = None,
             channels_last: bool = True) -> torch.Tensor:
-    """Raw outputs of ``model`` on ``X`` in evaluation mode, batched (an empty tensor for no input)."""
-    model.eval()
+    """Raw outputs of ``model`` on ``X`` in evaluation mode, batched (an empty tensor for no
+    input), computed on the run's device and returned on the CPU."""
+    to_device(model).eval()
     to_tensor = transform or _float_tensor
     fmt = torch.channels_last if channels_last else torch.contiguous_format
-    out = [model(to_tensor(X[i:i + batch_size]).contiguous(memory_format=fmt)) for i in range(0, len(X), batch_size)]
+    out = [model(to_device(to_tensor(X[i:i + batch_size]).contiguous(memory_format=fmt))).cpu()
+           for i in range(0, len(X), batch_size)]
     return torch.cat(out) if out else torch.zeros(0)
 
 

@@ -92,8 +92,10 @@ def _render_object_views(job: tuple[int, int, int, TurntableConfig]) -> tuple[np
 
 
 def default_jobs() -> int:
-    """Worker processes for rendering: ``$VISGRASP_JOBS`` or the number of cores."""
-    return max(1, int(os.environ.get("VISGRASP_JOBS") or os.cpu_count() or 1))
+    """Worker processes for rendering: ``$VISGRASP_WORKERS`` or the number of cores."""
+    from ..parallel import workers
+
+    return workers()
 
 
 def generate_turntable(cfg: TurntableConfig, seed: int, progress: bool = True,

@@ -38,6 +38,7 @@ from sklearn.preprocessing import MinMaxScaler
 from torch import nn
 
 from ..config import CNNConfig, FCRNConfig, FusionConfig
+from ..devices import to_device
 from ..grasp.detector import Prepared
 from ..grip.preprocess import Preprocess
 from ..models.cnn import GripCNN
@@ -196,8 +197,9 @@ class BackboneDesign(GripClassifier):
 
     def _pooled(self, x: np.ndarray, batch: int = 64) -> torch.Tensor:
         with torch.no_grad():
-            self.net.eval()
-            return torch.cat([self.net.pooled(torch.from_numpy(x[s:s + batch])) for s in range(0, len(x), batch)])
+            to_device(self.net).eval()
+            return torch.cat([self.net.pooled(to_device(torch.from_numpy(x[s:s + batch]))).cpu()
+                              for s in range(0, len(x), batch)])
 
     def fit(self, x: FusionInputs, y: np.ndarray, progress: bool = False,
             groups: np.ndarray | None = None) -> "BackboneDesign":
@@ -225,7 +227,7 @@ class BackboneDesign(GripClassifier):
         """Class scores (N, 3) before the softmax."""
         if self.net is None:
             raise RuntimeError(f"{self.name}: fit it first")
-        return self.net.head(self._pooled(self.channels(x))).numpy()
+        return self.net.head(to_device(self._pooled(self.channels(x)))).cpu().numpy()
 
     def predict_proba(self, x: FusionInputs) -> np.ndarray:
         return probabilities(torch.from_numpy(self.logits(x))).numpy()

@@ -7,12 +7,10 @@ from dataclasses import asdict, replace
 from typing import Any
 
 import numpy as np
-import torch
 
 from ..data import load_dataset
 from ..grasp.detector import GraspDetector, build_fcrn, caches_features
 from ..grasp.evaluation import aggregate, evaluate
-from ..parallel import map_jobs
 from ..registry import Context, Outcome, Param, ParamError, experiment
 from ..timing import median_ms
 from ..training import init_seed
@@ -68,10 +66,10 @@ def multitask(ctx: Context, split: tuple[str, ...] | None = None, folds: int | N
         fu = replace(fu, depth_weight=float(depth_weight))
     ds, prep = _load(ctx)
     where = _folds(ctx, ds, split, folds)
-    jobs = [(fc, fu, prep, f.train, f.test, init_seed(ctx.config.seed, i, f.index), _model_dir(ctx))
+    jobs = [(fc, fu, f.train, f.test, init_seed(ctx.config.seed, i, f.index), _model_dir(ctx))
             for i, (kind, f) in enumerate(where)]
-    done = map_jobs(_multitask_fold, jobs, torch.get_num_threads(), n_jobs=fc.workers or None,
-                    progress=ctx.progress, desc="multi-task folds")
+    done = ctx.run_cells(_multitask_fold, jobs, [(kind, f.index) for kind, f in where], tag="multitask folds",
+                         fingerprint=ds.fingerprint(), shared=prep, workers=fc.workers or None)
     metrics: dict[str, Any] = {}
     for kind in dict.fromkeys(k for k, _ in where):
         res = [r for (k, _), r in zip(where, done) if k == kind]
@@ -105,9 +103,10 @@ def _model_dir(ctx: Context) -> str:
     return str(results_dir(ctx.out) / "models")
 
 
-def _multitask_fold(job: tuple, threads: int) -> dict[str, Any]:
-    """One fold: the single-task and the multi-task FCRN trained on the same crops and seed."""
-    fc, fu, prep, train, test, seed, model_dir = job
+def _multitask_fold(prep: Any, job: tuple, threads: int) -> dict[str, Any]:
+    """One fold (a cell of the grid): the single-task and the multi-task FCRN trained on the
+    same crops of ``prep`` and the same seed."""
+    fc, fu, train, test, seed, model_dir = job
     out: dict[str, Any] = {"threads": threads}
     t0 = time.perf_counter()  # the single-task network at the multi-task one's settings (no augmentation)
     single = GraspDetector(replace(fc, augment=False), fu.hypotheses).fit(prep, train, seed, progress=False)
@@ -157,11 +156,11 @@ def fusion(ctx: Context, designs: tuple[str, ...] | None = None, split: tuple[st
                                 "train_accuracy": train_acc, "data": describe(ds)},
                        data_fingerprint=ds.fingerprint(), artifacts={"dataset": ds, "model": model, "detector": det})
     where = _folds(ctx, ds, split, folds)
-    jobs = [(fc, fu, ctx.config.cnn, prep, f.train, f.test, init_seed(ctx.config.seed, i, f.index), names,
+    jobs = [(fc, fu, ctx.config.cnn, f.train, f.test, init_seed(ctx.config.seed, i, f.index), names,
              _model_dir(ctx), i == 0 or where[i - 1][0] != kind, ds.object_ids if kind == "boc" else None)
             for i, (kind, f) in enumerate(where)]
-    done = map_jobs(_fusion_fold, jobs, torch.get_num_threads(), n_jobs=fc.workers or None,
-                    progress=ctx.progress, desc="fusion folds")
+    done = ctx.run_cells(_fusion_fold, jobs, [(kind, f.index, *names) for kind, f in where], tag="fusion folds",
+                         fingerprint=ds.fingerprint(), shared=prep, workers=fc.workers or None)
     metrics: dict[str, Any] = {}
     classes = list(ds.classes)
     for kind in dict.fromkeys(k for k, _ in where):
@@ -193,12 +192,12 @@ def fusion(ctx: Context, designs: tuple[str, ...] | None = None, split: tuple[st
                    artifacts={"dataset": ds, "prepared": prep, "folds": where, "results": done})
 
 
-def _fusion_fold(job: tuple, threads: int) -> dict[str, Any]:
-    """One fold: the fold's multi-task FCRN (trained, or reused from ``multitask``), its maps
+def _fusion_fold(prep: Any, job: tuple, threads: int) -> dict[str, Any]:
+    """One fold (a cell of the grid, every design of it): the fold's multi-task FCRN (trained, or reused from ``multitask``), its maps
     and depth for every image, then each design trained on the training images and scored
     on the test images.  On BOC the voters' inner folds keep each object on one side
     (``objects``), as the outer folds do."""
-    fc, fu, cnn, prep, train, test, seed, names, model_dir, keep_examples, objects = job
+    fc, fu, cnn, train, test, seed, names, model_dir, keep_examples, objects = job
     det, fcrn_seconds = fold_detector(fc, fu, prep, train, seed, model_dir)
     xtr = fusion_inputs(det, prep, train, fu.input_size)
     xte = fusion_inputs(det, prep, test, fu.input_size)

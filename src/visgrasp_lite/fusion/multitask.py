@@ -18,6 +18,7 @@ import torch
 from torch import nn
 
 from ..config import FCRNConfig
+from ..devices import to_device
 from ..data.base import GraspDataset
 from ..grasp.crop import dihedral
 from ..grasp.detector import GraspDetector, Prepared, fcrn_config, prepare, read_model, write_model
@@ -145,9 +146,9 @@ class MultiTaskDetector(GraspDetector):
     def predict_tasks(self, crops: np.ndarray, batch_size: int = 16) -> dict[str, np.ndarray]:
         """Every head's output for crops (N, S, S, 3): ``maps`` (N, M, S/2, S/2), ``depth``
         (N, S/2, S/2, normalised per crop as in training) and, with a grip head, ``logits``."""
-        net = self._net().eval()
-        parts = [net.forward_tasks(normalize(crops[s:s + batch_size])) for s in range(0, len(crops), batch_size)]
-        return {k: torch.cat([p[k] for p in parts]).numpy() for k in parts[0]} if parts else {}
+        net = to_device(self._net()).eval()
+        parts = [net.forward_tasks(to_device(normalize(crops[s:s + batch_size]))) for s in range(0, len(crops), batch_size)]
+        return {k: torch.cat([p[k].cpu() for p in parts]).numpy() for k in parts[0]} if parts else {}
 
     def with_weights(self, state: dict[str, torch.Tensor]) -> "MultiTaskDetector":
         """This detector with a network of its shape holding ``state`` (weights from a file), ready to predict."""

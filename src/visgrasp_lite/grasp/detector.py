@@ -29,6 +29,7 @@ from ..config import FCRNConfig
 from ..data.base import GraspDataset
 from ..models.fcrn import FCRN
 from ..models.pretrained import normalize
+from ..devices import to_device
 from ..timing import Stopwatch
 from torch import nn
 
@@ -134,7 +135,7 @@ def encoder_views(net: FCRN, images: np.ndarray, views: int, batch_size: int = 6
         parts = []
         for s in range(0, len(images), batch_size):
             batch = np.stack([dihedral(im, np.zeros((0, 4, 2)), k)[0] for im in images[s:s + batch_size]])
-            parts.append([f.half() for f in net.features(normalize(batch))])
+            parts.append([f.half().cpu() for f in to_device(net).features(to_device(normalize(batch)))])
         out.append([torch.cat([p[level] for p in parts]) for level in range(4)])
     return out
 

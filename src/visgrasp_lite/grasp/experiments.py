@@ -13,7 +13,6 @@ import torch
 from ..data import load_dataset
 from ..models.pretrained import normalize
 from ..registry import Context, Outcome, Param, ParamError, experiment
-from ..parallel import map_jobs
 from ..timing import median_ms
 from ..training import init_seed, make_optimizer, step
 from . import thesis
@@ -87,20 +86,19 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
             seed = init_seed(ctx.config.seed, f.index)
             keep = hyps[-1] if (save_model_to and kind == kinds[0] and f.index == 0) else None
             init = {m: d._net().state_dict() for m, d in base.items()} or None
-            jobs.append(("fcrn", fc, tuple(hyps), prep, f.train, f.test, seed, random_gt, init, keep))
+            jobs.append(("fcrn", fc, tuple(hyps), f.train, f.test, seed, random_gt, init, keep))
             where.append((kind, "FCRN", f.index))
             if peer and kind in PEER_SPLITS:
-                jobs.append(("ggcnn", fc, (), prep, f.train, f.test, seed, False, None, None))
+                jobs.append(("ggcnn", fc, (), f.train, f.test, seed, False, None, None))
                 where.append((kind, "GG-CNN", f.index))
     # the FCRNs two folds at a time with one thread each (faster in all on this CPU); GG-CNN, whose
     # full-resolution transposed convolutions run three times slower on one thread, here with all
-    threads = torch.get_num_threads()
     nets = [k for k, j in enumerate(jobs) if j[0] == "fcrn"]
     peers = [k for k, j in enumerate(jobs) if j[0] != "fcrn"]
     done: list[Any] = [None] * len(jobs)
-    for ks, n_jobs in ((nets, fc.workers or None), (peers, 1)):
-        for k, r in zip(ks, map_jobs(_fit_and_score, [jobs[k] for k in ks], threads, n_jobs=n_jobs,
-                                     progress=ctx.progress, desc="FCRN folds" if n_jobs is None else "GG-CNN folds")):
+    for ks, n_jobs, desc in ((nets, fc.workers or None, "FCRN folds"), (peers, 1, "GG-CNN folds")):
+        for k, r in zip(ks, ctx.run_cells(_fit_and_score, [jobs[k] for k in ks], [where[k] for k in ks], tag=desc,
+                                          fingerprint=ds.fingerprint(), shared=prep, workers=n_jobs)):
             done[k] = r
     metrics: dict[str, Any] = {kind: {} for kind in kinds}
     cells: dict[tuple[str, int, int], CellResult] = {}
@@ -149,13 +147,13 @@ def pretrained_detectors(src, fc, hyps: list[int], seed: int, progress: bool) ->
     return out, {"dataset": src.name, "images": len(src), "data_fingerprint": src.fingerprint(), "models": files}
 
 
-def _fit_and_score(job: tuple, threads: int) -> tuple[Any, dict | None, int]:
-    """One fold of the grid, in a worker: train the FCRN of each M (or GG-CNN) on the fold's
-    training crops and score it on its test crops, each from ImageNet weights or, with ``init``,
+def _fit_and_score(prep: Any, job: tuple, threads: int) -> tuple[Any, dict | None, int]:
+    """One fold of the grid (a cell): train the FCRN of each M (or GG-CNN) on the fold's
+    training crops of ``prep`` and score it on its test crops, each from ImageNet weights or, with ``init``,
     from ``init[m]`` (pretrained weights).  Returns the
     results ({M: cell} for the FCRN), the weights of the network of M = ``keep`` (or None) and
     the torch threads it ran with."""
-    kind, fc, hyps, prep, train, test, seed, random_gt, init, keep, *rest = job
+    kind, fc, hyps, train, test, seed, random_gt, init, keep, *rest = job
     score_train = int(rest[0]) if rest else 0
     if kind == "ggcnn":
         return GGCNNDetector(fc.epochs, views=fc.dihedral).fit(prep, train, seed).evaluate(prep, test), None, threads
@@ -231,16 +229,16 @@ def fcrn_recipe(ctx: Context) -> Outcome:
     jobs = []
     for _name, vcfg, objects in variants:
         train = fold.train if objects is None else fold.train[(ds.object_ids[fold.train] % 1000) < objects]
-        jobs.append(("fcrn", vcfg, (1,), prep, train, fold.test, seed, False, None, None, 150))
+        jobs.append(("fcrn", vcfg, (1,), train, fold.test, seed, False, None, None, 150))
     t0 = time.perf_counter()
-    done = map_jobs(_timed_fit_and_score, jobs, torch.get_num_threads(), n_jobs=cfg.workers or None,
-                    progress=ctx.progress, desc="recipe rows")
+    done = ctx.run_cells(_timed_fit_and_score, jobs, [(name,) for name, _, _ in variants], tag="recipe rows",
+                         fingerprint=ds.fingerprint(), shared=prep, workers=cfg.workers or None)
     rows = {}
     for (name, vcfg, objects), job, (cells, seconds, threads) in zip(variants, jobs, done):
         cell = cells[1]
         rows[name] = {"accuracy_top": cell.metrics["accuracy_top"], "accuracy_ceiling": cell.metrics["accuracy_ceiling"],
                       "accuracy_top_train": cell.metrics["accuracy_top_train"],
-                      "seconds": seconds, "threads": threads, "train_images": int(len(job[4])),
+                      "seconds": seconds, "threads": threads, "train_images": int(len(job[3])),
                       "settings": {k: getattr(vcfg, k) for k in ("epochs", "lr", "schedule", "skips", "fg_weight",
                                                                   "dihedral", "decoder_width", "batch_size")}}
     idx = np.array([i for i in fold.train if len(prep.rects[i])])[:8]
@@ -252,8 +250,8 @@ def fcrn_recipe(ctx: Context) -> Outcome:
     return Outcome(metrics=metrics, data_fingerprint=ds.fingerprint(), artifacts={"dataset": ds, "prepared": prep})
 
 
-def _timed_fit_and_score(job: tuple, threads: int) -> tuple[Any, float, int]:
+def _timed_fit_and_score(prep: Any, job: tuple, threads: int) -> tuple[Any, float, int]:
     """:func:`_fit_and_score` with the seconds it took."""
     t0 = time.perf_counter()
-    cell, _state, threads = _fit_and_score(job, threads)
+    cell, _state, threads = _fit_and_score(prep, job, threads)
     return cell, time.perf_counter() - t0, threads

@@ -16,6 +16,7 @@ from tqdm.auto import tqdm
 
 from ..data.base import GraspDataset
 from ..data.splits import Splits
+from ..devices import to_device
 from ..models.pretrained import LiteClassifier, to_input
 from ..timing import median_ms, single_thread
 from ..training import TrainSettings, fit_classifier, init_seed, predict_proba
@@ -25,8 +26,8 @@ from .protocol import CVResult, evaluate_folds
 @torch.no_grad()
 def lite_features(images: np.ndarray, size: int, batch: int = 64, progress: bool = True) -> np.ndarray:
     """1280-d pooled EfficientNet-Lite0 features (ImageNet weights, frozen) of every image."""
-    model = LiteClassifier(pretrained=True).eval()
-    chunks = [model.forward_features(to_input(images[i:i + batch], size)).numpy()
+    model = to_device(LiteClassifier(pretrained=True)).eval()
+    chunks = [model.forward_features(to_device(to_input(images[i:i + batch], size))).cpu().numpy()
               for i in tqdm(range(0, len(images), batch), desc="EfficientNet-Lite0 features", disable=not progress,
                             leave=False)]
     return np.concatenate(chunks)
@@ -60,6 +61,6 @@ def deep_cv(ds: GraspDataset, folds: Splits, make_model: Callable[[], torch.nn.M
 def ms_per_image(model: torch.nn.Module, image: np.ndarray, size: int, repeats: int = 10) -> float:
     """Median milliseconds to resize, normalise and classify one image (batch of one), on one
     thread like every method's time."""
-    model.eval()
+    model.cpu().eval()  # one CPU thread, wherever it was trained
     with single_thread(), torch.no_grad():
         return median_ms(lambda: model(to_input(image[None], size)).argmax(1), repeats, warmup=1)

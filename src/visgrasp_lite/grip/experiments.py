@@ -25,7 +25,7 @@ from . import thesis
 from .deep import deep_cv, lite_features, ms_per_image
 from .features import BagOfVisualWords, hog_features, linear_svm
 from .preprocess import preprocess_for
-from .protocol import CVResult, cv_splits, evaluate_folds, latency_ms, load_grip_data, network, run_cv
+from .protocol import CVPlan, CVResult, cv_splits, evaluate_folds, latency_ms, load_grip_data, network, run_cv
 from .stats import paired_t, rm_anova
 
 TURNTABLES = ("synthetic-turntable", "coil100", "aloi")
@@ -61,31 +61,38 @@ def cnn_cv(ctx: Context, table33: bool = True, codes: tuple[str, ...] | None = N
     metrics: dict[str, Any] = {}
     results: dict[str, dict[str, CVResult]] = {cv: {} for cv in CV_KINDS}
 
-    def three(code: str, st: TrainSettings, inits: int, wf, bf, keep: bool) -> dict[str, CVResult]:
-        common = dict(settings=st, seed=seed, dataset=dataset, cnn=cnn, progress=progress)
-        return {"woc": run_cv(X, ds, code, wf, inits, **common),
-                "boc": run_cv(X, ds, code, bf, inits, keep_model=keep, **common),
-                "object_recognition": run_cv(X, ds, code, woc_small, 1, target="object", **common)}
+    def three(code: str, budget: str, st: TrainSettings, inits: int, wf, bf, keep: bool) -> list[CVPlan]:
+        return [CVPlan(f"{code}/{budget}/woc", code, wf, inits, st),
+                CVPlan(f"{code}/{budget}/boc", code, bf, inits, st, keep=keep),
+                CVPlan(f"{code}/{budget}/object_recognition", code, woc_small, 1, st, target="object")]
 
-    def summaries(runs: dict[str, CVResult]) -> dict[str, Any]:
-        out = {cv: runs[cv].summary() for cv in CV_KINDS}
+    def summaries(code: str, budget: str) -> dict[str, Any]:
+        out = {cv: done[f"{code}/{budget}/{cv}"].summary() for cv in CV_KINDS}
         out["object_recognition"].pop("per_class", None)
         return out
 
+    # every (architecture, split, fold, initialisation) cell of the experiment in one grid
+    plans: list[CVPlan] = []
     for code in main + extra:
         is_main = code in main
-        st, inits = (settings, cnn.inits) if is_main else (small, 1)
-        runs = three(code, st, inits, *((woc_split, boc_split) if is_main else (woc_small, boc_small)), keep=is_main)
+        if is_main:
+            plans += three(code, "main", settings, cnn.inits, woc_split, boc_split, keep=True)
+        if not is_main or extra:  # Table 3.3: every variant under one protocol, the main networks again
+            plans += three(code, "table33", small, 1, woc_small, boc_small, keep=False)
+    done = run_cv(plans, X, ds, seed, dataset, cnn, run_cells=ctx.run_cells)
+    for code in main + extra:
+        is_main = code in main
+        budget, st, inits = ("main", settings, cnn.inits) if is_main else ("table33", small, 1)
         for cv in CV_KINDS:
-            results[cv][code] = runs[cv]
-        model = runs["boc"].model or network(code, dataset, cnn, X.shape[2:], len(ds.classes))
-        m = {**summaries(runs), "latency_ms": latency_ms(model, prep, ds.images[0], repeats=50 if is_main else 10),
-             "protocol": {"folds": len(runs["woc"].fold_means()), "inits": inits, "epochs": st.epochs,
+            results[cv][code] = done[f"{code}/{budget}/{cv}"]
+        model = results["boc"][code].model or network(code, dataset, cnn, X.shape[2:], len(ds.classes))
+        m = {**summaries(code, budget),
+             "latency_ms": latency_ms(model, prep, ds.images[0], repeats=50 if is_main else 10),
+             "protocol": {"folds": len(results["woc"][code].fold_means()), "inits": inits, "epochs": st.epochs,
                           "filters": model.features[0].out_channels}}
         m["mean_woc_boc"] = (m["woc"]["accuracy_mean"] + m["boc"]["accuracy_mean"]) / 2
-        if extra:  # Table 3.3: every variant under one protocol, the main networks again with the variants' budget
-            m["table33"] = summaries(three(code, small, 1, woc_small, boc_small, keep=False)) if is_main else \
-                {cv: m[cv] for cv in CV_KINDS}
+        if extra:
+            m["table33"] = summaries(code, "table33") if is_main else {cv: m[cv] for cv in CV_KINDS}
             m["table33"]["protocol"] = {"folds": len(woc_small), "inits": 1, "epochs": small.epochs}
         metrics[code] = m
     layer_of = {v: k for k, v in thesis.MAIN_ARCHS.items()}

@@ -146,28 +146,86 @@ def evaluate_folds(ds: GraspDataset, fit_predict: FitPredict, folds: splitting.S
     return res
 
 
-def run_cv(X: np.ndarray, ds: GraspDataset, code: str, folds: splitting.Splits, inits: int,
-           settings: TrainSettings, seed: int, dataset: str, cnn: CNNConfig, target: str = "grip",
-           progress: bool = True, keep_model: bool = False) -> CVResult:
-    """Train and test the CNN ``code`` on every fold, ``inits`` weight initialisations each
-    (seeded by :func:`~visgrasp_lite.training.init_seed` of the fold and initialisation)."""
-    kept: dict[str, torch.nn.Module] = {}
-    n_classes = len(targets(ds, target)[1])
-    cv = folds.kind if target == "grip" else "object_recognition"
+@dataclass(frozen=True)
+class CVPlan:
+    """One method's cross-validation in a grid: the CNN ``code`` trained with ``settings`` on
+    every fold of ``folds``, ``inits`` initialisations each, for ``target``; ``name`` tells
+    plans of the same code apart (say the main budget and Table 3.3's); ``keep`` returns the
+    fold-0, init-0 network."""
 
-    def fit_predict(train, y_train, test, fold, init):
-        s = init_seed(seed, fold, init)
-        torch.manual_seed(s)
-        model = network(code, dataset, cnn, X.shape[2:], n_classes)
-        fit_classifier(model, X[train], y_train, settings, seed=s, progress=progress,
-                       desc=f"{code} {cv} fold {fold + 1}/{len(folds)} init {init + 1}/{inits}")
-        if keep_model and fold == folds.folds[0].index and init == 0:
-            kept["model"] = model
-        return predict_proba(model, X[test]).argmax(1)
+    name: str
+    code: str
+    folds: splitting.Splits
+    inits: int
+    settings: TrainSettings
+    target: str = "grip"
+    keep: bool = False
 
-    res = evaluate_folds(ds, fit_predict, folds, code, target, inits, progress=False)
-    res.model = kept.get("model")
-    return res
+    def cells(self) -> list[tuple[tuple, dict]]:
+        """(coordinates, job) of every (fold, initialisation) cell."""
+        first = self.folds.folds[0].index
+        return [((self.name, self.code, self.target, self.folds.kind, f.index, r),
+                 {"code": self.code, "settings": self.settings, "target": self.target, "fold": f.index, "init": r,
+                  "train": f.train, "test": f.test, "keep": self.keep and f.index == first and r == 0})
+                for f in self.folds for r in range(self.inits)]
+
+
+def cnn_cell(shared: dict, job: dict, threads: int) -> dict:
+    """One cell of the CNN grid, wherever it runs: the network ``job["code"]`` seeded by
+    :func:`~visgrasp_lite.training.init_seed` of the run's seed, fold and initialisation,
+    trained on the fold's training images and run on its test images.  Returns the test
+    predictions and, when ``job["keep"]``, the network's weights."""
+    X, y = shared["X"], shared["targets"][job["target"]]
+    s = init_seed(shared["seed"], job["fold"], job["init"])
+    torch.manual_seed(s)
+    model = network(job["code"], shared["dataset"], shared["cnn"], X.shape[2:], shared["n_classes"][job["target"]])
+    fit_classifier(model, X[job["train"]], y[job["train"]], job["settings"], seed=s)
+    out: dict[str, Any] = {"pred": predict_proba(model, X[job["test"]]).argmax(1), "threads": threads}
+    if job["keep"]:
+        out["state"] = {k: v.detach().cpu() for k, v in model.state_dict().items()}
+    return out
+
+
+def cnn_shared(X: np.ndarray, ds: GraspDataset, seed: int, dataset: str, cnn: CNNConfig) -> dict:
+    """What every cell of a CNN grid reads: the inputs, both kinds of labels and the settings."""
+    targets_ = {t: targets(ds, t) for t in ("grip", "object")}
+    return {"X": X, "targets": {t: v[0] for t, v in targets_.items()},
+            "n_classes": {t: len(v[1]) for t, v in targets_.items()}, "seed": seed, "dataset": dataset, "cnn": cnn}
+
+
+RunCells = Callable[..., list]
+
+
+def run_cv(plans: list[CVPlan], X: np.ndarray, ds: GraspDataset, seed: int, dataset: str, cnn: CNNConfig,
+           run_cells: RunCells | None = None) -> dict[str, CVResult]:
+    """Every plan's cells as one grid (``run_cells``, e.g. :meth:`Context.run_cells
+    <visgrasp_lite.registry.Context.run_cells>`, else one after another here), scored per plan:
+    ``{plan.name: CVResult}``, with the kept network of the plans that ask for one."""
+    from ..grid import run_cells as run_here
+
+    cells = [c for p in plans for c in p.cells()]
+    coords, jobs = [c for c, _ in cells], [j for _, j in cells]
+    shared = cnn_shared(X, ds, seed, dataset, cnn)
+    if run_cells is None:
+        outs = run_here(cnn_cell, jobs, coords, seed=seed, threads=torch.get_num_threads(), shared=shared,
+                        options=None)
+    else:
+        outs = run_cells(cnn_cell, jobs, coords, tag="cnn", fingerprint=ds.fingerprint(), shared=shared,
+                         desc="CNN cells")
+    done = dict(zip(coords, outs))
+    results = {}
+    for p in plans:
+        def fit_predict(_train, _y, _test, fold, init, p=p):
+            return np.asarray(done[(p.name, p.code, p.target, p.folds.kind, fold, init)]["pred"])
+
+        res = evaluate_folds(ds, fit_predict, p.folds, p.code, p.target, p.inits, progress=False)
+        kept = [done[c] for c, j in zip(coords, jobs) if c[0] == p.name and j["keep"]]
+        if kept:
+            res.model = network(p.code, dataset, cnn, X.shape[2:], len(targets(ds, p.target)[1]))
+            res.model.load_state_dict(kept[0]["state"])
+            res.model.eval()
+        results[p.name] = res
+    return results
 
 
 def latency_ms(model: GripCNN, prep: Preprocess, image: np.ndarray, repeats: int = 200) -> dict[str, float]:
@@ -176,7 +234,7 @@ def latency_ms(model: GripCNN, prep: Preprocess, image: np.ndarray, repeats: int
     linear layer and softmax; the thesis's 3 ms)."""
     from ..training import probabilities
 
-    model.eval()
+    model.cpu().eval()  # one CPU thread, wherever it was trained
     x = torch.from_numpy(prep(image))
     with single_thread(), torch.no_grad():
         feats = model.features(x)

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from ..devices import to_device
 from ..config import Config
 from ..data import load_dataset
 from ..data.base import GraspDataset
@@ -67,7 +68,7 @@ class RealtimeSetup:
         if x is None:
             return None, {"preprocess": sw.ms["preprocess"], "classify": 0.0}, snap
         with sw("classify"), torch.no_grad():
-            p = probabilities(self.model.eval()(x))[0].numpy()
+            p = probabilities(to_device(self.model).eval()(to_device(x))).cpu()[0].numpy()
         return p, dict(sw.ms), snap
 
 

@@ -1,0 +1,135 @@
+"""Execute the book's chapters side by side, for ``make book``.
+
+Jupyter Book executes one notebook after another, and several of the chapters keep only one
+core busy for long stretches.  This script runs ``--lanes`` chapters at once (default 2), each
+kernel with ``VISGRASP_THREADS / lanes`` torch threads and one worker (so the cells of every
+grid run with the same threads as ``--workers 2`` would give them), and stores each executed
+notebook in the jupyter-cache that ``jupyter-book build`` then reads
+(``execute_notebooks: cache``).  The cache is emptied first: every chapter shown is executed by
+this build.  A chapter that fails is reported with its error and the script exits with 1, so
+``make book`` stops before the HTML build.
+
+A chapter that reads another's record (``03`` and ``04`` read ``02``'s) starts after it, and
+the last page (``09``, the projection of the full profile from this run's records) after all
+of them.  The longest chapters start first.  Each chapter's wall time is printed and written to
+``_build/chapter_times.json``.
+
+Run: ``python book/execute.py [--lanes 2] [--cache _build/.jupyter_cache] [chapters/*.ipynb]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing as mp
+import os
+import sys
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+# Wall seconds of each chapter in a measured fast build (one after another), used to start the
+# longest ready chapters first when no earlier build's _build/chapter_times.json is there.
+EXPECTED_S = {"08_fusion": 325, "07_fcrn": 305, "02_cnn": 266, "05_realtime": 254, "04_transfer": 133,
+              "03_sift_vs_cnn": 117, "01_data": 77, "06_beliefmaps": 9, "00_reproduced": 3, "09_full_profile": 5}
+DEPENDS = {"03_sift_vs_cnn": ("02_cnn",), "04_transfer": ("02_cnn",), "09_full_profile": ("*",)}
+
+
+def execute(path: str, timeout: int) -> tuple[str, float, str]:
+    """Execute one notebook in a fresh kernel (in its folder); returns its name, the seconds and
+    the executed notebook as JSON text, or raises with the failing cell's error."""
+    import nbformat
+    from nbclient import NotebookClient
+
+    nb = nbformat.read(path, as_version=4)
+    source = nbformat.read(path, as_version=4)
+    t0 = time.perf_counter()
+    NotebookClient(nb, timeout=timeout, kernel_name="python3",
+                   resources={"metadata": {"path": str(Path(path).parent)}}).execute()
+    seconds = time.perf_counter() - t0
+    # the cache matches a notebook by its code and metadata: keep the source's (nbclient adds timings)
+    for cell, src in zip(nb.cells, source.cells):
+        cell.metadata = src.metadata
+    nb.metadata["kernelspec"] = source.metadata.get("kernelspec", {})
+    return Path(path).stem, seconds, nbformat.writes(nb)
+
+
+def ready(name: str, done: set[str], names: set[str]) -> bool:
+    deps = DEPENDS.get(name, ())
+    if "*" in deps:
+        return done >= names - {name}
+    return all(d in done or d not in names for d in deps)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("notebooks", nargs="*", help="default: chapters/*.ipynb")
+    ap.add_argument("--lanes", type=int, default=int(os.environ.get("BOOK_LANES", "2")))
+    ap.add_argument("--cache", default=str(ROOT / "_build" / ".jupyter_cache"))
+    ap.add_argument("--timeout", type=int, default=1800, help="seconds per cell")
+    args = ap.parse_args(argv)
+    paths = {Path(p).stem: str(Path(p).resolve()) for p in (args.notebooks or sorted(ROOT.glob("chapters/*.ipynb")))}
+    lanes = max(1, args.lanes)
+    threads = max(1, int(os.environ.get("VISGRASP_THREADS") or os.cpu_count() or 1) // lanes)
+    os.environ["VISGRASP_THREADS"] = str(threads)  # the kernels inherit these
+    os.environ["VISGRASP_WORKERS"] = "1" if lanes > 1 else os.environ.get("VISGRASP_WORKERS", "")
+
+    import shutil
+
+    from jupyter_cache import get_cache
+    from jupyter_cache.base import CacheBundleIn
+    import nbformat
+
+    shutil.rmtree(args.cache, ignore_errors=True)  # nothing shown comes from an earlier build
+    cache = get_cache(args.cache)
+    print(f"executing {len(paths)} chapters, {lanes} at a time, {threads} torch thread(s) each "
+          f"(profile {os.environ.get('VISGRASP_PROFILE', 'fast')})", flush=True)
+    names, done, failed, times = set(paths), set(), {}, {}
+    expected = dict(EXPECTED_S)
+    last = ROOT / "_build" / "chapter_times.json"
+    if last.is_file():  # the previous build's measured times order this one
+        try:
+            expected.update(json.loads(last.read_text()).get("chapters", {}))
+        except (OSError, ValueError):
+            pass
+    pending = sorted(paths, key=lambda n: -expected.get(n, 60))
+    t_start = time.perf_counter()
+    with ProcessPoolExecutor(lanes, mp_context=mp.get_context("spawn")) as pool:
+        running = {}
+        while pending or running:
+            for name in [n for n in pending if ready(n, done | set(failed), names)][:lanes - len(running)]:
+                pending.remove(name)
+                running[pool.submit(execute, paths[name], args.timeout)] = name
+                print(f"  start  {name}  ({time.perf_counter() - t_start:6.0f} s)", flush=True)
+            if not running:  # only chapters waiting for a failed one are left
+                break
+            finished, _ = wait(running, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                name = running.pop(fut)
+                try:
+                    _, seconds, text = fut.result()
+                except Exception as e:  # the build executes it again and shows the error
+                    failed[name] = f"{type(e).__name__}: {str(e)[-400:]}"
+                    print(f"  FAILED {name}: {failed[name]}", flush=True)
+                    continue
+                nb = nbformat.reads(text, as_version=4)
+                if cache.create_hashed_notebook(nb)[1] != cache.create_hashed_notebook(
+                        nbformat.read(paths[name], as_version=4))[1]:
+                    print(f"  note   {name} changed while it ran: the build executes it again", flush=True)
+                cache.cache_notebook_bundle(CacheBundleIn(nb, paths[name], data={"execution_seconds": seconds}),
+                                            check_validity=False, overwrite=True)
+                done.add(name)
+                times[name] = round(seconds, 1)
+                print(f"  done   {name}  {seconds:6.0f} s  ({time.perf_counter() - t_start:6.0f} s)", flush=True)
+    total = time.perf_counter() - t_start
+    out = ROOT / "_build" / "chapter_times.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps({"lanes": lanes, "threads_per_lane": threads, "wall_s": round(total, 1),
+                               "chapters": times, "failed": failed}, indent=1))
+    print(f"executed in {total:.0f} s; times in {out}", flush=True)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

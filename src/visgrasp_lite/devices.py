@@ -1,0 +1,84 @@
+"""Where the networks run: the CPU, a CUDA GPU or Apple's MPS.
+
+``--device {auto,cpu,cuda,mps}`` on ``visgrasp run`` (or ``$VISGRASP_DEVICE`` for the book)
+names it; ``auto`` picks CUDA, then MPS, then the CPU.  :func:`registry.run
+<visgrasp_lite.registry.run>` makes it the run's device with :func:`using_device` and writes
+:func:`describe` into the record.  Every model, batch and loss reaches the device through
+:func:`to_device` (the training loop, the batched prediction, the grasp and fusion networks);
+on the CPU it changes nothing, so CPU numbers stay what they were.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from typing import Any, Iterator
+
+import torch
+
+DEVICE_ENV = "VISGRASP_DEVICE"
+CHOICES = ("auto", "cpu", "cuda", "mps")
+_current: list[torch.device] = [torch.device("cpu")]
+
+
+def _mps_available() -> bool:
+    mps = getattr(torch.backends, "mps", None)
+    return bool(mps is not None and mps.is_available())
+
+
+def resolve_device(name: str | None = None) -> torch.device:
+    """The device ``name`` means (None: ``$VISGRASP_DEVICE``, else ``auto``).  Asking for a
+    device this machine does not have is an error that says what it has."""
+    name = (name or os.environ.get(DEVICE_ENV) or "auto").strip().lower()
+    if name.split(":")[0] not in CHOICES:
+        raise ValueError(f"device {name!r}: choose one of {', '.join(CHOICES)} (cuda:N for one of several GPUs)")
+    if name == "auto":
+        if torch.cuda.is_available():
+            return torch.device("cuda")
+        return torch.device("mps") if _mps_available() else torch.device("cpu")
+    if name.startswith("cuda") and not torch.cuda.is_available():
+        raise ValueError(f"device {name!r}: this machine's torch sees no CUDA GPU (use --device cpu or auto)")
+    if name == "mps" and not _mps_available():
+        raise ValueError("device 'mps': this machine's torch has no MPS backend (use --device cpu or auto)")
+    return torch.device(name)
+
+
+def current_device() -> torch.device:
+    """The device of the run in progress (the CPU outside a run)."""
+    return _current[-1]
+
+
+@contextlib.contextmanager
+def using_device(device: str | torch.device | None) -> Iterator[torch.device]:
+    """Run the block with ``device`` as the current device (a name is resolved first)."""
+    dev = device if isinstance(device, torch.device) else resolve_device(device)
+    _current.append(dev)
+    try:
+        yield dev
+    finally:
+        _current.pop()
+
+
+def to_device(x: Any, device: torch.device | None = None) -> Any:
+    """``x`` (a module, a tensor, or a tuple / list / dict of them) on ``device`` (default: the
+    current one); anything else is returned as it is.  On the CPU tensors are not copied."""
+    dev = device or current_device()
+    if isinstance(x, (torch.Tensor, torch.nn.Module)):
+        return x.to(dev)
+    if isinstance(x, (tuple, list)):
+        return type(x)(to_device(v, dev) for v in x)
+    if isinstance(x, dict):
+        return {k: to_device(v, dev) for k, v in x.items()}
+    return x
+
+
+def describe(device: torch.device | None = None) -> dict[str, str]:
+    """The device's type and its name (the GPU's model, or the CPU's), for the record."""
+    dev = device or current_device()
+    if dev.type == "cuda":
+        return {"device": str(dev), "name": torch.cuda.get_device_name(dev)}
+    if dev.type == "mps":
+        return {"device": "mps", "name": "Apple MPS"}
+    import platform
+
+    return {"device": "cpu", "name": platform.processor() or platform.machine() or "cpu"}

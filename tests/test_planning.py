@@ -1,0 +1,28 @@
+"""The full-profile projection: cells counted from the config, rates from a record's cells."""
+
+from visgrasp_lite.config import get_config
+from visgrasp_lite.planning import estimate, grid_plans
+from visgrasp_lite.results import ResultRecord
+
+
+def test_the_full_profile_has_more_cells_and_work_than_fast():
+    fast, full = grid_plans(get_config("fast")), grid_plans(get_config("full"))
+    assert [p.grid for p in fast] == [p.grid for p in full]
+    for a, b in zip(fast, full):
+        assert b.cells >= a.cells and b.work > a.work
+    cnn = get_config("fast").cnn
+    assert fast[0].cells == 2 * (2 * cnn.folds * cnn.inits + cnn.table33_folds) + 18 * cnn.table33_folds
+
+
+def test_a_projection_scales_the_measured_seconds_and_says_not_run_without_a_record(tmp_path):
+    rows = estimate(tmp_path, "fast", "full")
+    assert all(r["measured"].startswith("not run") for r in rows)
+    plan = grid_plans(get_config("fast"))[0]
+    rec = ResultRecord("cnn-cv", "fast", "synthetic-turntable", metrics={}, seed=0,
+                       grid={"grids": {"CNN cells": {"cell_seconds": [2.0] * plan.cells, "reused": 0,
+                                                     "threads_per_cell": 1, "engine": "serial"}}})
+    rec.save(tmp_path)
+    row = estimate(tmp_path, "fast", "full")[0]
+    full = grid_plans(get_config("full"))[0]
+    assert abs(row["hours"] - 2.0 * plan.cells * full.work / plan.work / 3600) < 1e-9
+    assert abs(estimate(tmp_path, "fast", "full", workers=4)[0]["hours"] - row["hours"] / 4) < 1e-9
