@@ -39,14 +39,25 @@ DEPENDS = {"03_sift_vs_cnn": ("02_cnn",), "04_transfer": ("02_cnn",), "09_full_p
 def execute(path: str, timeout: int) -> tuple[str, float, str]:
     """Execute one notebook in a fresh kernel (in its folder); returns its name, the seconds and
     the executed notebook as JSON text, or raises with the failing cell's error."""
+    import tempfile
+    import uuid
+
     import nbformat
+    from jupyter_client.manager import AsyncKernelManager
     from nbclient import NotebookClient
 
     nb = nbformat.read(path, as_version=4)
     source = nbformat.read(path, as_version=4)
+    # each kernel talks over its own Unix sockets: two kernels started at once never share ports
+    sockets = Path(tempfile.gettempdir()) / f"visgrasp-kernel-{uuid.uuid4().hex[:12]}"
+    km = AsyncKernelManager(kernel_name="python3", transport="ipc", ip=str(sockets))
     t0 = time.perf_counter()
-    NotebookClient(nb, timeout=timeout, kernel_name="python3",
-                   resources={"metadata": {"path": str(Path(path).parent)}}).execute()
+    try:
+        NotebookClient(nb, km=km, timeout=timeout, kernel_name="python3",
+                       resources={"metadata": {"path": str(Path(path).parent)}}).execute()
+    finally:
+        for f in sockets.parent.glob(f"{sockets.name}-*"):
+            f.unlink(missing_ok=True)
     seconds = time.perf_counter() - t0
     # the cache matches a notebook by its code and metadata: keep the source's (nbclient adds timings)
     for cell, src in zip(nb.cells, source.cells):
@@ -67,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("notebooks", nargs="*", help="default: chapters/*.ipynb")
     ap.add_argument("--lanes", type=int, default=int(os.environ.get("BOOK_LANES", "2")))
     ap.add_argument("--cache", default=str(ROOT / "_build" / ".jupyter_cache"))
-    ap.add_argument("--timeout", type=int, default=1800, help="seconds per cell")
+    ap.add_argument("--timeout", type=int, default=1200, help="seconds per cell (the longest fast cell takes about 5 min)")
     args = ap.parse_args(argv)
     paths = {Path(p).stem: str(Path(p).resolve()) for p in (args.notebooks or sorted(ROOT.glob("chapters/*.ipynb")))}
     lanes = max(1, args.lanes)
@@ -102,6 +113,7 @@ def main(argv: list[str] | None = None) -> int:
                 pending.remove(name)
                 running[pool.submit(execute, paths[name], args.timeout)] = name
                 print(f"  start  {name}  ({time.perf_counter() - t_start:6.0f} s)", flush=True)
+                time.sleep(3)  # kernels start one after the other
             if not running:  # only chapters waiting for a failed one are left
                 break
             finished, _ = wait(running, return_when=FIRST_COMPLETED)
