@@ -28,8 +28,10 @@ $(STAMP): environment.txt pyproject.toml
 	$(BIN)/python -m ipykernel install --sys-prefix --name python3 --display-name "Python 3 (visgrasp-lite)" >/dev/null
 	@touch $(STAMP)
 
-# chapters executed at once by `make book` (each with VISGRASP_THREADS / LANES torch threads)
-LANES ?= 2
+# chapters executed at once by `make book`, each with VISGRASP_THREADS / LANES torch threads.
+# 1 (default): the numbers of 2 threads per network; 2 measured 12 % faster here (21 min 52 s),
+# with every network on one thread, which moves their last digits (see README).
+LANES ?= 1
 
 ## make book: set up, execute every chapter on the embedded default data (PROFILE=fast), LANES at a
 ## time, into the cache the HTML build reads, and build the HTML book

@@ -1,11 +1,12 @@
 """Execute the book's chapters side by side, for ``make book``.
 
-Jupyter Book executes one notebook after another, and several of the chapters keep only one
-core busy for long stretches.  This script runs ``--lanes`` chapters at once (default 2), each
-kernel with ``VISGRASP_THREADS / lanes`` torch threads and one worker (so the cells of every
-grid run with the same threads as ``--workers 2`` would give them), and stores each executed
-notebook in the jupyter-cache that ``jupyter-book build`` then reads
-(``execute_notebooks: cache``).  The cache is emptied first: every chapter shown is executed by
+This script runs ``--lanes`` chapters at once (default 1: one after another), each kernel
+with ``VISGRASP_THREADS / lanes`` torch threads (and one worker when there are several
+lanes), and stores each executed notebook in the jupyter-cache that ``jupyter-book build``
+then reads (``execute_notebooks: cache``).  Two lanes on this 2-core machine built the fast
+book in 21 min 52 s against about 25 min for one: the chapters already keep both cores busy
+most of the time; with two lanes every network trains on one thread, which moves the last
+digits of its numbers.  The cache is emptied first: every chapter shown is executed by
 this build.  A chapter that fails is reported with its error and the script exits with 1, so
 ``make book`` stops before the HTML build.
 
@@ -76,7 +77,7 @@ def ready(name: str, done: set[str], names: set[str]) -> bool:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("notebooks", nargs="*", help="default: chapters/*.ipynb")
-    ap.add_argument("--lanes", type=int, default=int(os.environ.get("BOOK_LANES", "2")))
+    ap.add_argument("--lanes", type=int, default=int(os.environ.get("BOOK_LANES", "1")))
     ap.add_argument("--cache", default=str(ROOT / "_build" / ".jupyter_cache"))
     ap.add_argument("--timeout", type=int, default=1200, help="seconds per cell (the longest fast cell takes about 5 min)")
     args = ap.parse_args(argv)

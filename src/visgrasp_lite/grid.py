@@ -47,6 +47,18 @@ Coords = tuple[Any, ...]
 CellFn = Callable[[Any, Any, int], Any]  # fn(shared, job, threads) -> result
 
 
+def workers_chosen() -> bool:
+    """Whether the user chose a worker count in the environment (``$VISGRASP_WORKERS`` or ``$VISGRASP_JOBS``)."""
+    return bool(os.environ.get(WORKERS_ENV) or os.environ.get("VISGRASP_JOBS"))
+
+
+def requested_workers(options: GridOptions) -> int | None:
+    """The worker count the user asked for (flag, then environment), or None for the defaults."""
+    if options.workers is not None:
+        return workers(options.workers)
+    return workers() if workers_chosen() else None
+
+
 def workers(n: int | None = None) -> int:
     """Cells at once: ``n``, else ``$VISGRASP_WORKERS`` (``$VISGRASP_JOBS``, its older name), else
     the number of cores."""
@@ -251,6 +263,7 @@ class GridStats:
     computed: int = 0
     reused: int = 0
     grids: dict[str, dict[str, Any]] = field(default_factory=dict)
+    requested_workers: int | None = None  # what the user asked for (None: each grid's default)
 
     def grid(self, name: str) -> dict[str, Any]:
         return self.grids.setdefault(name, {"engine": "serial", "workers": 1, "threads_per_cell": 0, "computed": 0,
@@ -258,7 +271,8 @@ class GridStats:
 
     def as_dict(self) -> dict[str, Any]:
         first = next(iter(self.grids.values()), {})
-        return {"computed": self.computed, "reused": self.reused, "engine": first.get("engine"),
+        return {"computed": self.computed, "reused": self.reused, "requested_workers": self.requested_workers,
+                "engine": first.get("engine"),
                 "workers": first.get("workers"), "threads_per_cell": first.get("threads_per_cell"),
                 "grids": self.grids}
 

@@ -156,15 +156,22 @@ class Context:
 
     def run_cells(self, fn: Callable[[Any, Any, int], Any], jobs: Sequence[Any], coords: Sequence[tuple],
                   tag: str, fingerprint: str = "", shared: Any = None, desc: str | None = None,
-                  workers: int | None = None) -> list[Any]:
+                  workers: int | None = None, default_workers: int | None = None) -> list[Any]:
         """The cells of one of this run's grids (see :mod:`visgrasp_lite.grid`): ``fn(shared, job,
         threads)`` for every job, with the run's workers, Dask scheduler, device and thread budget,
         each cell seeded from its ``coords``.  When the run saves its record, each finished cell
         is kept under ``<results>/.cells/`` until the record is written, so an interrupted run
         resumes where it stopped; ``tag`` names the grid and ``fingerprint`` the data.  ``workers``
-        caps the run's workers for this grid (a network that runs faster on all threads)."""
+        caps the run's workers for this grid (a network that runs faster on all threads);
+        ``default_workers`` replaces the default (one per core) when the user chose no count."""
+        from .grid import workers_chosen
+
         threads = _threads()
-        opts = self.grid if workers is None else dc_replace(self.grid, workers=min(workers, self.grid.n_workers()))
+        opts = self.grid
+        if default_workers is not None and opts.workers is None and not workers_chosen():
+            opts = dc_replace(opts, workers=default_workers)
+        if workers is not None:
+            opts = dc_replace(opts, workers=min(workers, opts.n_workers()))
         store = None
         if self.save:
             _, per_cell = shares(opts, len(jobs), threads)
@@ -254,13 +261,14 @@ def _matching_record(path: Path, exp: "Experiment", config: Config, params: Mapp
         (rec.code == source_fingerprint(), "another code version"),
         (rec.threads == _threads(), f"{rec.threads} torch threads, not {_threads()}"),
     ]
-    if grid is not None:
+    if grid is not None:  # the same device, and the same workers asked for (so the same threads per cell)
+        from .grid import requested_workers
+
         stored_dev = rec.device.get("device", "cpu") if rec.device else "cpu"
-        per_cell = shares(grid, 10**6, _threads())[1]
-        stored_per_cell = rec.grid.get("threads_per_cell") if rec.grid else None
+        asked, stored_asked = requested_workers(grid), (rec.grid or {}).get("requested_workers")
         checks += [(stored_dev == grid.device, f"made on {stored_dev}, not {grid.device}"),
-                   (stored_per_cell in (None, per_cell),
-                    f"{stored_per_cell} threads per cell, not {per_cell}")]
+                   (not rec.grid or stored_asked == asked,  # a record without a grid did not use workers
+                    f"made with workers={stored_asked}, not {asked}")]
     for ok, why in checks:
         if not ok:
             return None, f"{path.name}: {why}"
@@ -370,8 +378,11 @@ def run(name: str, profile: str | None = None, dataset: str | None = None,
 
         check_writable(out)
     dev = resolve_device(device)
-    ctx = Context(cfg, ds_name, data or {}, progress, out, save, experiment=name, params=resolved,
-                  grid=GridOptions(workers, scheduler, str(dev)))
+    options = GridOptions(workers, scheduler, str(dev))
+    from .grid import requested_workers
+
+    ctx = Context(cfg, ds_name, data or {}, progress, out, save, experiment=name, params=resolved, grid=options,
+                  grid_stats=GridStats(requested_workers=requested_workers(options)))
     with torch_threads(threads) as n_threads, using_device(dev):
         seed_everything(cfg.seed)
         t0 = time.perf_counter()

@@ -210,8 +210,11 @@ def run_cv(plans: list[CVPlan], X: np.ndarray, ds: GraspDataset, seed: int, data
         outs = run_here(cnn_cell, jobs, coords, seed=seed, threads=torch.get_num_threads(), shared=shared,
                         options=None)
     else:
+        # one cell at a time on all the threads unless the user asks for workers: these small
+        # networks use two threads well, and two one-thread workers trained fewer cells per minute
+        # (benchmarks/bench_grid.py on the fast profile: 0.88 to 0.96 times one worker's rate)
         outs = run_cells(cnn_cell, jobs, coords, tag="cnn", fingerprint=ds.fingerprint(), shared=shared,
-                         desc="CNN cells")
+                         desc="CNN cells", default_workers=1)
     done = dict(zip(coords, outs))
     results = {}
     for p in plans:
