@@ -29,7 +29,7 @@ $(STAMP): environment.txt pyproject.toml
 	@touch $(STAMP)
 
 # chapters executed at once by `make book`, each with VISGRASP_THREADS / LANES torch threads.
-# 1 (default): the numbers of 2 threads per network; 2 measured 12 % faster here (21 min 52 s),
+# 1 (default): the numbers of 2 threads per network; 2 measured 10 % faster here (21 min 52 s),
 # with every network on one thread, which moves their last digits (see README).
 LANES ?= 1
 

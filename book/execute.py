@@ -4,7 +4,7 @@ This script runs ``--lanes`` chapters at once (default 1: one after another), ea
 with ``VISGRASP_THREADS / lanes`` torch threads (and one worker when there are several
 lanes), and stores each executed notebook in the jupyter-cache that ``jupyter-book build``
 then reads (``execute_notebooks: cache``).  Two lanes on this 2-core machine built the fast
-book in 21 min 52 s against about 25 min for one: the chapters already keep both cores busy
+book in 21 min 52 s against 24 min 23 s for one: the chapters already keep both cores busy
 most of the time; with two lanes every network trains on one thread, which moves the last
 digits of its numbers.  The cache is emptied first: every chapter shown is executed by
 this build.  A chapter that fails is reported with its error and the script exits with 1, so
