@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
 from .config import Config, get_config
-from .grid import CellStore, GridOptions, GridStats, run_cells, shares
+from .grid import CellStore, GridOptions, GridStats, requested_workers, run_cells, shares, workers_chosen
 from .hashing import source_fingerprint
 from .results import ResultRecord, git_commit, record_filename, results_dir
 from .seeding import seed_everything
@@ -164,8 +164,6 @@ class Context:
         resumes where it stopped; ``tag`` names the grid and ``fingerprint`` the data.  ``workers``
         caps the run's workers for this grid (a network that runs faster on all threads);
         ``default_workers`` replaces the default (one per core) when the user chose no count."""
-        from .grid import workers_chosen
-
         threads = _threads()
         opts = self.grid
         if default_workers is not None and opts.workers is None and not workers_chosen():
@@ -262,8 +260,6 @@ def _matching_record(path: Path, exp: "Experiment", config: Config, params: Mapp
         (rec.threads == _threads(), f"{rec.threads} torch threads, not {_threads()}"),
     ]
     if grid is not None:  # the same device, and the same workers asked for (so the same threads per cell)
-        from .grid import requested_workers
-
         stored_dev = rec.device.get("device", "cpu") if rec.device else "cpu"
         asked, stored_asked = requested_workers(grid), (rec.grid or {}).get("requested_workers")
         checks += [(stored_dev == grid.device, f"made on {stored_dev}, not {grid.device}"),
@@ -379,8 +375,6 @@ def run(name: str, profile: str | None = None, dataset: str | None = None,
         check_writable(out)
     dev = resolve_device(device)
     options = GridOptions(workers, scheduler, str(dev))
-    from .grid import requested_workers
-
     ctx = Context(cfg, ds_name, data or {}, progress, out, save, experiment=name, params=resolved, grid=options,
                   grid_stats=GridStats(requested_workers=requested_workers(options)))
     with torch_threads(threads) as n_threads, using_device(dev):

@@ -197,24 +197,18 @@ RunCells = Callable[..., list]
 
 
 def run_cv(plans: list[CVPlan], X: np.ndarray, ds: GraspDataset, seed: int, dataset: str, cnn: CNNConfig,
-           run_cells: RunCells | None = None) -> dict[str, CVResult]:
-    """Every plan's cells as one grid (``run_cells``, e.g. :meth:`Context.run_cells
-    <visgrasp_lite.registry.Context.run_cells>`, else one after another here), scored per plan:
-    ``{plan.name: CVResult}``, with the kept network of the plans that ask for one."""
-    from ..grid import run_cells as run_here
-
+           run_cells: RunCells) -> dict[str, CVResult]:
+    """Every plan's cells as one grid, run by ``run_cells`` (:meth:`Context.run_cells
+    <visgrasp_lite.registry.Context.run_cells>`), scored per plan: ``{plan.name: CVResult}``,
+    with the kept network of the plans that ask for one."""
     cells = [c for p in plans for c in p.cells()]
     coords, jobs = [c for c, _ in cells], [j for _, j in cells]
     shared = cnn_shared(X, ds, seed, dataset, cnn)
-    if run_cells is None:
-        outs = run_here(cnn_cell, jobs, coords, seed=seed, threads=torch.get_num_threads(), shared=shared,
-                        options=None)
-    else:
-        # one cell at a time on all the threads unless the user asks for workers: these small
-        # networks use two threads well, and two one-thread workers trained fewer cells per minute
-        # (benchmarks/bench_grid.py on the fast profile: 0.88 to 0.96 times one worker's rate)
-        outs = run_cells(cnn_cell, jobs, coords, tag="cnn", fingerprint=ds.fingerprint(), shared=shared,
-                         desc="CNN cells", default_workers=1)
+    # one cell at a time on all the threads unless the user asks for workers: these small
+    # networks use two threads well, and two one-thread workers trained fewer cells per minute
+    # (benchmarks/bench_grid.py on the fast profile: 0.88 to 0.96 times one worker's rate)
+    outs = run_cells(cnn_cell, jobs, coords, tag="cnn", fingerprint=ds.fingerprint(), shared=shared,
+                     desc="CNN cells", default_workers=1)
     done = dict(zip(coords, outs))
     results = {}
     for p in plans:
