@@ -4,6 +4,7 @@ root: book/intro
 parts:
   - caption: Using this book
     chapters:
+      - file: chapters/00_glance
       - file: chapters/00_reproduced
       - file: book/running
   - caption: Data

@@ -11,8 +11,8 @@ this build.  A chapter that fails is reported with its error and the script exit
 ``make book`` stops before the HTML build.
 
 A chapter that reads another's record (``03`` and ``04`` read ``02``'s) starts after it, and
-the last page (``09``, the projection of the full profile from this run's records) after all
-of them.  The longest chapters start first.  Each chapter's wall time is printed and written to
+the pages made from this build's records (``00_glance``, the results at a glance, and ``09``,
+the projection of the full profile) after all of the others.  The longest chapters start first.  Each chapter's wall time is printed and written to
 ``_build/chapter_times.json``.
 
 Run: ``python book/execute.py [--lanes 2] [--cache _build/.jupyter_cache] [chapters/*.ipynb]``.
@@ -33,8 +33,10 @@ ROOT = Path(__file__).resolve().parent.parent
 # Wall seconds of each chapter in a measured fast build (one after another), used to start the
 # longest ready chapters first when no earlier build's _build/chapter_times.json is there.
 EXPECTED_S = {"08_fusion": 325, "07_fcrn": 305, "02_cnn": 266, "05_realtime": 254, "04_transfer": 133,
-              "03_sift_vs_cnn": 117, "01_data": 77, "06_beliefmaps": 9, "00_reproduced": 3, "09_full_profile": 5}
-DEPENDS = {"03_sift_vs_cnn": ("02_cnn",), "04_transfer": ("02_cnn",), "09_full_profile": ("*",)}
+              "03_sift_vs_cnn": 117, "01_data": 77, "06_beliefmaps": 9, "00_reproduced": 3, "09_full_profile": 5,
+              "00_glance": 10}
+# "*": after every chapter that does not itself wait for all (the pages made from this build's records)
+DEPENDS = {"03_sift_vs_cnn": ("02_cnn",), "04_transfer": ("02_cnn",), "09_full_profile": ("*",), "00_glance": ("*",)}
 
 
 def execute(path: str, timeout: int) -> tuple[str, float, str]:
@@ -70,7 +72,7 @@ def execute(path: str, timeout: int) -> tuple[str, float, str]:
 def ready(name: str, done: set[str], names: set[str]) -> bool:
     deps = DEPENDS.get(name, ())
     if "*" in deps:
-        return done >= names - {name}
+        return done >= {n for n in names if "*" not in DEPENDS.get(n, ())}
     return all(d in done or d not in names for d in deps)
 
 

@@ -1,5 +1,5 @@
-"""The ``visgrasp`` command line: ``info``, ``run EXPERIMENT``, ``data check``, ``data prepare``,
-and the commands the parts contribute (``predict-grasp`` ...), found by the registry."""
+"""The ``visgrasp`` command line: ``info``, ``run EXPERIMENT``, ``report``, ``data check``,
+``data prepare``, and the commands the parts contribute (``predict-grasp`` ...), found by the registry."""
 
 from __future__ import annotations
 
@@ -41,6 +41,9 @@ def build_parser() -> argparse.ArgumentParser:
                                        "synthetic set: synthetic-turntable, synthetic-webcam or synthetic-scenes)")
     run.add_argument("--out", help="folder for the record (default: $VISGRASP_RESULTS or results/)")
     run.add_argument("--seed", type=int, help="seed (default: $VISGRASP_SEED or 0)")
+    run.add_argument("--seeds", metavar="S,S,...", help="run once per seed (e.g. 0,1,2), each record in the same "
+                                                       "folder under its own name; 'visgrasp report --seeds' then "
+                                                       "shows the seed-to-seed spread")
     run.add_argument("--threads", type=int, help="torch threads (default: $VISGRASP_THREADS or torch's own)")
     run.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                      help="an experiment's parameter (repeatable; 'visgrasp run --list' shows each experiment's; "
@@ -52,6 +55,22 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--device", choices=("auto", "cpu", "cuda", "mps"),
                      help="where the networks run (default: $VISGRASP_DEVICE or auto: CUDA, then MPS, then CPU)")
     run.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+    rep = sub.add_parser("report", help="every thesis claim, the thesis's number, this run's and the verdict",
+                         description="Decide every claim of the thesis from a folder of records (the table of the "
+                                     "book's page 'Results at a glance'), or compare two folders.")
+    rep.add_argument("--results", metavar="DIR", help="folder of records (default: $VISGRASP_RESULTS or results/)")
+    rep.add_argument("--compare", nargs=2, metavar=("DIR_A", "DIR_B"), help="two folders side by side (fast against "
+                                                                           "full, CPU against GPU, two seeds)")
+    rep.add_argument("--profile", choices=PROFILES, help="the records' profile (default: what most records in the "
+                                                         "folder have)")
+    rep.add_argument("--seed", type=int, help="the records' seed (default: $VISGRASP_SEED or 0)")
+    rep.add_argument("--seeds", metavar="S,S,...", help="decide on the mean over these seeds' records and show the "
+                                                       "seed-to-seed spread ('all': every seed found)")
+    rep.add_argument("--format", choices=("text", "markdown", "json"), default="text")
+    rep.add_argument("--any-code", action="store_true", help="also use records made by another code version "
+                                                             "(marked; by default they count as not run)")
+    rep.add_argument("--claim", action="append", default=[], metavar="ID", help="only these claims (repeatable)")
 
     data = sub.add_parser("data", help="check a dataset folder or prepare the synthetic data")
     dsub = data.add_subparsers(dest="data_command", required=True)
@@ -128,15 +147,76 @@ def cmd_run(args) -> int:
             for p in e.params:
                 print(f"{'':16s}   --param {p.describe()}: {p.help}")
         return 0 if args.list else 2
-    record, _ = registry.run(args.experiment, profile=args.profile, dataset=args.dataset,
-                             data=parse_data_flags(args.data), out=args.out, seed=args.seed, threads=args.threads,
-                             progress=not args.no_progress, params=_params(args.param), workers=args.workers,
-                             scheduler=args.scheduler, device=args.device)
-    with __import__("pandas").option_context("display.max_rows", 200, "display.width", 160):
-        print(side_by_side(record).to_string())
-    print(describe(record))
-    print(f"record: {results_dir(args.out) / record.filename}")
+    seeds = _seeds(args.seeds) if args.seeds else [args.seed]
+    for seed in seeds:
+        record, _ = registry.run(args.experiment, profile=args.profile, dataset=args.dataset,
+                                 data=parse_data_flags(args.data), out=args.out, seed=seed, threads=args.threads,
+                                 progress=not args.no_progress, params=_params(args.param), workers=args.workers,
+                                 scheduler=args.scheduler, device=args.device)
+        with __import__("pandas").option_context("display.max_rows", 200, "display.width", 160):
+            print(side_by_side(record).to_string())
+        print(describe(record))
+        print(f"record: {results_dir(args.out) / record.filename}")
+    if len(seeds) > 1:
+        print(f"seed-to-seed spread: visgrasp report --results {results_dir(args.out)} --seeds "
+              f"{','.join(map(str, seeds))}")
     return 0
+
+
+def _seeds(text: str) -> list[int]:
+    try:
+        seeds = [int(s) for s in text.replace(",", " ").split()]
+    except ValueError:
+        raise ValueError(f"--seeds expects whole numbers such as 0,1,2, got {text!r}") from None
+    if not seeds:
+        raise ValueError("--seeds is empty")
+    return seeds
+
+
+def cmd_report(args) -> int:
+    from . import claims
+
+    chosen = [c for c in claims.collect() if not args.claim or c.id in args.claim]
+    unknown = set(args.claim) - {c.id for c in chosen}
+    if unknown:
+        raise ValueError(f"no claim {sorted(unknown)[0]!r}; known: {', '.join(c.id for c in claims.collect())}")
+
+    def findings(folder):
+        if folder is not None and not results_dir(folder).is_dir():
+            raise FileNotFoundError(f"{folder}: no such results folder")
+        run = claims.open_run(folder, args.profile, args.seed, check_code=not args.any_code)
+        seeds = None
+        if args.seeds:
+            seeds = claims.seeds_found(run) if args.seeds == "all" else _seeds(args.seeds)
+        return run, claims.evaluate(run, chosen, seeds=seeds)
+
+    if args.compare:
+        (ra, fa), (rb, fb) = findings(args.compare[0]), findings(args.compare[1])
+        df = claims.compare(fa, fb, ("A", "B"))
+        print(f"A: {ra.label()}\nB: {rb.label()}")
+        if args.format == "json":
+            print(df.to_json(orient="records", indent=1))
+        elif args.format == "markdown":
+            print(claims.frame_markdown(df))
+        else:
+            with __import__("pandas").option_context("display.max_rows", 500, "display.width", 200,
+                                                     "display.max_colwidth", 60):
+                print(df.to_string(index=False))
+        changed = int((df["verdict changed"] == "yes").sum())
+        print(f"{len(df)} claim-dataset pairs, {changed} with a different verdict in B than in A")
+        return 0
+    run, fs = findings(args.results)
+    if args.format == "json":
+        print(claims.to_json(fs))
+    elif args.format == "markdown":
+        print(f"Records: {run.label()}\n")
+        print(claims.to_markdown(fs))
+        print("\n" + claims.summary_sentence(fs))
+    else:
+        print(f"Records: {run.label()}")
+        print(claims.to_text(fs))
+    return 0
+
 
 
 def cmd_data(args) -> int:
@@ -170,6 +250,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return cmd_info(args)
         if args.command == "run":
             return cmd_run(args)
+        if args.command == "report":
+            return cmd_report(args)
         if args.command == "data":
             return cmd_data(args)
         return registry.commands()[args.command].func(args)

@@ -53,3 +53,65 @@ def coverage(config) -> list:
                    "with and without long skip connections, image-wise, M = 1, same budget"),
         ThesisItem("4.5.1 run time", "4.5.1", "reproduced", "07_fcrn", "one image on this CPU against 56 ms on a Titan Xp"),
     ]
+
+
+SPLITS = {"image": "image-wise", "object": "object-wise", "shape": "between-shape"}
+
+
+def claims() -> list:
+    """The checkable claims of the grasp chapters (4.5), for the claims registry."""
+    from ..claims import Claim, Quantity as Q, Rule, Source
+
+    fcrn, ch7 = Source("fcrn"), "07_fcrn"
+    t41 = (ch7, "Table 4.1 on synthetic scenes: image-wise, object-wise and between-shape")
+    out = []
+    for kind, name in SPLITS.items():
+        out.append(Claim(f"m5-above-m1-{kind}", "4.5.1", f"{name.capitalize()}: the top-ranked of M = 5 hypotheses "
+                         "beats one hypothesis (Table 4.1)", fcrn,
+                         (Q("M = 5", (f"{kind}.M5.accuracy_top",), spread=f"{kind}.M5.accuracy_top_std"),
+                          Q("M = 1", (f"{kind}.M1.accuracy_top",), spread=f"{kind}.M1.accuracy_top_std")),
+                         Rule("above", "M = 5", "M = 1"), t41,
+                         datasets=("synthetic-scenes",) if kind == "shape" else None))
+    gains = ("image.M5.accuracy_top", "image.M1.accuracy_top", "object.M5.accuracy_top", "object.M1.accuracy_top")
+    out.append(Claim("largest-gain-between-shapes", "4.5.1", "The gain of M = 5 over M = 1 is largest between "
+                     "shapes (Table 4.1)", fcrn,
+                     (Q("gain between shapes", ("shape.M5.accuracy_top", "shape.M1.accuracy_top"), "diff",
+                        spread=("shape.M5.accuracy_top_std", "shape.M1.accuracy_top_std")),
+                      Q("largest other gain", gains, "max_diff")),
+                     Rule("above", "gain between shapes", "largest other gain"), t41, datasets=("synthetic-scenes",)))
+    out.append(Claim("upper-limit-98", "4.5.2", "At least one of M = 5 hypotheses is right for nearly every image "
+                     "(Table 4.2: 98 %; here at least 90 %)", fcrn,
+                     (Q("any of 5 right", ("image.M5.accuracy_upper",)),), Rule("at_least", "any of 5 right", value=90.0),
+                     (ch7, "Table 4.2: the limits of M hypotheses")))
+    out.append(Claim("random-ground-truth-worse", "4.5.3", "A random ground truth each step is worse than the "
+                     "largest rectangle (object-wise, M = 1)", fcrn,
+                     (Q("largest rectangle", ("object.M1.accuracy_top",), thesis=RANDOM_GT["largest"],
+                        spread="object.M1.accuracy_top_std"),
+                      Q("random rectangle", ("object.M1.accuracy_top",), thesis=RANDOM_GT["random"],
+                        spread="object.M1.accuracy_top_std",
+                        source=Source("fcrn", {"hypotheses": [1], "split": ["object"], "random_gt": True, "peer": False}))),
+                     Rule("above", "largest rectangle", "random rectangle"),
+                     (ch7, "The random-ground-truth baseline (4.5.3, Fig 4.8)"), datasets=("synthetic-scenes",)))
+    out.append(Claim("skips-cost", "4.5.4", "Long skip connections do not help (the thesis: about 3 % worse with "
+                     "them; image-wise, M = 1)", fcrn,
+                     (Q("without skips", ("image.M1.accuracy_top",), spread="image.M1.accuracy_top_std",
+                        source=Source("fcrn", {"hypotheses": [1], "split": ["image"], "skips": False, "peer": False}),
+                        thesis_keys=()),
+                      Q("with skips", ("image.M1.accuracy_top",), spread="image.M1.accuracy_top_std", thesis_keys=())),
+                     Rule("at_least", "without skips", "with skips"), (ch7, "Skip connections (4.5.4)"),
+                     datasets=("synthetic-scenes",)))
+    out.append(Claim("fcrn-time", "4.5.1", "The FCRN takes the thesis's 56 ms per image or less (Titan Xp; here "
+                     "this CPU, M = 5)", fcrn,
+                     (Q("ms per image", ("image.M5.ms_per_image.total",), thesis=RUNTIME_MS, unit=" ms"),),
+                     Rule("at_most", "ms per image", value=RUNTIME_MS), (ch7, "The two networks' speed")))
+    return out
+
+
+def tables() -> list:
+    """Tables 4.1 and 4.2, for the dot plots of the results page."""
+    from ..claims import Source, ThesisTable
+
+    t41 = tuple((f"{SPLITS[k]} M = {m[1:]}", f"{k}.{m}.accuracy_top", v) for k in SPLITS for m, v in T41[k].items())
+    t42 = tuple((f"{SPLITS[k]} M = {m[1:]} {lim}", f"{k}.{m}.accuracy_{lim}", T42[lim][k][m])
+                for k in SPLITS for m in ("M5", "M10") for lim in ("lower", "upper"))
+    return [ThesisTable("Table 4.1", Source("fcrn"), t41), ThesisTable("Table 4.2", Source("fcrn"), t42)]

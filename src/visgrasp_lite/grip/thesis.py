@@ -84,3 +84,98 @@ def coverage(config) -> list:
                    f"on {t.finetune_folds} BOC fold(s) (thesis: 30 epochs at 224 px); plus a linear probe and a "
                    "ResNet-18 from scratch"),
     ]
+
+
+def claims() -> list:
+    """The checkable claims of the grip chapters (2.3, 3.3.4, 3.5, 3.6), for the claims registry."""
+    from ..claims import Claim, Quantity as Q, Rule, Source
+
+    cnn, ch2 = Source("cnn-cv"), "02_cnn"
+    verdicts2 = (ch2, "Where this run agrees with the thesis, and where not")
+    coil = cnn_numbers("coil100")
+    pooled = {cv: ("11RMN." + cv + ".accuracy_mean", "21RMN." + cv + ".accuracy_mean") for cv in ("woc", "boc")}
+    aloi = cnn_numbers("aloi")["pooled"]
+    sd = {cv: ("11RMN." + cv + ".std_across_selection", "21RMN." + cv + ".std_across_selection") for cv in ("woc", "boc")}
+    t33 = {c: Q(c, (f"{c}.table33.boc.accuracy_mean",),
+                thesis={"coil100": coil[c]["boc"].get("accuracy_mean")} if "accuracy_mean" in coil[c]["boc"] else None)
+           for c in TABLE33_CODES}
+    sift, transfer = Source("sift-vs-cnn"), Source("transfer")
+    cnn_boc = ("CNN 1-layer.boc.accuracy_mean", "CNN 2-layer.boc.accuracy_mean")
+    hand_boc = ("SIFT-BoVW.boc.accuracy_mean", "HOG.boc.accuracy_mean")
+    boc_sd = tuple(f"{m}.boc.std_across_selection" for m in SIFT_METHODS)
+    probe, ft = TRANSFER_METHODS[:2]
+    aloi_boc2 = cnn_numbers("aloi")["21RMN"]["boc"]["accuracy_mean"]
+    return [
+        Claim("sift-weaker", "2.3", "Hand-made features (SIFT bag of words, HOG) are weaker than a CNN on novel objects",
+              sift, (Q("best CNN BOC", cnn_boc, "max", spread=boc_sd, thesis_keys=()),
+               Q("best hand-made BOC", hand_boc, "max", thesis_keys=())),
+              Rule("above", "best CNN BOC", "best hand-made BOC"), ("03_sift_vs_cnn", "The claim, answered from the numbers"),
+              note="the thesis states it without numbers"),
+        Claim("sift-slower", "2.3", "Hand-made features are slower than the CNN", sift,
+              (Q("SIFT ms/image", ("SIFT-BoVW.ms_per_image.total",), unit=" ms"),
+               Q("CNN ms/image", ("CNN 2-layer.ms_per_image.total",), unit=" ms")),
+              Rule("above", "SIFT ms/image", "CNN ms/image"), ("03_sift_vs_cnn", "The claim, answered from the numbers")),
+        Claim("best-coil-architecture", "3.3.4",
+              "Two convolutions, one max pooling, ReLU and no normalisation (21RMN) is the best COIL-100 architecture "
+              "(here: within 2 points of the best between objects, all variants under one protocol)",
+              cnn, tuple(t33.values()), Rule("among_best", "21RMN", among=tuple(TABLE33_CODES), margin=2.0),
+              (ch2, "Table 3.3: the architecture variants")),
+        Claim("woc-above-boc", "3.5.1", "Within-object accuracy is far above between-object accuracy (by more than "
+              "5 points)", cnn,
+              (Q("WOC", pooled["woc"], "mean", thesis={"coil100": (94.0 + 97.32) / 2, "aloi": aloi["woc"]["accuracy_mean"],
+                                                       "synthetic-turntable": aloi["woc"]["accuracy_mean"]}, spread=sd["woc"]),
+               Q("BOC", pooled["boc"], "mean", thesis={"coil100": (54.05 + 55.75) / 2, "aloi": aloi["boc"]["accuracy_mean"],
+                                                       "synthetic-turntable": aloi["boc"]["accuracy_mean"]}, spread=sd["boc"])),
+              Rule("above", "WOC", "BOC", margin=5.0), verdicts2,
+              note="mean of the one- and two-layer networks; on the synthetic library against ALOI's numbers"),
+        Claim("layers-anova", "3.5.1", "One against two convolution layers: not significant in the two-way RM-ANOVA",
+              cnn, (Q("p (layers)", ("anova.layers.p",), unit="p"),), Rule("significant", "p (layers)", expect=False),
+              verdicts2),
+        Claim("layers-t-test", "3.5.1", "One against two layers between objects: not significant in the paired t-test",
+              cnn, (Q("p (paired t, BOC)", ("paired_t_boc.p",), unit="p"),),
+              Rule("significant", "p (paired t, BOC)", expect=False), verdicts2),
+        Claim("cnn-time", "3.5.2", "The two-layer CNN classifies an image in the thesis's time or less (78 ms of "
+              "features and 3 ms of classification in MATLAB)", cnn,
+              (Q("features + classify", ("21RMN.latency_ms.features", "21RMN.latency_ms.classify"), "sum",
+                 thesis=LATENCY_MS["features"] + LATENCY_MS["classify"], unit=" ms"),
+               Q("features", ("21RMN.latency_ms.features",), thesis=LATENCY_MS["features"], unit=" ms"),
+               Q("classify", ("21RMN.latency_ms.classify",), thesis=LATENCY_MS["classify"], unit=" ms")),
+              Rule("at_most", "features + classify", value=LATENCY_MS["features"] + LATENCY_MS["classify"]), verdicts2,
+              note="one image on one thread of this CPU against the thesis's desktop CPU"),
+        Claim("pretrained-not-better", "3.6.2", "The ImageNet-pretrained network, fine-tuned (here EfficientNet-Lite0 "
+              "for ResNet-50), does not beat the small CNN between objects", transfer,
+              (Q("fine-tuned BOC", (f"{ft}.boc.accuracy_mean",), thesis=T39["accuracy_mean"]),
+               Q("two-layer CNN BOC", ("CNN 2-layer.boc_on_finetune_folds",), thesis=aloi_boc2,
+                 spread="CNN 2-layer.boc.std_across_selection")),
+              Rule("above", "fine-tuned BOC", "two-layer CNN BOC", expect=False),
+              ("04_transfer", "The thesis's conclusion, checked"),
+              note="on the folds the network was fine-tuned on; the thesis's two numbers are on ALOI + Newcastle"),
+        Claim("probe-not-better", "3.6.2", "The pretrained network as a linear probe does not beat the small CNN "
+              "between objects", transfer,
+              (Q("probe BOC", (f"{probe}.boc.accuracy_mean",), spread=f"{probe}.boc.std_across_selection"),
+               Q("two-layer CNN BOC", ("CNN 2-layer.boc.accuracy_mean",), spread="CNN 2-layer.boc.std_across_selection")),
+              Rule("above", "probe BOC", "two-layer CNN BOC", expect=False),
+              ("04_transfer", "The thesis's conclusion, checked"), note="this book's addition to 3.6"),
+    ]
+
+
+def tables() -> list:
+    """The thesis's tables of the grip chapters, for the dot plots of the results page."""
+    from ..claims import Source, ThesisTable
+
+    coil = cnn_numbers("coil100")
+    t33 = [(f"{c} object rec.", f"{c}.table33.object_recognition.accuracy_mean", T33_OBJECT_RECOGNITION[c])
+           for c in TABLE33_CODES]
+    t33 += [(f"{c} {cv.upper()}", f"{c}.{cv}.accuracy_mean", coil[c][cv]["accuracy_mean"])
+            for c in ("11RMN", "21RMN") for cv in ("woc", "boc")]
+    aloi = cnn_numbers("aloi")
+    f313 = [("WOC (both networks)", "pooled.woc.accuracy_mean", aloi["pooled"]["woc"]["accuracy_mean"]),
+            ("BOC (both networks)", "pooled.boc.accuracy_mean", aloi["pooled"]["boc"]["accuracy_mean"]),
+            ("BOC 1-layer", "11RMN.boc.accuracy_mean", aloi["11RMN"]["boc"]["accuracy_mean"]),
+            ("BOC 2-layer", "21RMN.boc.accuracy_mean", aloi["21RMN"]["boc"]["accuracy_mean"])]
+    ft = TRANSFER_METHODS[1]
+    t39 = [("fine-tuned, all grips", f"{ft}.boc.accuracy_mean", T39["accuracy_mean"])]
+    t39 += [(f"fine-tuned, {g.replace('_', ' ')}", f"{ft}.per_class.{g}", v) for g, v in T39["per_class"].items()]
+    return [ThesisTable("Table 3.3 (COIL-100)", Source("cnn-cv"), tuple(t33)),
+            ThesisTable("3.5.1 and Fig 3.13 (ALOI + Newcastle)", Source("cnn-cv"), tuple(f313)),
+            ThesisTable("Table 3.9", Source("transfer"), tuple(t39))]

@@ -36,3 +36,46 @@ def coverage(config) -> list:
                    "future work in the thesis: a fifth grip in the labelling rule, hand, controller and widgets, "
                    "the real-time test with five grips; the CNN's WOC / BOC with five grips in 02_cnn"),
     ]
+
+
+def claims() -> list:
+    """The checkable claims of the real-time chapter (3.5.2, 3.5.3), for the claims registry."""
+    from ..claims import Claim, Quantity as Q, Rule, Source
+
+    rt, ctl = Source("realtime"), Source("control")
+    total = REALTIME["latency_ms"]["preprocess"] + REALTIME["latency_ms"]["classify"]
+    b6 = CONTROL["success_rate_block_6"]
+    return [
+        Claim("realtime-84", "3.5.2", "The computer-based real-time test reaches 84 % (Fig 3.14)", rt,
+              (Q("accuracy", ("accuracy",), thesis=REALTIME["accuracy"], spread="seeds.runs[].accuracy"),),
+              Rule("at_least", "accuracy", value=REALTIME["accuracy"]),
+              ("05_realtime", "The snapshot pipeline and the computer-based test"),
+              note="synthetic webcam frames; spread over the training seeds"),
+        Claim("realtime-time", "3.5.2", "The snapshot pipeline and the network take the thesis's time or less "
+              "(about 110 and 40 ms on a 2014 laptop)", rt,
+              (Q("pipeline + network", ("latency_ms.preprocess", "latency_ms.classify"), "sum", thesis=total,
+                 unit=" ms"),
+               Q("pipeline", ("latency_ms.preprocess",), thesis=REALTIME["latency_ms"]["preprocess"], unit=" ms"),
+               Q("network", ("latency_ms.classify",), thesis=REALTIME["latency_ms"]["classify"], unit=" ms")),
+              Rule("at_most", "pipeline + network", value=total),
+              ("05_realtime", "The snapshot pipeline and the computer-based test"), note="medians on this CPU"),
+        Claim("correction-raises-success", "3.5.3", "Error correction raises block success (block 6 against "
+              "blocks 1 to 5)", ctl,
+              (Q("block 6", ("success_rate_block_6",), thesis=b6["M"]),
+               Q("blocks 1-5", ("success_rate_blocks_1_5",), thesis=CONTROL["success_rate_blocks_1_5"])),
+              Rule("above", "block 6", "blocks 1-5"), ("05_realtime", "The simulated user and the six blocks"),
+              note=f"simulated user; the thesis's block 6 is participant M's ({b6['M']:.0f} %; D {b6['D']:.0f} %)"),
+    ]
+
+
+def tables() -> list:
+    """The real-time chapter's thesis numbers, for the dot plots of the results page."""
+    from ..claims import Source, ThesisTable
+
+    b6 = CONTROL["success_rate_block_6"]
+    return [ThesisTable("3.5.2, Fig 3.14 (computer-based test)", Source("realtime"),
+                        (("accuracy", "accuracy", REALTIME["accuracy"]),)),
+            ThesisTable("3.5.3, Fig 3.16 (blocks)", Source("control"),
+                        (("blocks 1-5", "success_rate_blocks_1_5", CONTROL["success_rate_blocks_1_5"]),
+                         ("block 6 (M)", "success_rate_block_6", b6["M"]),
+                         ("block 6 (D)", "success_rate_block_6", b6["D"])))]
