@@ -263,6 +263,10 @@ def test_widget_panel_drives_the_controller_headless():
     events = panel.on_trial()
     assert events.count("snapshot") == 1 and "reset" in events
     plt.close(panel.figure())
+    # driven from code, the panel leaves its output area alone; a reader's click makes it draw there
+    assert panel.live is False and panel.out.outputs == ()
+    panel.trial_button.click()
+    assert panel.live is True and panel.state.controller.events
 
 
 @pytest.fixture(scope="module")

@@ -24,7 +24,12 @@ class ControlPanel:
     ``(probabilities, frame, snapshot)`` where ``snapshot`` is the pipeline's
     :class:`~visgrasp_lite.realtime.snapshot.SnapshotResult` (then the panel shows the frame,
     the kept mask and the crop).  ``objects`` (name -> anything) fills the object chooser;
-    ``on_object(name)`` is called when the reader picks one.  ``classes`` names the grips."""
+    ``on_object(name)`` is called when the reader picks one.  ``classes`` names the grips.
+
+    The panel draws into its output area only after a reader's action (a button, slider or
+    the object chooser): a chapter that drives it from code shows :meth:`figure` itself.  An
+    output area written while a headless executor (nbclient, nbmake) runs the cell can leave
+    the executor waiting for ever for the cell's reply (nbclient issue 312)."""
 
     def __init__(self, classify_view: Callable[[], tuple], seed: int = 0, error_correction: bool = True,
                  classes: tuple[str, ...] = GRIPS4, objects: dict[str, object] | None = None,
@@ -37,6 +42,7 @@ class ControlPanel:
         self.last_frame = None
         self.last_snap = None
         self.shown_closure: float | None = None  # the preshape animation's closure (None: the controller's)
+        self.live = False  # True once a reader has used the panel: then it draws into its output area
         emg = EMGSimulator(seed=seed)
         calib = Calibration.from_block(emg)
 
@@ -58,23 +64,28 @@ class ControlPanel:
         self.reset_button = w.Button(description="start over")
         self.log = w.HTML()
         self.out = w.Output()
-        self.step_button.on_click(lambda _: self.on_step())
-        self.trial_button.on_click(lambda _: self.on_trial())
-        self.reset_button.on_click(lambda _: self.on_reset())
+        self.step_button.on_click(lambda _: self._by_reader(self.on_step))
+        self.trial_button.on_click(lambda _: self._by_reader(self.on_trial))
+        self.reset_button.on_click(lambda _: self._by_reader(self.on_reset))
         # the preshape, played from open (0) to the grip's closed posture (10)
         self.play = w.Play(value=0, min=0, max=10, step=1, interval=150, description="preshape")
         self.closure_slider = w.IntSlider(0, min=0, max=10, description="preshape")
         w.jslink((self.play, "value"), (self.closure_slider, "value"))
-        self.closure_slider.observe(lambda ch: self.on_closure(ch["new"] / 10), names="value")
+        self.closure_slider.observe(lambda ch: self._by_reader(self.on_closure, ch["new"] / 10), names="value")
         rows = [w.HBox([self.flex, self.ext, self.hold]),
                 w.HBox([self.step_button, self.trial_button, self.reset_button]),
                 w.HBox([self.play, self.closure_slider])]
         self.on_object = on_object
         if objects:
             self.object_choice = w.Dropdown(options=list(objects), description="object")
-            self.object_choice.observe(lambda ch: self.choose(ch["new"]), names="value")
+            self.object_choice.observe(lambda ch: self._by_reader(self.choose, ch["new"]), names="value")
             rows.insert(0, self.object_choice)
         self.widget = w.VBox(rows + [self.log, self.out])
+
+    def _by_reader(self, action: Callable, *args):
+        """Run ``action`` for a reader's click or slide: from now on the panel draws itself."""
+        self.live = True
+        return action(*args)
 
     def on_step(self) -> list[str]:
         self.shown_closure = None  # the hand follows the controller again
@@ -163,6 +174,8 @@ class ControlPanel:
         grip = SHORT[self.classes[ctrl.grip]] if ctrl.grip is not None else "none"
         self.log.value = (f"<b>state</b> {ctrl.state} &nbsp; <b>grip</b> {grip} &nbsp; <b>closure</b> {ctrl.closure:.0%}"
                           f" &nbsp; <b>events</b> {', '.join(events) or '-'}")
+        if not self.live:  # driven from code: the caller shows figure()
+            return
         self.out.clear_output(wait=True)
         with self.out:
             fig = self.figure()
