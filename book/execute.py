@@ -81,7 +81,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("notebooks", nargs="*", help="default: chapters/*.ipynb")
     ap.add_argument("--lanes", type=int, default=int(os.environ.get("BOOK_LANES", "1")))
     ap.add_argument("--cache", default=str(ROOT / "_build" / ".jupyter_cache"))
-    ap.add_argument("--timeout", type=int, default=1200, help="seconds per cell (the longest fast cell takes about 5 min)")
+    ap.add_argument("--timeout", type=int, default=900,
+                    help="seconds per cell (the longest fast cell takes about 5 min); a chapter whose cell runs "
+                         "past it is executed once more, then counts as failed")
     args = ap.parse_args(argv)
     paths = {Path(p).stem: str(Path(p).resolve()) for p in (args.notebooks or sorted(ROOT.glob("chapters/*.ipynb")))}
     lanes = max(1, args.lanes)
@@ -99,7 +101,7 @@ def main(argv: list[str] | None = None) -> int:
     cache = get_cache(args.cache)
     print(f"executing {len(paths)} chapters, {lanes} at a time, {threads} torch thread(s) each "
           f"(profile {os.environ.get('VISGRASP_PROFILE', 'fast')})", flush=True)
-    names, done, failed, times = set(paths), set(), {}, {}
+    names, done, failed, times, retried = set(paths), set(), {}, {}, set()
     expected = dict(EXPECTED_S)
     last = ROOT / "_build" / "chapter_times.json"
     if last.is_file():  # the previous build's measured times order this one
@@ -125,6 +127,11 @@ def main(argv: list[str] | None = None) -> int:
                 try:
                     _, seconds, text = fut.result()
                 except Exception as e:  # the build executes it again and shows the error
+                    if "Timeout" in type(e).__name__ and name not in retried:  # a lost reply: one more try
+                        retried.add(name)
+                        pending.insert(0, name)
+                        print(f"  retry  {name}: {type(e).__name__} (a cell ran past --timeout)", flush=True)
+                        continue
                     failed[name] = f"{type(e).__name__}: {str(e)[-400:]}"
                     print(f"  FAILED {name}: {failed[name]}", flush=True)
                     continue
