@@ -136,7 +136,8 @@ def test_findings_carry_the_numbers_the_chapters_show(smoke):
     f = found[("m5-above-m1-image", "synthetic-scenes")]
     assert f.values["M = 1"] == pytest.approx(rec.metrics["image"]["M1"]["accuracy_top"])
     assert f.status == "undecided" and "M = 5" in f.text  # smoke trains M = 1 and 3 only
-    assert grasp_report.fcrn_verdicts(rec)  # the chapter decides its own largest M
+    (v,) = [v for v in grasp_report.fcrn_verdicts(rec) if v.claim.startswith("image-wise: the ranked choice")]
+    assert v.numbers["M = 1"] == pytest.approx(f.values["M = 1"])  # the chapter's largest M is 3 here
 
     # experiments the smoke fixture did not run: not run, with the missing file named
     f = found[("multitask-cost", "synthetic-scenes")]
@@ -232,10 +233,12 @@ def test_missing_stale_and_foreign_records_are_not_run(tmp_path):
     _record(tmp_path, "realtime", "synthetic-webcam", {"accuracy": 90.0}, config=other)
     f = _finding(tmp_path, "realtime-84", "synthetic-webcam")
     assert f.status == claims.NOT_RUN and "another smoke config" in f.text
+    _record(tmp_path, "realtime", "synthetic-webcam", {"accuracy": 90.0}, code="0123456789abcdef")
+    (claim,) = [c for c in claims.collect() if c.id == "realtime-84"]
+    (f,) = claims.evaluate(claims.open_run(tmp_path, "smoke", check_code=False), [claim])
+    assert f.status == "agrees" and "from another code version" in f.text  # used, and marked
     (tmp_path / "realtime__synthetic-webcam__smoke.json").write_text("{not json")
     assert "cannot be read" in _finding(tmp_path, "realtime-84", "synthetic-webcam").text
-    run = claims.open_run(tmp_path, "smoke", check_code=False)
-    assert run.check_code is False
 
 
 def test_seeds_are_averaged_with_their_spread(tmp_path):
@@ -246,9 +249,9 @@ def test_seeds_are_averaged_with_their_spread(tmp_path):
     assert f.values["accuracy"] == pytest.approx((86 + 82 + 88) / 3)
     assert f.per_seed == ["agrees", "disagrees", "agrees"] and f.status == "agrees"
     assert f.spread == pytest.approx(3.055, abs=0.01) and f.within_spread is True
-    assert "agrees in 2 of 3 seeds" in f.verdict_text() and "over 3 seeds" in f.values_text()
+    assert "agrees in 2 of the 3 seeds with records" in f.verdict_text() and "over 3 seeds" in f.values_text()
     f = _finding(tmp_path, "realtime-84", "synthetic-webcam", seeds=[0, 5])
-    assert "seeds 5 not run" in f.text
+    assert "seeds 5 not run" in f.text and "agrees in 1 of the 1 seeds with records" in f.verdict_text()
 
 
 # ----------------------------------------------------------------------------- the CLI and the README
@@ -279,6 +282,10 @@ def test_report_and_compare_on_two_runs(smoke, tmp_path, capsys):
                  "--claim", "realtime-84", "--claim", "woc-above-boc"]) == 0
     text = capsys.readouterr().out
     assert "1 with a different verdict in B than in A" in text and "accuracy" in text
+    assert main(["report", "--compare", out, str(other), "--profile", "smoke", "--seed", "1", "--format", "json",
+                 "--claim", "realtime-84"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["changed"] == 1 and data["rows"][0]["verdict changed"] == "yes"
     assert main(["report", "--compare", out, str(other), "--profile", "smoke", "--seed", "1", "--format", "markdown",
                  "--claim", "realtime-84"]) == 0
     assert "| claim | dataset |" in capsys.readouterr().out
@@ -305,3 +312,69 @@ def test_readme_lists_every_claim_of_the_registry():
     for line in lines:
         verdicts = line.rsplit(" | ", 1)[-1].rstrip(" |")
         assert all(v.split(": ")[-1] in claims.STATUSES for v in verdicts.split("; ")), line
+
+
+def test_every_claim_holds_on_the_thesis_own_numbers():
+    """Decided on the thesis's values (where it gives one for every quantity the rule reads),
+    each claim agrees: a rule that contradicts the thesis it encodes would fail here."""
+    checked = 0
+    for c in claims.collect():
+        values = {}
+        for q in c.quantities:
+            t = q.thesis.get("synthetic-turntable", q.thesis.get("coil100")) if isinstance(q.thesis, dict) else q.thesis
+            values[q.name] = t
+        if any(values.get(n) is None for n in c.rule.names()):
+            continue
+        holds, _, text = c.rule.decide(values)
+        assert holds is True, f"{c.id}: {text}"
+        checked += 1
+    assert checked >= 12  # the others take the thesis's value from the record's own thesis entries
+
+
+def test_not_above_and_largest_gain_flip(tmp_path):
+    fu = lambda a3, a11: _nested({"boc.A3.accuracy": a3, "boc.A1-1.accuracy": a11})  # noqa: E731
+    _record(tmp_path, "fusion", "synthetic-scenes", fu(70.0, 75.0))
+    assert _finding(tmp_path, "depth-not-helping-a3", "synthetic-scenes").status == "agrees"
+    _record(tmp_path, "fusion", "synthetic-scenes", fu(80.0, 75.0))
+    assert _finding(tmp_path, "depth-not-helping-a3", "synthetic-scenes").status == "disagrees"
+
+    def fcrn(shape_gain, image_gain, object_gain):
+        return _nested({"shape.M5.accuracy_top": 50 + shape_gain, "shape.M1.accuracy_top": 50.0,
+                        "image.M5.accuracy_top": 60 + image_gain, "image.M1.accuracy_top": 60.0,
+                        "object.M5.accuracy_top": 55 + object_gain, "object.M1.accuracy_top": 55.0})
+
+    _record(tmp_path, "fcrn", "synthetic-scenes", fcrn(12.0, 8.0, 10.0))
+    f = _finding(tmp_path, "largest-gain-between-shapes", "synthetic-scenes")
+    assert f.status == "agrees" and f.values["largest other gain"] == pytest.approx(10.0)
+    assert f.thesis["gain between shapes"] == pytest.approx(85.3 - 73.7)
+    _record(tmp_path, "fcrn", "synthetic-scenes", fcrn(9.0, 8.0, 10.0))
+    assert _finding(tmp_path, "largest-gain-between-shapes", "synthetic-scenes").status == "disagrees"
+
+
+@pytest.mark.parametrize("default_skips", [True, False], ids=["skips-by-default", "no-skips-by-default"])
+def test_skips_claim_reads_whichever_record_has_the_skips(tmp_path, default_skips):
+    """fast and smoke train with skips and switch them off in a variant; full the other way round."""
+    def rec(acc, skips):
+        return {"image": {"M1": {"accuracy_top": acc}}, "protocol": {"skips": skips}}
+
+    m1 = {"hypotheses": [1], "split": ["image"], "peer": False}
+    _record(tmp_path, "fcrn", "synthetic-scenes", rec(40.0 if default_skips else 45.0, default_skips))
+    _record(tmp_path, "fcrn", "synthetic-scenes", rec(45.0 if default_skips else 40.0, not default_skips),
+            params={**m1, "skips": not default_skips})
+    f = _finding(tmp_path, "skips-cost", "synthetic-scenes")
+    assert f.values == {"without skips": 45.0, "with skips": 40.0} and f.status == "agrees"
+    assert len(f.records) == 2
+
+
+def test_real_datasets_are_listed_when_found_or_run(tmp_path, monkeypatch):
+    (claim,) = [c for c in claims.collect() if c.id == "realtime-84"]
+    (woc,) = [c for c in claims.collect() if c.id == "woc-above-boc"]
+    monkeypatch.delenv("VISGRASP_COIL100", raising=False)
+    monkeypatch.delenv("VISGRASP_ALOI", raising=False)
+    run = claims.open_run(tmp_path, "smoke")
+    assert [f.dataset for f in claims.evaluate(run, [woc])] == ["synthetic-turntable"]  # no real dataset found
+    monkeypatch.setenv("VISGRASP_COIL100", str(tmp_path))  # located, not run: listed as not run
+    fs = claims.evaluate(run, [woc])
+    assert [f.dataset for f in fs] == ["synthetic-turntable", "coil100"]
+    assert all(f.status == claims.NOT_RUN for f in fs)
+    assert [f.dataset for f in claims.evaluate(run, [claim])] == ["synthetic-webcam"]

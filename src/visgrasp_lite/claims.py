@@ -50,6 +50,7 @@ class Source:
 
     experiment: str
     params: Mapping[str, Any] = field(default_factory=dict)
+    where: Mapping[str, Any] = field(default_factory=dict)  # metric path -> the value the record must have
 
     def label(self) -> str:
         extra = "".join(f", {k}={_show(v)}" for k, v in sorted(self.params.items()))
@@ -69,14 +70,15 @@ class Quantity:
     names the metric path(s) of this value's spread across folds (a standard deviation, or a
     list of values whose standard deviation is taken; ``a[].b`` reads field ``b`` of each item
     of list ``a``); with several, the largest counts.  ``source`` reads another record than
-    the claim's."""
+    the claim's (with several, the first usable one: a record must also have the values its
+    source's ``where`` asks for)."""
 
     name: str
     keys: tuple[str, ...]
     how: str = "value"
     thesis: float | Mapping[str, float] | None = None
     spread: str | tuple[str, ...] | None = None
-    source: Source | None = None
+    source: Source | tuple[Source, ...] | None = None
     unit: str = " %"
     thesis_keys: tuple[str, ...] | None = None
 
@@ -88,7 +90,8 @@ class Quantity:
 
     def describe(self) -> str:
         keys = ", ".join(f"`{k}`" for k in self.keys)
-        where = f" of {self.source.label()}" if self.source else ""
+        sources = (self.source,) if isinstance(self.source, Source) else (self.source or ())
+        where = f" of {' or '.join(s.label() for s in sources)}" if sources else ""
         return keys + where if self.how == "value" else f"{self.how}({keys}){where}"
 
 
@@ -114,8 +117,8 @@ class Rule:
 
     ``kind`` is one of:
 
-    - ``above``: ``a - b > margin`` (``b`` a quantity, or ``value`` a number); ``expect=False``
-      turns it into "``a`` is not above ``b``";
+    - ``above``: ``a > b``, or ``a - b >= margin`` when a margin is given (``b`` a quantity, or
+      ``value`` a number); ``expect=False`` turns it into "``a`` is not above ``b``";
     - ``at_least`` / ``at_most``: ``a >= b`` / ``a <= b`` (or ``value``);
     - ``within``: ``low <= a <= high``;
     - ``significant``: ``a`` (a p-value) below ``alpha`` is significant; ``expect`` says whether
@@ -155,7 +158,7 @@ class Rule:
     def describe(self) -> str:
         """The rule in words, as the page shows it."""
         if self.kind == "above":
-            by = f" by more than {self.margin:g}" if self.margin > 0 else ""
+            by = f" by at least {self.margin:g}" if self.margin > 0 else ""
             return f"{self.a} {'above' if self.expect else 'not above'} {self._other()}{by}"
         if self.kind == "at_least":
             return f"{self.a} at least {self._other()}"
@@ -177,9 +180,9 @@ class Rule:
             return None, None, f"no value for {', '.join(missing)}"
         a = v[self.a]
         other = v[self.b] if self.b is not None else self.value
-        if self.kind == "above":
+        if self.kind == "above":  # strictly above; by at least ``margin`` when one is given
             d = a - other - self.margin
-            holds = (d > 0) == self.expect
+            holds = (d >= 0 if self.margin > 0 else d > 0) == self.expect
             return holds, d, f"{_term(self.a)} - {self._other()} = {a - other:+.2f}" + (
                 f" (threshold {self.margin:g})" if self.margin else "")
         if self.kind == "at_least":
@@ -199,7 +202,7 @@ class Rule:
 
 def _term(name: str) -> str:
     """A quantity's name inside a difference: in parentheses when it is a sum or difference itself."""
-    return f"({name})" if " + " in name or " - " in name or "-" in name.split()[-1] else name
+    return f"({name})" if " + " in name or " - " in name else name
 
 
 @dataclass(frozen=True)
@@ -313,13 +316,24 @@ class _Records:
         self._cache: dict[tuple, tuple[ResultRecord | None, str]] = {}
         cfg = get_config(run.profile, run.seed)
         self._config = json.loads(json.dumps(cfg.to_dict(), default=str))
-        self._code = source_fingerprint() if run.check_code else None
+        self._code = source_fingerprint()
+        self.foreign: set[str] = set()  # records of another code version, used because check_code is off
 
-    def get(self, source: Source, dataset: str) -> tuple[ResultRecord | None, str]:
-        key = (source.experiment, dataset, json.dumps(dict(source.params), sort_keys=True, default=str))
-        if key not in self._cache:
-            self._cache[key] = self._load(source, dataset)
-        return self._cache[key]
+    def get(self, source: Source | Sequence[Source], dataset: str) -> tuple[ResultRecord | None, str]:
+        """The first usable record of ``source`` (or of the first of several that has one)."""
+        whys = []
+        for src in (source,) if isinstance(source, Source) else source:
+            key = (src.experiment, dataset, json.dumps(dict(src.params), sort_keys=True, default=str))
+            if key not in self._cache:
+                self._cache[key] = self._load(src, dataset)
+            rec, why = self._cache[key]
+            if rec is not None:
+                bad = [k for k, v in src.where.items() if _path(rec.metrics, k) != v]
+                if not bad:
+                    return rec, ""
+                why = f"{rec.filename} has {bad[0]} = {_path(rec.metrics, bad[0])!r}, not {src.where[bad[0]]!r}"
+            whys.append(why)
+        return None, "; ".join(whys)
 
     def _load(self, source: Source, dataset: str) -> tuple[ResultRecord | None, str]:
         name = record_filename(source.experiment, dataset, self.run.profile, _variant(source), self.run.seed)
@@ -333,8 +347,10 @@ class _Records:
         stored = {k: v for k, v in rec.config.items() if k != "params"}
         if stored != self._config:
             return None, f"{name} was made with another {self.run.profile} config than this code's"
-        if self._code is not None and rec.code != self._code:
-            return None, f"{name} was made by another code version ({rec.code or '-'}, installed {self._code})"
+        if rec.code != self._code:
+            if self.run.check_code:
+                return None, f"{name} was made by another code version ({rec.code or '-'}, installed {self._code})"
+            self.foreign.add(name)
         return rec, ""
 
 
@@ -448,9 +464,9 @@ class Finding:
         if self.status == NOT_RUN:
             return f"not run: {self.text}"
         out = f"{self.status} ({self.claim.rule.describe()}: {self.text})"
+        ran = [s for s in self.per_seed if s != NOT_RUN]
         if len(self.per_seed) > 1:
-            agree = sum(s == "agrees" for s in self.per_seed)
-            out += f"; agrees in {agree} of {len(self.per_seed)} seeds"
+            out += f"; agrees in {sum(s == 'agrees' for s in ran)} of the {len(ran)} seeds with records"
         if self.within_spread is not None and self.spread is not None:
             if self.within_spread:
                 out += (f"; the difference lies within the spread ({self.spread:.2f}), so "
@@ -493,7 +509,11 @@ def _decide_one(claim: Claim, dataset: str, records: _Records) -> Finding:
         s = _spread(q, rec.metrics)
         if s is not None and q.name in claim.rule.names():
             spreads.append(s)
-    return _finish(claim, dataset, values, thesis, max(spreads) if spreads else None, used, records.run)
+    f = _finish(claim, dataset, values, thesis, max(spreads) if spreads else None, used, records.run)
+    foreign = [u for u in used if u in records.foreign]
+    if foreign:
+        f.text += f" [from another code version: {', '.join(foreign)}]"
+    return f
 
 
 def _finish(claim: Claim, dataset: str, values, thesis, spread, used, run: Run, seeds=None) -> Finding:
@@ -813,5 +833,7 @@ if __name__ == "__main__":  # pragma: no cover
     ap.add_argument("--results", default=None)
     ap.add_argument("--profile", default=None)
     a = ap.parse_args()
-    changed = refresh_readme(a.readme, open_run(a.results, a.profile))
+    # the package's own module, not this __main__ copy: the parts' claims are made of its classes
+    pkg = importlib.import_module("visgrasp_lite.claims")
+    changed = pkg.refresh_readme(a.readme, pkg.open_run(a.results, a.profile))
     print("README claims list", "updated" if changed else "already up to date", file=sys.stderr)

@@ -181,7 +181,7 @@ def cmd_report(args) -> int:
     if unknown:
         raise ValueError(f"no claim {sorted(unknown)[0]!r}; known: {', '.join(c.id for c in claims.collect())}")
 
-    def findings(folder):
+    def findings(folder):  # one run's findings; with --seeds, on the mean over those seeds
         if folder is not None and not results_dir(folder).is_dir():
             raise FileNotFoundError(f"{folder}: no such results folder")
         run = claims.open_run(folder, args.profile, args.seed, check_code=not args.any_code)
@@ -193,16 +193,18 @@ def cmd_report(args) -> int:
     if args.compare:
         (ra, fa), (rb, fb) = findings(args.compare[0]), findings(args.compare[1])
         df = claims.compare(fa, fb, ("A", "B"))
-        print(f"A: {ra.label()}\nB: {rb.label()}")
+        changed = int((df["verdict changed"] == "yes").sum())
         if args.format == "json":
-            print(df.to_json(orient="records", indent=1))
-        elif args.format == "markdown":
+            print(json.dumps({"A": ra.label(), "B": rb.label(), "changed": changed,
+                              "rows": json.loads(df.to_json(orient="records"))}, indent=1))
+            return 0
+        print(f"A: {ra.label()}\nB: {rb.label()}")
+        if args.format == "markdown":
             print(claims.frame_markdown(df))
         else:
             with __import__("pandas").option_context("display.max_rows", 500, "display.width", 200,
                                                      "display.max_colwidth", 60):
                 print(df.to_string(index=False))
-        changed = int((df["verdict changed"] == "yes").sum())
         print(f"{len(df)} claim-dataset pairs, {changed} with a different verdict in B than in A")
         return 0
     run, fs = findings(args.results)

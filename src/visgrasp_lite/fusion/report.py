@@ -129,7 +129,7 @@ def fusion_verdicts(rec: ResultRecord, mt: ResultRecord | None = None) -> list[V
             v = _acc(rec, k, n)
             if v is not None and a11 is not None:
                 out.append(higher(f"{name}: grasp maps add at least {lo:g} points ({n}; Table 5.2: {t52[n][col]} against "
-                                  f"A1-1 {t52['A1-1'][col]} %)", n, v, "A1-1", a11, margin=lo))
+                                  f"A1-1 {t52['A1-1'][col]} %)", n, v, "A1-1", a11, margin=lo - 1e-9))  # at least lo
         for n in ("A3", "A2"):
             v = _acc(rec, k, n)
             if v is not None and a11 is not None:

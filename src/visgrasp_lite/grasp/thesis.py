@@ -76,11 +76,13 @@ def claims() -> list:
     out.append(Claim("largest-gain-between-shapes", "4.5.1", "The gain of M = 5 over M = 1 is largest between "
                      "shapes (Table 4.1)", fcrn,
                      (Q("gain between shapes", ("shape.M5.accuracy_top", "shape.M1.accuracy_top"), "diff",
+                        thesis=T41["shape"]["M5"] - T41["shape"]["M1"],
                         spread=("shape.M5.accuracy_top_std", "shape.M1.accuracy_top_std")),
-                      Q("largest other gain", gains, "max_diff")),
+                      Q("largest other gain", gains, "max_diff",
+                        thesis=max(T41[k]["M5"] - T41[k]["M1"] for k in ("image", "object")))),
                      Rule("above", "gain between shapes", "largest other gain"), t41, datasets=("synthetic-scenes",)))
     out.append(Claim("upper-limit-98", "4.5.2", "At least one of M = 5 hypotheses is right for nearly every image "
-                     "(Table 4.2: 98 %; here at least 90 %)", fcrn,
+                     "(image-wise; Table 4.2: 98 %; here at least 90 %)", fcrn,
                      (Q("any of 5 right", ("image.M5.accuracy_upper",)),), Rule("at_least", "any of 5 right", value=90.0),
                      (ch7, "Table 4.2: the limits of M hypotheses")))
     out.append(Claim("random-ground-truth-worse", "4.5.3", "A random ground truth each step is worse than the "
@@ -92,12 +94,18 @@ def claims() -> list:
                         source=Source("fcrn", {"hypotheses": [1], "split": ["object"], "random_gt": True, "peer": False}))),
                      Rule("above", "largest rectangle", "random rectangle"),
                      (ch7, "The random-ground-truth baseline (4.5.3, Fig 4.8)"), datasets=("synthetic-scenes",)))
+    # the chapter runs the profile's network and one with the skips switched (4.5.4): fast and smoke
+    # train with skips by default, full without, so each side is whichever record has it.  The thesis
+    # gives no accuracies for it, only "about 3 %" worse with the skips.
+    m1 = {"hypotheses": [1], "split": ["image"], "peer": False}
+    side = {flag: (Source("fcrn", {**m1, "skips": flag}, {"protocol.skips": flag}),
+                   Source("fcrn", {}, {"protocol.skips": flag})) for flag in (False, True)}
     out.append(Claim("skips-cost", "4.5.4", "Long skip connections do not help (the thesis: about 3 % worse with "
                      "them; image-wise, M = 1)", fcrn,
                      (Q("without skips", ("image.M1.accuracy_top",), spread="image.M1.accuracy_top_std",
-                        source=Source("fcrn", {"hypotheses": [1], "split": ["image"], "skips": False, "peer": False}),
-                        thesis_keys=()),
-                      Q("with skips", ("image.M1.accuracy_top",), spread="image.M1.accuracy_top_std", thesis_keys=())),
+                        source=side[False], thesis_keys=()),
+                      Q("with skips", ("image.M1.accuracy_top",), spread="image.M1.accuracy_top_std",
+                        source=side[True], thesis_keys=())),
                      Rule("at_least", "without skips", "with skips"), (ch7, "Skip connections (4.5.4)"),
                      datasets=("synthetic-scenes",)))
     out.append(Claim("fcrn-time", "4.5.1", "The FCRN takes the thesis's 56 ms per image or less (Titan Xp; here "

@@ -104,7 +104,6 @@ def claims() -> list:
     hand_boc = ("SIFT-BoVW.boc.accuracy_mean", "HOG.boc.accuracy_mean")
     boc_sd = tuple(f"{m}.boc.std_across_selection" for m in SIFT_METHODS)
     probe, ft = TRANSFER_METHODS[:2]
-    aloi_boc2 = cnn_numbers("aloi")["21RMN"]["boc"]["accuracy_mean"]
     return [
         Claim("sift-weaker", "2.3", "Hand-made features (SIFT bag of words, HOG) are weaker than a CNN on novel objects",
               sift, (Q("best CNN BOC", cnn_boc, "max", spread=boc_sd, thesis_keys=()),
@@ -120,7 +119,7 @@ def claims() -> list:
               "(here: within 2 points of the best between objects, all variants under one protocol)",
               cnn, tuple(t33.values()), Rule("among_best", "21RMN", among=tuple(TABLE33_CODES), margin=2.0),
               (ch2, "Table 3.3: the architecture variants")),
-        Claim("woc-above-boc", "3.5.1", "Within-object accuracy is far above between-object accuracy (by more than "
+        Claim("woc-above-boc", "3.5.1", "Within-object accuracy is far above between-object accuracy (by at least "
               "5 points)", cnn,
               (Q("WOC", pooled["woc"], "mean", thesis={"coil100": (94.0 + 97.32) / 2, "aloi": aloi["woc"]["accuracy_mean"],
                                                        "synthetic-turntable": aloi["woc"]["accuracy_mean"]}, spread=sd["woc"]),
@@ -128,6 +127,9 @@ def claims() -> list:
                                                        "synthetic-turntable": aloi["boc"]["accuracy_mean"]}, spread=sd["boc"])),
               Rule("above", "WOC", "BOC", margin=5.0), verdicts2,
               note="mean of the one- and two-layer networks; on the synthetic library against ALOI's numbers"),
+        Claim("cv-type-anova", "3.5.1", "Within- against between-object cross-validation: significant in the two-way "
+              "RM-ANOVA", cnn, (Q("p (cross-validation type)", ("anova.cv.p",), unit="p"),),
+              Rule("significant", "p (cross-validation type)", expect=True), verdicts2),
         Claim("layers-anova", "3.5.1", "One against two convolution layers: not significant in the two-way RM-ANOVA",
               cnn, (Q("p (layers)", ("anova.layers.p",), unit="p"),), Rule("significant", "p (layers)", expect=False),
               verdicts2),
@@ -144,12 +146,13 @@ def claims() -> list:
               note="one image on one thread of this CPU against the thesis's desktop CPU"),
         Claim("pretrained-not-better", "3.6.2", "The ImageNet-pretrained network, fine-tuned (here EfficientNet-Lite0 "
               "for ResNet-50), does not beat the small CNN between objects", transfer,
-              (Q("fine-tuned BOC", (f"{ft}.boc.accuracy_mean",), thesis=T39["accuracy_mean"]),
-               Q("two-layer CNN BOC", ("CNN 2-layer.boc_on_finetune_folds",), thesis=aloi_boc2,
+              (Q("fine-tuned BOC", (f"{ft}.boc.accuracy_mean",)),
+               Q("two-layer CNN BOC", ("CNN 2-layer.boc_on_finetune_folds",), thesis_keys=("CNN 2-layer.boc.accuracy_mean",),
                  spread="CNN 2-layer.boc.std_across_selection")),
               Rule("above", "fine-tuned BOC", "two-layer CNN BOC", expect=False),
               ("04_transfer", "The thesis's conclusion, checked"),
-              note="on the folds the network was fine-tuned on; the thesis's two numbers are on ALOI + Newcastle"),
+              note="on the folds the network was fine-tuned on; the thesis's numbers are the record's (Table 3.9 "
+                   "and 3.5.1 on ALOI + Newcastle, Table 3.3 on COIL-100)"),
         Claim("probe-not-better", "3.6.2", "The pretrained network as a linear probe does not beat the small CNN "
               "between objects", transfer,
               (Q("probe BOC", (f"{probe}.boc.accuracy_mean",), spread=f"{probe}.boc.std_across_selection"),

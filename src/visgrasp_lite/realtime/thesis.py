@@ -51,7 +51,7 @@ def claims() -> list:
               Rule("at_least", "accuracy", value=REALTIME["accuracy"]),
               ("05_realtime", "The snapshot pipeline and the computer-based test"),
               note="synthetic webcam frames; spread over the training seeds"),
-        Claim("realtime-time", "3.5.2", "The snapshot pipeline and the network take the thesis's time or less "
+        Claim("realtime-time", "3.5.3", "The snapshot pipeline and the network take the thesis's time or less "
               "(about 110 and 40 ms on a 2014 laptop)", rt,
               (Q("pipeline + network", ("latency_ms.preprocess", "latency_ms.classify"), "sum", thesis=total,
                  unit=" ms"),
