@@ -32,6 +32,7 @@ from typing import Any, Iterable, Mapping, Sequence
 
 from .config import get_config
 from .hashing import source_fingerprint
+from .registry import _show  # a parameter value as the command line writes it
 from .results import ResultRecord, record_filename, results_dir
 from .verdicts import fmt
 
@@ -815,14 +816,6 @@ def refresh_readme(path: str | os.PathLike, run: Run) -> bool:
     if new != text:
         path.write_text(new)
     return new != text
-
-
-def _show(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (list, tuple)):
-        return ",".join(map(str, v))
-    return str(v)
 
 
 if __name__ == "__main__":  # pragma: no cover
