@@ -73,3 +73,16 @@ def smoke(tmp_path_factory):
     runs = {name: registry.run(name, config=cfg, progress=False, out=out) for name in SMOKE_EXPERIMENTS}
     runs["out"] = out
     return runs
+
+
+def assert_refuses_foreign_files(load, tmp_path: Path, foreign_format: str = "something else") -> None:
+    """``load`` (a model loader) refuses a file that is not a model and a model file of
+    ``foreign_format``, each with an error naming the file."""
+    import torch
+
+    (tmp_path / "junk.pt").write_bytes(b"not a model")
+    with pytest.raises(ValueError, match="junk.pt"):
+        load(tmp_path / "junk.pt")
+    torch.save({"format": foreign_format}, tmp_path / "other.pt")
+    with pytest.raises(ValueError, match="other.pt"):
+        load(tmp_path / "other.pt")

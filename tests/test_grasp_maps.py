@@ -14,6 +14,8 @@ from visgrasp_lite.grasp.loss import meta_loss
 from visgrasp_lite.grasp.ranking import fit_gmm, rank_hypotheses
 from visgrasp_lite.models.fcrn import FCRN
 
+from .conftest import assert_refuses_foreign_files
+
 CODEC = BeliefMapCodec((128, 128))
 
 
@@ -134,12 +136,7 @@ def test_fcrn_shapes_and_save_load(tmp_path):
     assert back.cfg == cfg and back.hypotheses == 2
     ranked = back.predict(np.random.default_rng(0).integers(0, 255, (120, 160, 3), dtype=np.uint8))
     assert [g["rank"] for g in ranked] == [0, 1]
-    (tmp_path / "junk.pt").write_bytes(b"not a model")
-    with pytest.raises(ValueError, match="junk.pt"):
-        GraspDetector.load(tmp_path / "junk.pt")
-    torch.save({"format": "something else"}, tmp_path / "other.pt")
-    with pytest.raises(ValueError, match="other.pt"):
-        GraspDetector.load(tmp_path / "other.pt")
+    assert_refuses_foreign_files(GraspDetector.load, tmp_path)
     with pytest.raises(FileNotFoundError):
         GraspDetector.load(tmp_path / "missing.pt")
 

@@ -163,6 +163,7 @@ class RealtimeConfig:
     ablation_copies: int = 1  # randomised frames per image in the ablation's networks (one per variant)
     ablation_view_step: int = 1  # the ablation's networks see every n-th turntable image
     seeds: int = 1  # networks trained (initialisation and shuffling seeds seed, seed + 1, ...) for the spread
+    real_view_step: int = 1  # trained on a real turntable set (COIL-100, ALOI): every n-th 5-degree view
 
 
 @dataclass(frozen=True)
@@ -212,7 +213,7 @@ _SIZES: dict[str, dict[str, Any]] = {
         fcrn=FCRNConfig(input_size=64, epochs=1, folds=2, hypotheses=(1, 3), batch_size=8, workers=1,
                         **_CPU_FCRN),
         fusion=FusionConfig(input_size=32, epochs=1, folds=1, **_CPU_FUSION),
-        realtime=RealtimeConfig(copies=1, ablation_copies=1),
+        realtime=RealtimeConfig(copies=1, ablation_copies=1, real_view_step=12),
     ),
     "fast": dict(
         turntable=TurntableConfig(objects_per_family=8, n_views=24, image_size=128),
@@ -224,7 +225,8 @@ _SIZES: dict[str, dict[str, Any]] = {
                                 finetune_woc=False),
         fcrn=FCRNConfig(input_size=96, epochs=7, folds=2, **_CPU_FCRN),
         fusion=FusionConfig(input_size=64, epochs=6, folds=2, **_CPU_FUSION),
-        realtime=RealtimeConfig(copies=3, epochs=10, ablation_copies=1, ablation_view_step=3, seeds=2),
+        realtime=RealtimeConfig(copies=3, epochs=10, ablation_copies=1, ablation_view_step=3, seeds=2,
+                                real_view_step=2),
     ),
     "full": dict(
         turntable=TurntableConfig(objects_per_family=36, n_views=72, image_size=128),
@@ -292,6 +294,7 @@ THESIS_SETTINGS: dict[str, ThesisSetting] = {
     "realtime.epochs": ThesisSetting(NOT_STATED, "3.4.3"),
     "realtime.grips": ThesisSetting(4, "3.4", "lateral is future work, 3.7.5"),
     "realtime.seeds": ThesisSetting(1, "3.5.2", "one network"),
+    "realtime.real_view_step": ThesisSetting(1, "3.4.1", "every ALOI view"),
     "realtime.ablation_copies": ThesisSetting(NOT_STATED, "-", "no ablation in the thesis"),
     "realtime.ablation_view_step": ThesisSetting(NOT_STATED, "-", "no ablation in the thesis"),
     "scenes.width": ThesisSetting(640, "4.4.1", "Cornell"),

@@ -429,6 +429,38 @@ def command(name: str, help: str, configure: Callable[[Any], None]):
     return wrap
 
 
+@dataclass(frozen=True)
+class GripModelKind:
+    """A kind of saved grip model ``visgrasp predict-grip`` can run: the file ``format`` it
+    reads, ``load(path)``, ``predict(model, image, depth, path) -> dict`` (JSON-able), and
+    ``draw(image, doc, path)`` with the drawing's file-name ``suffix``; ``uses_depth``: whether
+    a depth image beside the photo is read.  Each part registers its own (in its ``commands``
+    module), so the command needs no part to import another."""
+
+    format: str
+    what: str
+    load: Callable[[str], Any]
+    predict: Callable[..., dict]
+    draw: Callable[..., None]
+    suffix: str
+    uses_depth: bool = True
+
+
+_GRIP_MODELS: dict[str, GripModelKind] = {}
+
+
+def grip_model_kind(kind: GripModelKind) -> GripModelKind:
+    """Register a kind of grip model for ``predict-grip``."""
+    _GRIP_MODELS[kind.format] = kind
+    return kind
+
+
+def grip_model_kinds() -> dict[str, GripModelKind]:
+    """The registered kinds of grip model by file format (found in every part's ``commands`` module)."""
+    _discover("commands")
+    return dict(_GRIP_MODELS)
+
+
 def commands() -> dict[str, Command]:
     """All part-contributed commands (found in every part's ``commands`` module)."""
     _discover("commands")

@@ -22,7 +22,8 @@ def load_dataset(name: str, config: Config, data: Mapping[str, os.PathLike | str
     """A dataset by name: the embedded ``synthetic-turntable`` library, its ``synthetic-webcam``
     frames and the ``synthetic-scenes`` for grasping (generated for the config's profile and
     seed, and cached), or a real one (``coil100``, ``aloi``, ``cornell``) at the path given in
-    ``data`` or the environment (``VISGRASP_COIL100`` ...)."""
+    ``data`` or the environment (``VISGRASP_COIL100`` ...; ALOI's grip CSV ``object,grasp`` in
+    ``VISGRASP_ALOI_LABELS`` when ``labels`` is not given)."""
     from . import synthetic
 
     if name == "synthetic-turntable":
@@ -42,6 +43,8 @@ def load_dataset(name: str, config: Config, data: Mapping[str, os.PathLike | str
         return load_coil100(loc.path, progress=progress, **kwargs)
     if name == "aloi":
         from .turntable_sets import load_aloi
+        if "labels" not in kwargs and os.environ.get("VISGRASP_ALOI_LABELS"):  # the thesis's ALOI grips are private
+            kwargs["labels"] = os.environ["VISGRASP_ALOI_LABELS"]
         return load_aloi(loc.path, progress=progress, **kwargs)
     from .cornell import load_cornell
     return load_cornell(loc.path, progress=progress, **kwargs)

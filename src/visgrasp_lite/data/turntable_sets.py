@@ -183,3 +183,32 @@ def load_aloi(root: str | os.PathLike, labels: str | os.PathLike | None = None, 
     if grips is None:
         report["note"] = "no grip labels given: usable for object recognition only"
     return _assemble("aloi", Path(root), files, size, grips, on_missing_label, progress, report)
+
+
+def dark_background_masks(images: np.ndarray, threshold: int = 40, name: str = "images") -> np.ndarray:
+    """Object masks of turntable photographs on a dark background (COIL-100, ALOI): pixels whose
+    brightest channel is over ``threshold`` (the backgrounds' is about 25 to 30), opened to drop
+    sensor specks, closed and hole-filled so that dark print on a label stays inside, and the
+    largest blob kept.  (N, H, W) bool; :class:`DataError` naming the images where none is found."""
+    images = np.asarray(images)
+    if images.ndim != 4 or images.shape[-1] != 3:
+        raise DataError(f"{name}: expected (N, H, W, 3) RGB images, got shape {images.shape}")
+    out = np.zeros(images.shape[:3], bool)
+    empty = []
+    k3, k5 = np.ones((3, 3), np.uint8), np.ones((5, 5), np.uint8)
+    for i, img in enumerate(images):
+        m = (img.max(axis=2) > threshold).astype(np.uint8)
+        m = cv2.morphologyEx(cv2.morphologyEx(m, cv2.MORPH_OPEN, k3), cv2.MORPH_CLOSE, k5)
+        n, lab, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
+        if n < 2:
+            empty.append(i)
+            continue
+        blob = (lab == 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))).astype(np.uint8)
+        h, w = blob.shape  # fill holes: what a flood from the border cannot reach is inside
+        flood = np.pad(blob, 1) * 255
+        cv2.floodFill(flood, None, (0, 0), 255)
+        out[i] = (blob > 0) | (flood[1:-1, 1:-1] == 0)
+    if empty:
+        raise DataError(f"{name}: no object brighter than the background ({threshold}) in image(s) {empty[:10]}"
+                        f"{' ...' if len(empty) > 10 else ''}")
+    return out

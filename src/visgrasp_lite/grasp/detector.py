@@ -317,6 +317,21 @@ def _plain(obj: Any) -> Any:
     return obj
 
 
+def model_format(path: str | os.PathLike) -> str:
+    """The ``format`` a model file written by :func:`write_model` declares (read with
+    ``weights_only=True``); one error naming the file when it is missing or not one."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such model file")
+    try:
+        blob = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:
+        raise ValueError(f"{path}: not a model file saved by visgrasp-lite ({exc})") from exc
+    if not isinstance(blob, dict) or not isinstance(blob.get("format"), str):
+        raise ValueError(f"{path}: not a model file saved by visgrasp-lite (no format entry)")
+    return blob["format"]
+
+
 def read_model(path: str | os.PathLike, fmt: str, what: str, build: Callable[[dict], Any]) -> Any:
     """``build(blob)`` of the model file at ``path`` whose format is ``fmt``, loaded with
     ``weights_only=True`` (no pickled objects, so opening it runs no code); any failure is one

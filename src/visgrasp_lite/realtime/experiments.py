@@ -12,6 +12,8 @@ from tqdm.auto import tqdm
 
 from ..config import Config
 from ..data import load_dataset
+from ..hashing import fingerprint
+from ..paths import locate
 from ..data.labels import with_grips
 from ..timing import opencv_one_thread
 from ..training import predict_proba
@@ -21,7 +23,9 @@ from .augment import AUGMENTATIONS, box_found, parse_augmentations
 from .controller import shortest_trigger
 from .emg import Calibration, EMGSimulator
 from .snapshot import SnapshotPipeline
-from .system import RealtimeSetup, prepare_realtime
+from .photos import photo_test
+from .predictor import RealtimeGripModel
+from .system import RealtimeSetup, held_out_accuracy, prepare_realtime, real_library
 from .user import SimulatedUser, correction_by_aim, run_protocol, summarise
 
 TRIGGER_LEVELS = (0.5, 0.7, 0.9, 1.0)
@@ -119,35 +123,82 @@ def before(config: Config, grips: int | None) -> dict[str, Any]:
     return {k: m[k] for k in ("accuracy", "accuracy_seen", "accuracy_novel", "per_grip", "no_object_found")}
 
 
-@experiment("realtime", "computer-based real-time test: 24 objects x views of webcam frames through the snapshot pipeline",
-            datasets=("synthetic-webcam",),
+def photos_for(ctx: Context) -> Any:
+    """The labelled real photographs the network is also scored on: Cornell (its DeGol grasp
+    types collapsed to three grips), when it is located; else None."""
+    import warnings
+
+    if locate("cornell", ctx.data).path is None:
+        return None
+    with warnings.catch_warnings():  # the loader's notes (labels of absent images, NaN rectangles) concern grasping
+        warnings.simplefilter("ignore")
+        return load_dataset("cornell", ctx.config, ctx.data, progress=False, with_depth=False)
+
+
+@experiment("realtime", "computer-based real-time test: 24 objects x views of webcam frames through the snapshot pipeline; "
+                        "with --dataset coil100 or aloi the network is trained on that real set",
+            datasets=("synthetic-webcam", "coil100", "aloi"),
             params=(_augment_param(), _grips_param(),
-                    Param("seeds", int, None, "networks trained for the spread (default: the config's realtime.seeds)")))
-def realtime(ctx: Context, augment: str | None = None, grips: int | None = None, seeds: int | None = None) -> Outcome:
+                    Param("seeds", int, None, "networks trained for the spread (default: the config's realtime.seeds)"),
+                    Param("mix", bool, False, "with a real --dataset: train on the synthetic turntable library as well"),
+                    Param("save_model_to", str, None, "save the network with its snapshot pipeline and preprocessing "
+                                                      "to this file, for 'visgrasp predict-grip'", affects_results=False)))
+def realtime(ctx: Context, augment: str | None = None, grips: int | None = None, seeds: int | None = None,
+             mix: bool = False, save_model_to: str | None = None) -> Outcome:
     """The test on the network trained with the config's seed, plus ``seeds - 1`` (default
     ``realtime.seeds - 1``) more networks (other initialisation and shuffling, the same data) for the spread; where the
     errors come from: the segmentation table, and the same network on the test objects cut out
-    by their true masks (perfect segmentation) and on the novel objects' turntable views."""
+    by their true masks (perfect segmentation) and on the novel objects' turntable views.
+
+    With a real ``--dataset`` (COIL-100, ALOI) the network is trained on its photographs (a third
+    of its objects held out and scored on their own photographs), with ``mix`` on the synthetic
+    library as well; the test frames are the same.  Where Cornell is located, every network is
+    also scored on its photographs (:func:`~visgrasp_lite.realtime.photos.photo_test`)."""
     names = parse_augmentations(augment) if augment is not None else None
     cfg = ctx.config
-    setup = prepare_realtime(cfg, ctx.progress, augmentations=names, grips=grips)
+    library = real_library(cfg, ctx.dataset, ctx.data, ctx.progress) if ctx.dataset in ("coil100", "aloi") else None
+    if mix and library is None:
+        raise ValueError("mix=true mixes a real training set with the synthetic one: give --dataset coil100 or aloi")
+    setup = prepare_realtime(cfg, ctx.progress, augmentations=names, grips=grips, library=library, mix=mix)
+    photos = photos_for(ctx)
     metrics, rows = evaluate(setup)
-    metrics["segmentation"] = segmentation_table(setup)
     metrics["ceilings"] = ceilings(setup, cfg)
-    metrics["before"] = before(cfg, grips)
-    runs = [{k: metrics[k] for k in ("accuracy", "accuracy_seen", "accuracy_novel", "per_grip")}]
+    if library is None:  # the pipeline's own errors (the same whatever the network) and the test as first run
+        metrics["segmentation"] = segmentation_table(setup)
+        metrics["before"] = before(cfg, grips)
+    else:
+        metrics["real_held_out"] = held_out_accuracy(setup, library)
+    photo_rows: list[dict[str, Any]] = []
+    if photos is not None:
+        metrics["photos"], photo_rows = photo_test(RealtimeGripModel.from_setup(setup), photos, ctx.progress)
+    keys = ("accuracy", "accuracy_seen", "accuracy_novel", "per_grip")
+    runs = [{k: metrics[k] for k in keys}]
+    if photos is not None:
+        runs[0]["photos"] = {k: metrics["photos"][k] for k in ("accuracy", "per_grip")}
     n_seeds = cfg.realtime.seeds if seeds is None else max(1, int(seeds))
     for s in tqdm(range(1, n_seeds), desc="networks for the spread", disable=not ctx.progress, leave=False):
-        other = prepare_realtime(cfg, False, augmentations=names, grips=grips, train_seed=cfg.seed + s)
+        other = prepare_realtime(cfg, False, augmentations=names, grips=grips, train_seed=cfg.seed + s,
+                                 library=library, mix=mix)
         m, _ = evaluate(other)
-        runs.append({k: m[k] for k in ("accuracy", "accuracy_seen", "accuracy_novel", "per_grip")})
+        runs.append({k: m[k] for k in keys})
+        if photos is not None:
+            pm, _ = photo_test(RealtimeGripModel.from_setup(other), photos)
+            runs[-1]["photos"] = {k: pm[k] for k in ("accuracy", "per_grip")}
     metrics["seeds"] = {"train_seeds": [cfg.seed + s for s in range(len(runs))], "runs": runs,
                         **{f"{k}_{stat}": float(fn([r[k] for r in runs]))
                            for k in ("accuracy", "accuracy_seen", "accuracy_novel")
                            for stat, fn in (("mean", np.mean), ("min", np.min), ("max", np.max))},
                         "per_grip_min": {g: float(min(r["per_grip"][g] for r in runs)) for g in runs[0]["per_grip"]}}
-    return Outcome(metrics=metrics, thesis=thesis.REALTIME, data_fingerprint=setup.webcam.fingerprint(),
-                   artifacts={"setup": setup, "rows": rows})
+    if photos is not None:
+        acc = [r["photos"]["accuracy"] for r in runs]
+        metrics["photos"].update(accuracy_mean=float(np.mean(acc)), accuracy_min=float(np.min(acc)),
+                                 accuracy_max=float(np.max(acc)))
+    if save_model_to:
+        metrics["saved_model"] = str(RealtimeGripModel.from_setup(setup).save(save_model_to))
+    data = fingerprint(setup.webcam.fingerprint(), library.fingerprint() if library is not None else "",
+                       photos.fingerprint() if photos is not None else "")
+    return Outcome(metrics=metrics, thesis=thesis.REALTIME, data_fingerprint=data,
+                   artifacts={"setup": setup, "rows": rows, "photos": photos, "photo_rows": photo_rows})
 
 
 ABLATION = ("none", "all") + tuple(f"all-{a}" for a in AUGMENTATIONS)

@@ -88,3 +88,52 @@ def protocol_figure(rec: ResultRecord, trials: list[dict[str, Any]]):
     ax[3].legend(fontsize=7)
     fig.tight_layout()
     return fig
+
+
+def photo_confusion_figure(recs: dict[str, ResultRecord]):
+    """One confusion matrix per training variant on the real photographs: rows the label,
+    columns the prediction (and photos with no object found), counts written in."""
+    fig, axes = plt.subplots(1, len(recs), figsize=(3.6 * len(recs), 3.3), squeeze=False)
+    for ax, (name, r) in zip(axes[0], recs.items()):
+        c = r.metrics["photos"]["confusion"]
+        cm = np.array(c["counts"])
+        ax.imshow(cm, cmap="Blues", vmin=0)
+        for (i, j), v in np.ndenumerate(cm):
+            ax.text(j, i, str(v), ha="center", va="center", color="white" if v > cm.max() / 2 else "black", fontsize=9)
+        ax.set_xticks(range(len(c["columns"])), [s.replace("no object", "none") for s in c["columns"]], fontsize=8)
+        ax.set_yticks(range(len(c["rows"])), c["rows"], fontsize=8)
+        ax.set_xlabel("predicted", fontsize=8)
+        ax.set_title(f"{name}: {r.metrics['photos']['accuracy']:.1f} %", fontsize=9)
+    axes[0][0].set_ylabel("label", fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def photo_montage(images: np.ndarray, rows: list[dict[str, Any]], n: int = 24, cols: int = 6, title: str = ""):
+    """``n`` photographs (evenly spread over ``rows``), each cut around the snapshot's box (three
+    times its size, at least a third of the photo) with the box drawn and the predicted grip
+    written in green where it matches the label and in red where not (the label in brackets)."""
+    pick = np.unique(np.linspace(0, len(rows) - 1, min(n, len(rows))).round().astype(int))
+    r_ = int(np.ceil(len(pick) / cols))
+    fig, axes = plt.subplots(r_, cols, figsize=(2.2 * cols, 2.0 * r_), squeeze=False)
+    for ax in axes.flat:
+        ax.axis("off")
+    for ax, k in zip(axes.flat, pick):
+        img, row = images[k], rows[k]
+        H, W = img.shape[:2]
+        ok = row["pred"] == row["truth"]
+        colour = "tab:green" if ok else "tab:red"
+        if row["box"] is not None:
+            x, y, w, h = row["box"]
+            side = max(3 * max(w, h), H / 3)
+            cx, cy = x + w / 2, y + h / 2
+            x0, y0 = int(np.clip(cx - side / 2, 0, max(0, W - side))), int(np.clip(cy - side / 2, 0, max(0, H - side)))
+            ax.imshow(img[y0:int(y0 + side), x0:int(x0 + side)])
+            ax.add_patch(plt.Rectangle((x - x0, y - y0), w, h, fill=False, edgecolor=colour, linewidth=1.5))
+        else:
+            ax.imshow(img)
+        ax.set_title(f"{row['pred']} ({row['truth']})", fontsize=8, color=colour)
+    if title:
+        fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    return fig

@@ -260,3 +260,72 @@ def grips_table(rec4: ResultRecord, rec5: ResultRecord) -> pd.DataFrame:
         rows[name] = {"overall (%)": m["accuracy"], "seen (%)": m["accuracy_seen"], "novel (%)": m["accuracy_novel"],
                       "chance (%)": m["chance"], **_grip_cols(m["per_grip"])}
     return pd.DataFrame(rows).T.round(1)
+
+
+PHOTO_MARGIN = 10.0  # the book's goal on real photographs: the majority class beaten by this many points
+
+
+def photo_table(recs: dict[str, ResultRecord]) -> pd.DataFrame:
+    """One row per training variant (``realtime`` records that scored real photographs): what it
+    was trained on, the three-grip accuracy of the seed-0 network on the photos with the mean and
+    range over its networks, per-grip recall, how many of the three grips it predicted, the
+    majority-class level, and the same network on the synthetic webcam test and on the real
+    set's held-out objects."""
+    rows = {}
+    for name, r in recs.items():
+        m, ph = r.metrics, r.metrics["photos"]
+        accs = [run["photos"]["accuracy"] for run in m["seeds"]["runs"]]
+        rows[name] = {"trained on": m["training"].get("library", "synthetic-turntable"),
+                      "photos (%)": ph["accuracy"], "networks": len(accs),
+                      "mean over networks (%)": float(np.mean(accs)), "range (points)": float(np.ptp(accs)),
+                      **{f"{g} recall (%)": v for g, v in ph["per_grip"].items()},
+                      "grips predicted": ph["grips_predicted"], "majority (%)": ph["majority"]["accuracy"],
+                      "synthetic webcam test (%)": m["accuracy"],
+                      "held-out real objects (%)": m.get("real_held_out", {}).get("accuracy", np.nan)}
+    return pd.DataFrame(rows).T.infer_objects().round(1)
+
+
+def best_photo_variant(recs: dict[str, ResultRecord]) -> str:
+    """The variant whose seed-0 network scores best on the photos (ties: the earlier one)."""
+    return max(recs, key=lambda k: recs[k].metrics["photos"]["accuracy"])
+
+
+def photo_verdicts(recs: dict[str, ResultRecord], margin: float = PHOTO_MARGIN) -> list[Verdict]:
+    """The book's goal on real photographs, for the best variant: the majority class beaten by
+    ``margin`` points, and every one of the three grips predicted at least once."""
+    best = best_photo_variant(recs)
+    ph = recs[best].metrics["photos"]
+    maj = ph["majority"]
+    return [at_least(f"The best variant beats always answering {maj['grip']} by {margin:g} points",
+                     f"'{best}' on {ph['photos']} {ph['dataset']} photos", ph["accuracy"],
+                     f"the majority class + {margin:g}", maj["accuracy"] + margin),
+            Verdict("It predicts every one of the three grips", ph["grips_predicted"] == 3,
+                    f"'{best}' predicted " + ", ".join(f"{g} {ph['predicted'][g]}" for g in ph["labels"])
+                    + f" times ({ph['grips_predicted']} of the 3 grips).",
+                    {g: float(ph["predicted"][g]) for g in ph["labels"]})]
+
+
+def photo_sentence(recs: dict[str, ResultRecord]) -> str:
+    """What transfers to real photographs and what does not, read off this run's records."""
+    best = best_photo_variant(recs)
+    ph = recs[best].metrics["photos"]
+    n, found = ph["photos"], ph["photos"] - ph["no_object_found"]
+    cm = np.array(ph["confusion"]["counts"])[:, :3]
+    rows, cols = ph["confusion"]["rows"], ph["confusion"]["columns"]
+    off = cm - np.diag(np.diag(cm))
+    i, j = np.unravel_index(int(np.argmax(off)), off.shape)
+    recall = ph["per_grip"]
+    weakest = min(recall, key=lambda g: recall[g])
+    gap = ph["accuracy"] - ph["majority"]["accuracy"]
+    return (f"The snapshot pipeline found an object in {found} of the {n} photographs: segmentation transfers. "
+            f"The grip does {'not ' if gap < PHOTO_MARGIN else ''}transfer as far: the best variant, '{best}', gets "
+            f"{ph['accuracy']:.1f} % where always answering {ph['majority']['grip']} gets "
+            f"{ph['majority']['accuracy']:.1f} % ({gap:+.1f} points); its weakest grip is {weakest} "
+            f"({recall[weakest]:.1f} % recall), and its most common mistake is calling {rows[i]} photos {cols[j]} "
+            f"({int(off[i, j])} of {int(cm[i].sum())}).")
+
+
+def scale_table(sweep: dict[str, dict[float, dict]]) -> pd.DataFrame:
+    """Accuracy on the photos per variant (rows) and photo scale (columns), from
+    :func:`~visgrasp_lite.realtime.photos.scale_sweep`."""
+    return pd.DataFrame({name: {f"x{z:g}": v["accuracy"] for z, v in by.items()} for name, by in sweep.items()}).T.round(1)

@@ -18,7 +18,9 @@ from ..devices import to_device
 from ..config import Config
 from ..data import load_dataset
 from ..data.base import GraspDataset
-from ..data.labels import with_grips
+from ..data.io import DataError
+from ..data.labels import GRIPS4, with_grips
+from ..data.turntable_sets import dark_background_masks
 from ..data.synthetic import turntable_camera
 from ..grip.preprocess import Preprocess, preprocess_for
 from ..grip.protocol import network
@@ -27,7 +29,7 @@ from ..hashing import fingerprint
 from ..paths import cache_dir
 from ..timing import Stopwatch
 from ..training import TrainSettings, fit_classifier, probabilities
-from .augment import DomainRandomiser, training_inputs
+from .augment import DomainRandomiser, mask_box, training_inputs
 from .snapshot import SnapshotPipeline
 
 N_OBJECTS, N_NOVEL = 24, 16
@@ -169,22 +171,110 @@ def train_network(config: Config, X: np.ndarray, y: np.ndarray, n_classes: int, 
     return model, False
 
 
+def real_library(config: Config, name: str, data: Any = None, progress: bool = True) -> GraspDataset:
+    """A real turntable set (``coil100``, ``aloi``) for the real-time network: its four-grip
+    labels (COIL-100's shipped ones, or the CSV given for ALOI), every
+    ``realtime.real_view_step``-th view, and object masks from its dark background (domain
+    randomisation cuts the objects out with them)."""
+    ds = load_dataset(name, config, data, progress=progress)
+    if (ds.labels < 0).any() or tuple(ds.classes) != GRIPS4:
+        raise DataError(f"{name}: the real-time network needs a four-grip label for every object "
+                        f"({', '.join(GRIPS4)}); {int((ds.labels < 0).sum())} image(s) have none (ALOI ships none and the "
+                        f"thesis's are private: set VISGRASP_ALOI_LABELS to a CSV 'object,grasp')")
+    step = max(1, int(config.realtime.real_view_step))
+    if step > 1:
+        ds = ds.subset(np.flatnonzero(np.round(ds.view_angles).astype(int) % (5 * step) == 0))
+    return dataclasses.replace(ds, masks=dark_background_masks(ds.images, name=str(ds.meta.get("root", name))))
+
+
+def real_zoom(tt: GraspDataset, real: GraspDataset) -> float:
+    """How much to shrink a real set's objects to the synthetic library's median apparent size:
+    COIL-100 scales every object to fill its frame, so its pixels say nothing of size; ALOI's
+    camera is the turntable's own (about 1)."""
+    def median_extent(ds: GraspDataset) -> float:
+        boxes = [mask_box(m) for m in ds.masks]
+        return float(np.median([max(b[2], b[3]) for b in boxes if b is not None]))
+    return median_extent(tt) / median_extent(real)
+
+
+def hold_out(ds: GraspDataset, seed: int, share: float = 1 / 3) -> set[int]:
+    """A ``share`` of each grip's objects (at least one where a grip has two or more), drawn with
+    ``seed``: the real set's novel objects, never trained on."""
+    rng = np.random.default_rng([seed, 1913])
+    out: set[int] = set()
+    labels = ds.object_labels()
+    for g in range(len(ds.classes)):
+        objs = sorted(o for o, lab in labels.items() if lab == g)
+        k = int(round(share * len(objs))) if len(objs) > 2 else (1 if len(objs) == 2 else 0)
+        out |= {int(o) for o in rng.permutation(objs)[:k]}
+    return out
+
+
+def real_training_set(config: Config, tt: GraspDataset, real: GraspDataset, train: np.ndarray, prep: Preprocess,
+                      augmentations: tuple[str, ...] | None = None, copies: int | None = None,
+                      progress: bool = True) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
+    """The real set's images ``train`` as they are plus ``copies`` domain-randomised frames of
+    each (the objects shrunk to the synthetic library's apparent size, :func:`real_zoom`, and
+    clutter cut from the other training objects), like :func:`training_set` for the synthetic
+    library; and a summary for the record."""
+    names = config.realtime.augmentations if augmentations is None else tuple(augmentations)
+    copies = config.realtime.copies if copies is None else int(copies)
+    part = real.subset(train)
+    X = prep(part.images)
+    y = part.labels
+    zoom = real_zoom(tt, real)
+    info: dict[str, Any] = {"real_images": len(part), "real_zoom": zoom, "real_view_step": config.realtime.real_view_step}
+    if copies > 0:
+        pipe = pipeline_for(config)
+        rand = dataclasses.replace(randomiser_for(config, names), zoom=pipe.scale * zoom)
+        aug = training_inputs(part, rand, pipe, prep, copies, config.seed, progress=progress)
+        X = np.concatenate([X, aug.X.astype(np.float32)])
+        y = np.concatenate([y, part.labels[aug.source]])
+        info.update(real_randomised_frames=len(aug.X),
+                    real_pipeline_found_share=float(100 * aug.by_pipeline.mean()) if len(aug.X) else float("nan"))
+    return X, y, info
+
+
 def prepare_realtime(config: Config, progress: bool = True, augmentations: tuple[str, ...] | None = None,
                      copies: int | None = None, grips: int | None = None, train_seed: int | None = None,
-                     view_step: int = 1, epochs: int | None = None) -> RealtimeSetup:
+                     view_step: int = 1, epochs: int | None = None, library: GraspDataset | None = None,
+                     mix: bool = False) -> RealtimeSetup:
     """Train the between-object two-layer CNN without the novel objects (on the turntable images
     and their domain-randomised frames) and collect the test frames; ``grips``: 4 (the thesis)
     or 5 (with lateral), default the config's; ``train_seed`` seeds the network's initialisation
     and shuffling (default: the config's seed; the data do not change with it); ``epochs``
-    defaults to ``realtime.epochs`` (or the cnn section's)."""
+    defaults to ``realtime.epochs`` (or the cnn section's).
+
+    ``library``: a real turntable set from :func:`real_library` to train on instead (a third of
+    its objects held out, :func:`hold_out`), and with ``mix`` the synthetic library as well;
+    the test frames are the same synthetic webcam frames either way."""
     grips = config.realtime.grips if grips is None else int(grips)
+    if library is not None and grips != 4:
+        raise ValueError(f"{library.name} has four-grip labels: train on it with grips=4, not {grips}")
+    if mix and library is None:
+        raise ValueError("mix=True mixes a real set with the synthetic library: give the real set (library=)")
     tt = with_grips(load_dataset("synthetic-turntable", config, progress=progress), grips)
     webcam = with_grips(load_dataset("synthetic-webcam", config, progress=progress), grips)
     objects, novel = choose_objects(webcam, config.seed)
     train = np.flatnonzero(~np.isin(tt.object_ids, list(novel)))
     prep = preprocess_for("synthetic-turntable")
-    X, y, info = training_set(config, tt, train, prep, clutter_pool(tt, webcam), augmentations, copies, progress,
-                              view_step)
+    if library is None or mix:
+        X, y, info = training_set(config, tt, train, prep, clutter_pool(tt, webcam), augmentations, copies, progress,
+                                  view_step)
+    else:
+        X, y = np.zeros((0, 1, *prep.size), np.float32), np.zeros(0, int)
+        info = {"augmentations": list(config.realtime.augmentations if augmentations is None else augmentations),
+                "copies": config.realtime.copies if copies is None else int(copies), "clean_images": 0}
+        train = train[:0]
+    info["library"] = "synthetic-turntable" if library is None else (
+        f"{library.name}+synthetic-turntable" if mix else library.name)
+    if library is not None:
+        held = hold_out(library, config.seed)
+        real_train = np.flatnonzero(~np.isin(library.object_ids, list(held)))
+        Xr, yr, info_r = real_training_set(config, tt, library, real_train, prep, augmentations, copies, progress)
+        X, y = np.concatenate([X, Xr]), np.concatenate([y, yr])
+        info.update(info_r, real_objects_trained=int(len(np.unique(library.object_ids[real_train]))),
+                    real_objects_held_out=sorted(held))
     train_seed = config.seed if train_seed is None else int(train_seed)
     epochs = (config.realtime.epochs or config.cnn.epochs) if epochs is None else int(epochs)
     model, reused = train_network(config, X, y, len(tt.classes), train_seed, epochs, progress)
@@ -192,3 +282,20 @@ def prepare_realtime(config: Config, progress: bool = True, augmentations: tuple
     frames = {o: np.flatnonzero(webcam.object_ids == o) for o in objects}
     return RealtimeSetup(model, prep, pipeline_for(config), webcam, objects, novel, frames,
                          {int(o) for o in np.unique(tt.object_ids[train])}, info)
+
+
+def held_out_accuracy(setup: RealtimeSetup, library: GraspDataset) -> dict[str, Any]:
+    """The network on the real set's held-out objects' own photographs (between-object, never
+    trained on): accuracy overall and per grip, and the majority class's share."""
+    from ..training import predict_proba
+
+    held = setup.training.get("real_objects_held_out", [])
+    idx = np.flatnonzero(np.isin(library.object_ids, held))
+    if not len(idx):
+        return {"accuracy": float("nan"), "images": 0, "objects": 0}
+    pred = predict_proba(setup.model, setup.prep(library.images[idx])).argmax(1)
+    y = library.labels[idx]
+    return {"accuracy": float(100 * (pred == y).mean()), "images": int(len(idx)), "objects": len(held),
+            "per_grip": {g: float(100 * (pred[y == k] == k).mean()) if (y == k).any() else float("nan")
+                         for k, g in enumerate(library.classes)},
+            "majority": float(100 * max(np.mean(y == k) for k in range(len(library.classes))))}

@@ -24,6 +24,10 @@ def coverage(config) -> list:
                    f"24 objects x {w.views_per_object} synthetic webcam frames ({w.width}x{w.height}), 16 novel; the "
                    f"network also trained on {r.copies} domain-randomised frame(s) per turntable image, "
                    f"{r.seeds} training seed(s), with an ablation of each augmentation"),
+        ThesisItem("3.4.1 real training photographs", "3.4.1", "partly", "05_realtime",
+                   f"the real-time network trained on COIL-100 (every {r.real_view_step}-th view, the package's grip "
+                   "labels; ALOI with the user's own) instead of ALOI + Newcastle, alone and with the synthetic "
+                   "library, and scored on Cornell photographs with DeGol et al.'s labels in three grips"),
         ThesisItem("Eq 3.1 and the 300 ms trigger", "3.4.7", "simulated", "05_realtime",
                    "simulated EMG through the thesis's processing, and the shortest flexion that fires"),
         ThesisItem("Fig 3.16 A-D", "3.5.3", "simulated", "05_realtime",
@@ -39,7 +43,8 @@ def coverage(config) -> list:
 
 
 def claims() -> list:
-    """The checkable claims of the real-time chapter (3.5.2, 3.5.3), for the claims registry."""
+    """The checkable claims of the real-time chapter (3.5.2, 3.5.3), for the claims registry: on the
+    network trained on the synthetic library (the real-photo variants are the chapter's own section)."""
     from ..claims import Claim, Quantity as Q, Rule, Source
 
     rt, ctl = Source("realtime"), Source("control")
@@ -50,7 +55,7 @@ def claims() -> list:
               (Q("accuracy", ("accuracy",), thesis=REALTIME["accuracy"], spread="seeds.runs[].accuracy"),),
               Rule("at_least", "accuracy", value=REALTIME["accuracy"]),
               ("05_realtime", "The snapshot pipeline and the computer-based test"),
-              note="synthetic webcam frames; spread over the training seeds"),
+              note="synthetic webcam frames; spread over the training seeds", datasets=("synthetic-webcam",)),
         Claim("realtime-time", "3.5.3", "The snapshot pipeline and the network take the thesis's time or less "
               "(about 110 and 40 ms on a 2014 laptop)", rt,
               (Q("pipeline + network", ("latency_ms.preprocess", "latency_ms.classify"), "sum", thesis=total,
@@ -58,7 +63,8 @@ def claims() -> list:
                Q("pipeline", ("latency_ms.preprocess",), thesis=REALTIME["latency_ms"]["preprocess"], unit=" ms"),
                Q("network", ("latency_ms.classify",), thesis=REALTIME["latency_ms"]["classify"], unit=" ms")),
               Rule("at_most", "pipeline + network", value=total),
-              ("05_realtime", "The snapshot pipeline and the computer-based test"), note="medians on this CPU"),
+              ("05_realtime", "The snapshot pipeline and the computer-based test"), note="medians on this CPU",
+              datasets=("synthetic-webcam",)),
         Claim("correction-raises-success", "3.5.3", "Error correction raises block success (block 6 against "
               "blocks 1 to 5)", ctl,
               (Q("block 6", ("success_rate_block_6",), thesis=b6["M"]),
@@ -74,7 +80,7 @@ def tables() -> list:
 
     b6 = CONTROL["success_rate_block_6"]
     return [ThesisTable("3.5.2, Fig 3.14 (computer-based test)", Source("realtime"),
-                        (("accuracy", "accuracy", REALTIME["accuracy"]),)),
+                        (("accuracy", "accuracy", REALTIME["accuracy"]),), datasets=("synthetic-webcam",)),
             ThesisTable("3.5.3, Fig 3.16 (blocks)", Source("control"),
                         (("blocks 1-5", "success_rate_blocks_1_5", CONTROL["success_rate_blocks_1_5"]),
                          ("block 6 (M)", "success_rate_block_6", b6["M"]),

@@ -1,0 +1,101 @@
+"""The real-time grip classifier on real photographs: every photo of a labelled set (Cornell,
+with DeGol et al.'s grasp types collapsed to chapter 5's three grips) through the snapshot
+pipeline and the network, as a camera frame would go, scored against its label.
+
+Beside the accuracy it gives what a classifier that learnt nothing gets: the majority class's
+share (always answering the most common grip) and each grip's share of the photos (the recall
+a guesser drawing grips in those proportions would get on it, on average)."""
+
+from __future__ import annotations
+
+from collections import Counter
+from typing import Any
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from ..data.base import GraspDataset
+from ..data.labels import GRIPS3
+from ..timing import opencv_one_thread
+from .predictor import RealtimeGripModel
+
+NONE = "no object"
+
+
+def photo_test(model: RealtimeGripModel, photos: GraspDataset, progress: bool = False) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """The three-grip accuracy of ``model`` on ``photos`` (labelled with :data:`GRIPS3`), per-grip
+    recall, the grips it predicted, the confusion matrix (rows: the label; columns: the
+    prediction, then photos where no object was found), the majority-class and per-grip chance
+    levels; and one row per photo (its id, label, prediction, probabilities and box)."""
+    if tuple(photos.classes) != GRIPS3:
+        raise ValueError(f"{photos.name}: photos labelled with {photos.classes}, expected the three grips {GRIPS3}")
+    keep = np.flatnonzero(photos.labels >= 0)
+    if not len(keep):
+        raise ValueError(f"{photos.name}: no labelled photos to score")
+    rows = []
+    with opencv_one_thread():
+        for i in tqdm(keep, desc=f"{photos.name} photos", disable=not progress, leave=False):
+            out = model.predict(photos.images[i])
+            rows.append({"image": str(photos.image_ids[i]), "object": int(photos.object_ids[i]),
+                         "truth": GRIPS3[int(photos.labels[i])], "pred": out["grip3"] or NONE,
+                         "grip4": out["grip"], "probabilities3": out["probabilities3"], "box": out["box"],
+                         "found": out["found"]})
+    truth = np.array([r["truth"] for r in rows])
+    pred = np.array([r["pred"] for r in rows])
+    cols = list(GRIPS3) + [NONE]
+    confusion = [[int(np.sum((truth == t) & (pred == p))) for p in cols] for t in GRIPS3]
+    counts = Counter(truth.tolist())
+    share = {g: float(100 * counts.get(g, 0) / len(rows)) for g in GRIPS3}
+    majority = max(GRIPS3, key=lambda g: share[g])
+    metrics = {
+        "dataset": photos.name, "photos": len(rows), "accuracy": float(100 * np.mean(truth == pred)),
+        "per_grip": {g: float(100 * np.mean(pred[truth == g] == g)) if counts.get(g) else float("nan") for g in GRIPS3},
+        "predicted": {g: int(np.sum(pred == g)) for g in cols},
+        "grips_predicted": int(sum(np.any(pred == g) for g in GRIPS3)),
+        "labels": {g: int(counts.get(g, 0)) for g in GRIPS3}, "share": share,
+        "majority": {"grip": majority, "accuracy": share[majority]},
+        "uniform_chance": float(100 / len(GRIPS3)),
+        "confusion": {"rows": list(GRIPS3), "columns": cols, "counts": confusion},
+        "no_object_found": int(np.sum(pred == NONE)),
+        "frame_size": list(model.frame_size),
+    }
+    metrics["above_majority"] = metrics["accuracy"] - share[majority]
+    return metrics, rows
+
+
+def rescaled(image: np.ndarray, zoom: float, frame_size: tuple[int, int]) -> np.ndarray:
+    """``image`` scaled by ``zoom`` and cut (or padded with its border) to ``frame_size`` (width,
+    height) about its centre: the photo as a camera with another field of view or distance
+    would frame it."""
+    import cv2
+
+    W, H = frame_size
+    r = cv2.resize(image, None, fx=zoom, fy=zoom, interpolation=cv2.INTER_AREA if zoom < 1 else cv2.INTER_LINEAR)
+    h, w = r.shape[:2]
+    py, px = max(0, H - h), max(0, W - w)
+    if py or px:
+        r = cv2.copyMakeBorder(r, py // 2, py - py // 2, px // 2, px - px // 2, cv2.BORDER_REPLICATE)
+        h, w = r.shape[:2]
+    y0, x0 = (h - H) // 2, (w - W) // 2
+    return np.ascontiguousarray(r[y0:y0 + H, x0:x0 + W])
+
+
+def scale_sweep(model: RealtimeGripModel, photos: GraspDataset, zooms: tuple[float, ...]) -> dict[float, dict[str, Any]]:
+    """The three-grip accuracy and per-grip recall with every photo framed at each of ``zooms``
+    (relative to resizing the whole photo to the webcam frame): whether the objects' apparent
+    size is what the network misses."""
+    keep = np.flatnonzero(photos.labels >= 0)
+    truth = np.array([GRIPS3[int(photos.labels[i])] for i in keep])
+    out: dict[float, dict[str, Any]] = {}
+    with opencv_one_thread():
+        for z in zooms:
+            pred = []
+            for i in keep:
+                img = photos.images[i]
+                base = model.frame_size[0] / img.shape[1]
+                pred.append(model.predict(rescaled(img, base * z, model.frame_size))["grip3"] or NONE)
+            pred = np.array(pred)
+            out[float(z)] = {"accuracy": float(100 * np.mean(pred == truth)),
+                             "per_grip": {g: float(100 * np.mean(pred[truth == g] == g)) if (truth == g).any()
+                                          else float("nan") for g in GRIPS3}}
+    return out

@@ -1,0 +1,199 @@
+"""The real-time grip classifier on real photographs (issue: the real-time grip classifier on real
+photographs): real turntable sets as training data, the saved network, ``predict-grip`` with it,
+and the scoring of labelled photographs."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from visgrasp_lite.data.base import GraspDataset
+from visgrasp_lite.data.io import DataError
+from visgrasp_lite.data.labels import GRIPS3, GRIPS4, GRIPS5
+from visgrasp_lite.data.turntable_sets import dark_background_masks
+from visgrasp_lite.grip.preprocess import Preprocess
+from visgrasp_lite.models.cnn import GripCNN
+from visgrasp_lite.realtime.photos import NONE, photo_test, rescaled
+from visgrasp_lite.realtime.predictor import MODEL_FORMAT, RealtimeGripModel, collapse_to_three
+from visgrasp_lite.realtime.snapshot import SnapshotPipeline
+from visgrasp_lite.realtime.system import hold_out
+
+from .conftest import COIL_DIR, CORNELL_DIR, assert_refuses_foreign_files, needs_coil, needs_cornell
+
+
+def test_dark_background_masks_fill_print_and_drop_specks():
+    imgs = np.full((3, 60, 60, 3), 26, np.uint8)
+    imgs[:, 10:40, 15:35] = 200
+    imgs[:, 20:25, 20:25] = 5  # dark print on the label: inside the object
+    imgs[:, 55, 55] = 255  # a sensor speck
+    m = dark_background_masks(imgs)
+    assert m.shape == (3, 60, 60) and m.dtype == bool
+    assert m[:, 10:40, 15:35].all() and m.sum() == 3 * 30 * 20
+    dark = imgs.copy()
+    dark[1] = 20
+    with pytest.raises(DataError, match=r"image\(s\) \[1\]"):
+        dark_background_masks(dark, name="obj-test")
+    with pytest.raises(DataError, match="RGB"):
+        dark_background_masks(imgs[..., 0])
+
+
+@needs_coil
+def test_dark_background_masks_on_real_coil100():
+    import cv2
+
+    files = sorted(COIL_DIR.glob("obj*__0.png"))[:12]
+    imgs = np.stack([cv2.resize(cv2.imread(str(f))[..., ::-1], (128, 128)) for f in files])
+    share = dark_background_masks(imgs).mean(axis=(1, 2))
+    assert (share > 0.05).all() and (share < 0.95).all(), dict(zip([f.name for f in files], share.round(2)))
+
+
+def _objects_dataset(per_grip=6, views=2) -> GraspDataset:
+    n = 4 * per_grip * views
+    objects = np.repeat(np.arange(4 * per_grip), views)
+    return GraspDataset("toy", np.zeros((n, 8, 8, 3), np.uint8), objects // per_grip, GRIPS4, objects,
+                        np.zeros(n), np.arange(n).astype(str).astype(object))
+
+
+def test_hold_out_takes_a_third_of_every_grip_and_is_seeded():
+    ds = _objects_dataset()
+    held = hold_out(ds, seed=0)
+    labels = ds.object_labels()
+    assert sorted(sum(labels[o] == g for o in held) for g in range(4)) == [2, 2, 2, 2]
+    assert hold_out(ds, seed=0) == held and hold_out(ds, seed=1) != held
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(0.0, 1.0), min_size=5, max_size=5).filter(lambda v: sum(v) > 1e-3))
+def test_collapse_to_three_sums_the_palmar_grips(values):
+    p = np.array(values) / sum(values)
+    p4 = p[:4] / p[:4].sum() if p[:4].sum() > 1e-9 else np.full(4, 0.25)
+    q = collapse_to_three(p4, GRIPS4)
+    assert q.sum() == pytest.approx(1) and (q >= 0).all()
+    assert q[GRIPS3.index("power")] == pytest.approx(p4[2] + p4[3])
+    assert q[GRIPS3.index("pinch")] == pytest.approx(p4[0]) and q[GRIPS3.index("tripod")] == pytest.approx(p4[1])
+    q5 = collapse_to_three(p, GRIPS5)  # lateral is dropped, the rest renormalised
+    assert q5.sum() == pytest.approx(1)
+
+
+def _tiny_model(seed=0) -> RealtimeGripModel:
+    torch.manual_seed(seed)
+    net = GripCNN("21RMN", in_shape=(36, 48), n_classes=4).eval()
+    pipe = SnapshotPipeline(out_size=64, scale=np.float64(1.25))  # a NumPy scale, as pipeline_for gives
+    return RealtimeGripModel(net, Preprocess((36, 48)), pipe, (160, 120), GRIPS4, {"library": "toy", "n": np.int64(3)})
+
+
+def _frame(w=320, h=240, seed=0) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    img = np.full((h, w, 3), 230, np.uint8) + rng.integers(0, 8, (h, w, 3), dtype=np.uint8)
+    img[h // 3: h // 2, w // 3: w // 2] = (40, 60, 150)
+    return img
+
+
+def test_realtime_model_file_round_trip_and_refusals(tmp_path):
+    model = _tiny_model()
+    path = model.save(tmp_path / "rt.pt")
+    assert path.is_file() and json.loads((tmp_path / "rt.pt.json").read_text())["format"] == MODEL_FORMAT
+    back = RealtimeGripModel.load(path)
+    assert back.frame_size == (160, 120) and back.classes == GRIPS4 and back.pipeline == model.pipeline
+    a, b = model.predict(_frame()), back.predict(_frame())
+    assert a["found"] and a["probabilities"] == pytest.approx(b["probabilities"]) and a["box"] == b["box"]
+    x, y, w, h = a["box"]  # in the photo's pixels (320 x 240), not the frame's
+    assert abs(x - 320 / 3) <= 8 and abs(w - 320 / 6) <= 12 and abs(y - 80) <= 8
+    assert a["grip3"] in GRIPS3 and sum(a["probabilities3"].values()) == pytest.approx(1)
+    assert_refuses_foreign_files(RealtimeGripModel.load, tmp_path, "visgrasp-lite grip model 1")  # a fusion design
+    empty = model.predict(np.zeros((240, 320, 3), np.uint8))
+    assert not empty["found"] and empty["grip"] is None and empty["reason"]
+
+
+def test_predict_grip_runs_a_realtime_model(tmp_path, capsys):
+    import cv2
+
+    from visgrasp_lite.cli import main
+
+    model = _tiny_model().save(tmp_path / "rt.pt")
+    folder = tmp_path / "photos"
+    folder.mkdir()
+    for k in range(2):
+        cv2.imwrite(str(folder / f"photo{k}.png"), _frame(seed=k)[..., ::-1])
+    (folder / "broken.png").write_bytes(b"\x89PNG not really")
+    out = tmp_path / "preds"
+    assert main(["predict-grip", str(folder), "--model", str(model), "--out", str(out), "--draw"]) == 1
+    assert "broken.png" in capsys.readouterr().err
+    doc = json.loads((out / "photo0.json").read_text())
+    assert doc["kind"] == "real-time network" and doc["depth"] is None and doc["trained_on"] == "toy"
+    assert doc["grip"] in GRIPS4 and doc["grip3"] in GRIPS3 and len(doc["box"]) == 4
+    assert sum(doc["probabilities"].values()) == pytest.approx(1)
+    assert (out / "photo0_snapshot.png").is_file() and not (out / "broken.json").exists()
+    torch.save({"format": "someone else's"}, tmp_path / "other.pt")
+    assert main(["predict-grip", str(folder), "--model", str(tmp_path / "other.pt"), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "someone else's" in err and "a real-time network" in err and "a fusion design" in err
+
+
+def test_photo_test_counts_and_chance_levels():
+    model = _tiny_model()
+    n = 9
+    imgs = np.stack([_frame(seed=k) for k in range(n)] + [np.zeros((240, 320, 3), np.uint8)])
+    labels = np.array([1] * 6 + [0, 2, 2] + [1])  # power is the majority
+    photos = GraspDataset("toy-photos", imgs, labels, GRIPS3, np.arange(n + 1), np.zeros(n + 1),
+                          np.array([f"p{k}" for k in range(n + 1)], dtype=object))
+    m, rows = photo_test(model, photos)
+    assert m["photos"] == len(rows) == n + 1 and m["no_object_found"] == 1 and rows[-1]["pred"] == NONE
+    cm = np.array(m["confusion"]["counts"])
+    assert cm.sum() == n + 1 and m["confusion"]["columns"][-1] == NONE
+    assert m["accuracy"] == pytest.approx(100 * np.trace(cm[:, :3]) / (n + 1))
+    assert m["majority"] == {"grip": "power", "accuracy": pytest.approx(70.0)}
+    assert sum(m["predicted"].values()) == n + 1 and m["share"]["tripod"] == pytest.approx(20.0)
+    with pytest.raises(ValueError, match="three grips"):
+        photo_test(model, GraspDataset("x", imgs, labels, GRIPS4, np.arange(n + 1), np.zeros(n + 1),
+                                       np.arange(n + 1).astype(str).astype(object)))
+
+
+def test_rescaled_keeps_the_frame_size():
+    img = _frame()
+    for z in (0.3, 0.5, 1.0, 2.0):
+        assert rescaled(img, z, (160, 120)).shape == (120, 160, 3)
+
+
+@needs_coil
+@needs_cornell
+def test_realtime_trained_on_coil100_and_scored_on_cornell(tmp_path):
+    from visgrasp_lite import registry
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.realtime import report
+
+    cfg = get_config("smoke", seed=1)
+    data = {"coil100": str(COIL_DIR), "cornell": str(CORNELL_DIR)}
+    model = tmp_path / "rt.pt"
+    rec, out = registry.run("realtime", config=cfg, dataset="coil100", data=data, progress=False, out=tmp_path,
+                            save_model_to=str(model))
+    m, t = rec.metrics, rec.metrics["training"]
+    assert t["library"] == "coil100" and t["clean_images"] == 0 and t["real_images"] > 0
+    assert 0 < t["real_zoom"] < 1  # COIL-100 fills its frames: its objects are shrunk
+    held = set(t["real_objects_held_out"])
+    assert 0.2 <= len(held) / (len(held) + t["real_objects_trained"]) <= 0.45
+    assert m["real_held_out"]["objects"] == len(held) and 0 <= m["real_held_out"]["accuracy"] <= 100
+    assert "segmentation" not in m and "before" not in m  # those are the synthetic network's
+    ph = m["photos"]
+    assert ph["dataset"] == "cornell" and ph["photos"] == 75 and np.array(ph["confusion"]["counts"]).sum() == 75
+    assert ph["labels"] == {"pinch": 7, "power": 47, "tripod": 21}  # DeGol's grips of pcd0100-0174, collapsed
+    assert ph["majority"]["accuracy"] == pytest.approx(100 * 47 / 75)
+    assert RealtimeGripModel.load(model).training["library"] == "coil100"
+    mixed, _ = registry.run("realtime", config=cfg, dataset="coil100", data=data, progress=False, out=tmp_path, mix=True)
+    assert mixed.metrics["training"]["library"] == "coil100+synthetic-turntable"
+    assert mixed.metrics["training"]["clean_images"] > 0
+    recs = {"COIL-100 only": rec, "mixed": mixed}
+    table = report.photo_table(recs)
+    assert list(table.index) == list(recs) and table.loc["mixed", "majority (%)"] == pytest.approx(62.7, abs=0.05)
+    v = report.photo_verdicts(recs)
+    assert len(v) == 2 and all(x.holds in (True, False) for x in v)
+    assert "of the 75 photographs" in report.photo_sentence(recs)
+    with pytest.raises(ValueError, match="real"):
+        registry.run("realtime", config=cfg, progress=False, save=False, mix=True)
+    with pytest.raises(ValueError, match="four-grip"):
+        registry.run("realtime", config=cfg, dataset="coil100", data=data, progress=False, save=False, grips=5)
