@@ -189,7 +189,9 @@ def test_realtime_trained_on_coil100_and_scored_on_cornell(tmp_path):
     assert mixed.metrics["training"]["clean_images"] > 0
     recs = {"COIL-100 only": rec, "mixed": mixed}
     table = report.photo_table(recs)
-    assert list(table.index) == list(recs) and table.loc["mixed", "majority (%)"] == pytest.approx(62.7, abs=0.05)
+    assert list(table.index)[:2] == list(recs) and table.loc["mixed", "majority (%)"] == pytest.approx(62.7, abs=0.05)
+    assert table.loc["chance: always power", "photos (%)"] == pytest.approx(62.7, abs=0.05)
+    assert table.loc["chance: guessing in the photos' proportions", "tripod recall (%)"] == pytest.approx(28.0)
     v = report.photo_verdicts(recs)
     assert len(v) == 2 and all(x.holds in (True, False) for x in v)
     assert "of the 75 photographs" in report.photo_sentence(recs)
@@ -197,3 +199,45 @@ def test_realtime_trained_on_coil100_and_scored_on_cornell(tmp_path):
         registry.run("realtime", config=cfg, progress=False, save=False, mix=True)
     with pytest.raises(ValueError, match="four-grip"):
         registry.run("realtime", config=cfg, dataset="coil100", data=data, progress=False, save=False, grips=5)
+
+
+def _fake_aloi(root, objects=8, angles=range(0, 360, 30)):
+    """ALOI's layout ({obj}/{obj}_r{angle}.png): a bright blob on a dark background per view."""
+    import cv2
+
+    for o in range(1, objects + 1):
+        (root / str(o)).mkdir(parents=True)
+        for a in angles:
+            img = np.full((48, 64, 3), 24, np.uint8)
+            cv2.circle(img, (32, 24), 6 + o, (60 + 20 * o, 200, 90), -1)
+            cv2.imwrite(str(root / str(o) / f"{o}_r{a}.png"), img)
+
+
+def test_real_library_reads_aloi_with_the_users_labels(tmp_path, monkeypatch):
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.realtime.system import real_library
+
+    cfg = get_config("smoke")
+    _fake_aloi(tmp_path / "aloi")
+    data = {"aloi": str(tmp_path / "aloi")}
+    monkeypatch.delenv("VISGRASP_ALOI_LABELS", raising=False)
+    with pytest.raises(DataError, match="VISGRASP_ALOI_LABELS"):
+        real_library(cfg, "aloi", data, progress=False)
+    labels = tmp_path / "grips.csv"
+    labels.write_text("object,grasp\n" + "".join(f"{o},{GRIPS4[(o - 1) % 4]}\n" for o in range(1, 9)))
+    monkeypatch.setenv("VISGRASP_ALOI_LABELS", str(labels))
+    ds = real_library(cfg, "aloi", data, progress=False)
+    step = cfg.realtime.real_view_step
+    assert len(ds) == 8 * len([a for a in range(0, 360, 30) if a % (5 * step) == 0])
+    assert ds.masks is not None and ds.masks.any(axis=(1, 2)).all() and tuple(ds.classes) == GRIPS4
+    held = hold_out(ds, cfg.seed)
+    assert len(held) == 4 and len({ds.object_labels()[o] for o in held}) == 4  # one of each grip's two objects
+
+
+def test_no_photos_without_cornell(monkeypatch):
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.realtime.experiments import photos_for
+    from visgrasp_lite.registry import Context
+
+    monkeypatch.delenv("VISGRASP_CORNELL", raising=False)
+    assert photos_for(Context(get_config("smoke"), "synthetic-webcam", {})) is None

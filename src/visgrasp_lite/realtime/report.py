@@ -270,7 +270,8 @@ def photo_table(recs: dict[str, ResultRecord]) -> pd.DataFrame:
     was trained on, the three-grip accuracy of the seed-0 network on the photos with the mean and
     range over its networks, per-grip recall, how many of the three grips it predicted, the
     majority-class level, and the same network on the synthetic webcam test and on the real
-    set's held-out objects."""
+    set's held-out objects; then two chance rows: always the commonest grip, and guessing grips
+    in the photos' own proportions (each grip's expected recall is its share)."""
     rows = {}
     for name, r in recs.items():
         m, ph = r.metrics, r.metrics["photos"]
@@ -282,6 +283,13 @@ def photo_table(recs: dict[str, ResultRecord]) -> pd.DataFrame:
                       "grips predicted": ph["grips_predicted"], "majority (%)": ph["majority"]["accuracy"],
                       "synthetic webcam test (%)": m["accuracy"],
                       "held-out real objects (%)": m.get("real_held_out", {}).get("accuracy", np.nan)}
+    if recs:  # what learning nothing gets, on the same photos
+        ph = next(iter(recs.values())).metrics["photos"]
+        share, maj = ph["share"], ph["majority"]["grip"]
+        rows[f"chance: always {maj}"] = {"photos (%)": share[maj], **{f"{g} recall (%)": 100.0 * (g == maj)
+                                                                       for g in share}, "grips predicted": 1}
+        rows["chance: guessing in the photos' proportions"] = {
+            "photos (%)": float(sum(v * v for v in share.values()) / 100), **{f"{g} recall (%)": v for g, v in share.items()}}
     return pd.DataFrame(rows).T.infer_objects().round(1)
 
 
