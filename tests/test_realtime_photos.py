@@ -77,7 +77,9 @@ def test_collapse_to_three_sums_the_palmar_grips(values):
     assert q[GRIPS3.index("power")] == pytest.approx(p4[2] + p4[3])
     assert q[GRIPS3.index("pinch")] == pytest.approx(p4[0]) and q[GRIPS3.index("tripod")] == pytest.approx(p4[1])
     q5 = collapse_to_three(p, GRIPS5)  # lateral is dropped, the rest renormalised
-    assert q5.sum() == pytest.approx(1)
+    rest = p[:4] / p[:4].sum() if p[:4].sum() > 1e-9 else None
+    if rest is not None:
+        assert q5 == pytest.approx([rest[0], rest[2] + rest[3], rest[1]])
 
 
 def _tiny_model(seed=0) -> RealtimeGripModel:
@@ -175,14 +177,20 @@ def test_realtime_trained_on_coil100_and_scored_on_cornell(tmp_path):
     m, t = rec.metrics, rec.metrics["training"]
     assert t["library"] == "coil100" and t["clean_images"] == 0 and t["real_images"] > 0
     assert 0 < t["real_zoom"] < 1  # COIL-100 fills its frames: its objects are shrunk
-    held = set(t["real_objects_held_out"])
-    assert 0.2 <= len(held) / (len(held) + t["real_objects_trained"]) <= 0.45
+    held, trained = set(t["real_objects_held_out"]), set(t["real_objects_trained_ids"])
+    assert not held & trained and len(trained) == t["real_objects_trained"]
+    assert held | trained == {int(f.name.split("__")[0][3:]) for f in COIL_DIR.glob("obj*__*.png")}
+    assert 0.2 <= len(held) / (len(held) + len(trained)) <= 0.45
+    assert m["accuracy_novel"] == m["accuracy"] and np.isnan(m["accuracy_seen"])  # no synthetic object trained on
+    assert out.artifacts["setup"].novel == set(out.artifacts["setup"].objects)
     assert m["real_held_out"]["objects"] == len(held) and 0 <= m["real_held_out"]["accuracy"] <= 100
     assert "segmentation" not in m and "before" not in m  # those are the synthetic network's
     ph = m["photos"]
     assert ph["dataset"] == "cornell" and ph["photos"] == 75 and np.array(ph["confusion"]["counts"]).sum() == 75
     assert ph["labels"] == {"pinch": 7, "power": 47, "tripod": 21}  # DeGol's grips of pcd0100-0174, collapsed
     assert ph["majority"]["accuracy"] == pytest.approx(100 * 47 / 75)
+    assert 0 <= ph["boxes_on_object"] <= 75 and ph["median_box_px"] > 0 and ph["webcam_median_box_px"] > 0
+    assert report.segmentation_on_photos(ph).startswith("The snapshot pipeline found an object in")
     assert RealtimeGripModel.load(model).training["library"] == "coil100"
     mixed, _ = registry.run("realtime", config=cfg, dataset="coil100", data=data, progress=False, out=tmp_path, mix=True)
     assert mixed.metrics["training"]["library"] == "coil100+synthetic-turntable"
@@ -193,8 +201,8 @@ def test_realtime_trained_on_coil100_and_scored_on_cornell(tmp_path):
     assert table.loc["chance: always power", "photos (%)"] == pytest.approx(62.7, abs=0.05)
     assert table.loc["chance: guessing in the photos' proportions", "tripod recall (%)"] == pytest.approx(28.0)
     v = report.photo_verdicts(recs)
-    assert len(v) == 2 and all(x.holds in (True, False) for x in v)
-    assert "of the 75 photographs" in report.photo_sentence(recs)
+    assert "of the 75 photographs" in report.photo_sentence(recs) and "median longest side" in report.size_sentence(rec)
+    assert len(v) == 4 and all(x.holds in (True, False) for x in v)
     with pytest.raises(ValueError, match="real"):
         registry.run("realtime", config=cfg, progress=False, save=False, mix=True)
     with pytest.raises(ValueError, match="four-grip"):
@@ -241,3 +249,21 @@ def test_no_photos_without_cornell(monkeypatch):
 
     monkeypatch.delenv("VISGRASP_CORNELL", raising=False)
     assert photos_for(Context(get_config("smoke"), "synthetic-webcam", {})) is None
+
+
+def test_box_on_object_and_snapshot_framing():
+    from visgrasp_lite.realtime.photos import box_on_object
+    from visgrasp_lite.realtime.system import framed
+
+    rect = np.array([[[10, 10], [20, 10], [20, 14], [10, 14]]], float)  # centre (15, 12)
+    assert box_on_object([12, 8, 6, 6], rect) is True and box_on_object([30, 8, 6, 6], rect) is False
+    assert box_on_object(None, rect) is False and box_on_object([0, 0, 5, 5], None) is None
+    img = np.zeros((1, 100, 100, 3), np.uint8)
+    img[0, 20:80, 30:70] = 200
+    ds = GraspDataset("toy", img, np.zeros(1, int), GRIPS4, np.zeros(1, int), np.zeros(1), np.array(["a"], dtype=object),
+                      masks=img[..., 0] > 0)
+    pipe = SnapshotPipeline(out_size=64, scale=1.0, base_row=0.75)
+    out = framed(ds, 0.5, pipe)[0]  # 60 x 40 px shrunk to 30 x 20 in a 64-px snapshot, bottom at 3/4
+    ys, xs = np.nonzero(out[..., 0])
+    assert out.shape == (64, 64, 3) and abs((ys.max() + 1) - 48) <= 1 and abs(len(np.unique(ys)) - 30) <= 1
+    assert abs(xs.mean() - 31.5) <= 1 and abs(len(np.unique(xs)) - 20) <= 1

@@ -19,7 +19,7 @@ from ..timing import opencv_one_thread
 from ..training import predict_proba
 from ..registry import Context, Outcome, Param, experiment
 from . import thesis
-from .augment import AUGMENTATIONS, box_found, parse_augmentations
+from .augment import AUGMENTATIONS, box_found, mask_box, parse_augmentations
 from .controller import shortest_trigger
 from .emg import Calibration, EMGSimulator
 from .snapshot import SnapshotPipeline
@@ -115,6 +115,15 @@ def ceilings(setup: RealtimeSetup, config: Config) -> dict[str, float]:
     return {"true_mask": accuracy(setup.objects), "true_mask_novel": accuracy(novel), "novel_turntable_views": clean}
 
 
+def webcam_box_size(setup: RealtimeSetup) -> float:
+    """The median longest side (frame pixels) of the test objects' own boxes in the webcam
+    frames: the apparent size the pipeline and the network are made for."""
+    wc = setup.webcam
+    idx = np.concatenate([setup.frames[o] for o in setup.objects])
+    boxes = [mask_box(wc.masks[i]) for i in idx]
+    return float(np.median([max(b[2], b[3]) for b in boxes if b is not None]))
+
+
 def before(config: Config, grips: int | None) -> dict[str, Any]:
     """The test as this book first ran it: the network trained on the clean turntable images
     only (the cnn section's epochs, no randomised frames) and the first pipeline."""
@@ -124,15 +133,22 @@ def before(config: Config, grips: int | None) -> dict[str, Any]:
 
 
 def photos_for(ctx: Context) -> Any:
-    """The labelled real photographs the network is also scored on: Cornell (its DeGol grasp
-    types collapsed to three grips), when it is located; else None."""
+    """The labelled real photographs the network is also scored on: Cornell's photos that have a
+    DeGol grasp type (collapsed to three grips), when Cornell is located; else None (and None,
+    with a warning, when none of its photos is labelled)."""
     import warnings
 
     if locate("cornell", ctx.data).path is None:
         return None
-    with warnings.catch_warnings():  # the loader's notes (labels of absent images, NaN rectangles) concern grasping
-        warnings.simplefilter("ignore")
-        return load_dataset("cornell", ctx.config, ctx.data, progress=False, with_depth=False)
+    with warnings.catch_warnings():  # notes that concern grasping, not the grip: rectangles with a NaN
+        warnings.filterwarnings("ignore", message=r".*\(NaN corner\)")  # corner, labels of photos not in this copy
+        warnings.filterwarnings("ignore", message=r".*labels for \d+ image\(s\) that are not in")
+        ds = load_dataset("cornell", ctx.config, ctx.data, progress=False, with_depth=False, on_missing_label="skip")
+    if not (ds.labels >= 0).any():
+        warnings.warn(f"{ds.meta.get('root', 'cornell')}: no photo has a DeGol grasp type (degol_grasp_types.json "
+                      "beside it): the real-time network is not scored on real photographs", stacklevel=2)
+        return None
+    return ds
 
 
 @experiment("realtime", "computer-based real-time test: 24 objects x views of webcam frames through the snapshot pipeline; "
@@ -171,6 +187,7 @@ def realtime(ctx: Context, augment: str | None = None, grips: int | None = None,
     photo_rows: list[dict[str, Any]] = []
     if photos is not None:
         metrics["photos"], photo_rows = photo_test(RealtimeGripModel.from_setup(setup), photos, ctx.progress)
+        metrics["photos"]["webcam_median_box_px"] = webcam_box_size(setup)
     keys = ("accuracy", "accuracy_seen", "accuracy_novel", "per_grip")
     runs = [{k: metrics[k] for k in keys}]
     if photos is not None:

@@ -22,11 +22,26 @@ from .predictor import RealtimeGripModel
 NONE = "no object"
 
 
+def box_on_object(box: list[float] | None, rectangles: np.ndarray | None) -> bool | None:
+    """Whether a snapshot box (x, y, w, h) holds the centre of at least one of the photo's
+    labelled grasp rectangles (k, 4, 2), i.e. lies on the labelled object; None when the photo
+    has no rectangles to tell, False when there is no box."""
+    if rectangles is None or not len(rectangles):
+        return None
+    if box is None:
+        return False
+    x, y, w, h = box
+    c = np.asarray(rectangles, float).mean(axis=1)
+    return bool(np.any((c[:, 0] >= x) & (c[:, 0] <= x + w) & (c[:, 1] >= y) & (c[:, 1] <= y + h)))
+
+
 def photo_test(model: RealtimeGripModel, photos: GraspDataset, progress: bool = False) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """The three-grip accuracy of ``model`` on ``photos`` (labelled with :data:`GRIPS3`), per-grip
     recall, the grips it predicted, the confusion matrix (rows: the label; columns: the
     prediction, then photos where no object was found), the majority-class and per-grip chance
-    levels; and one row per photo (its id, label, prediction, probabilities and box)."""
+    levels, how many boxes lie on the labelled object (:func:`box_on_object`, where the photos
+    have grasp rectangles) and the boxes' median longest side in frame pixels; and one row per
+    photo (its id, label, prediction, probabilities and box)."""
     if tuple(photos.classes) != GRIPS3:
         raise ValueError(f"{photos.name}: photos labelled with {photos.classes}, expected the three grips {GRIPS3}")
     keep = np.flatnonzero(photos.labels >= 0)
@@ -36,10 +51,13 @@ def photo_test(model: RealtimeGripModel, photos: GraspDataset, progress: bool = 
     with opencv_one_thread():
         for i in tqdm(keep, desc=f"{photos.name} photos", disable=not progress, leave=False):
             out = model.predict(photos.images[i])
+            rects = photos.rectangles[i] if photos.rectangles is not None else None
             rows.append({"image": str(photos.image_ids[i]), "object": int(photos.object_ids[i]),
                          "truth": GRIPS3[int(photos.labels[i])], "pred": out["grip3"] or NONE,
                          "grip4": out["grip"], "probabilities3": out["probabilities3"], "box": out["box"],
-                         "found": out["found"]})
+                         "found": out["found"], "on_object": box_on_object(out["box"], rects),
+                         "box_px": (max(out["box"][2:]) * model.frame_size[0] / photos.images[i].shape[1]
+                                    if out["box"] is not None else None)})
     truth = np.array([r["truth"] for r in rows])
     pred = np.array([r["pred"] for r in rows])
     cols = list(GRIPS3) + [NONE]
@@ -57,6 +75,10 @@ def photo_test(model: RealtimeGripModel, photos: GraspDataset, progress: bool = 
         "uniform_chance": float(100 / len(GRIPS3)),
         "confusion": {"rows": list(GRIPS3), "columns": cols, "counts": confusion},
         "no_object_found": int(np.sum(pred == NONE)),
+        "boxes_on_object": (int(sum(bool(r["on_object"]) for r in rows))
+                            if all(r["on_object"] is not None for r in rows if r["found"]) else None),
+        "median_box_px": (float(np.median([r["box_px"] for r in rows if r["box_px"] is not None]))
+                          if any(r["box_px"] is not None for r in rows) else float("nan")),
         "frame_size": list(model.frame_size),
     }
     metrics["above_majority"] = metrics["accuracy"] - share[majority]

@@ -21,6 +21,7 @@ import numpy as np
 import torch
 
 from ..data.labels import GRIPS3, grip4_to_grip3
+from ..devices import to_device
 from ..grasp.detector import read_model, write_model
 from ..grip.preprocess import Preprocess
 from ..models.cnn import GripCNN
@@ -83,9 +84,9 @@ class RealtimeGripModel:
         if not snap.found:
             p = np.full(len(self.classes), 1 / len(self.classes))
         else:
-            with torch.no_grad():
-                x = torch.from_numpy(self.prep(snap.image))
-                p = probabilities(self.model.eval()(x))[0].numpy()
+            with torch.no_grad():  # on the network's device (the run's, where the experiment moved it)
+                net = to_device(self.model).eval()
+                p = probabilities(net(to_device(torch.from_numpy(self.prep(snap.image))))).cpu()[0].numpy()
         p3 = collapse_to_three(p, self.classes)
         box = None
         if snap.bbox is not None:
@@ -100,7 +101,7 @@ class RealtimeGripModel:
 
     def save(self, path: str | os.PathLike) -> Any:
         """One file (and ``PATH.json`` describing it) that :meth:`load` reads back."""
-        net = self.model
+        net = self.model.cpu()
         return write_model(path, {
             "format": MODEL_FORMAT, "code": str(net.code),
             "in_shape": list(net.in_shape), "n_classes": int(net.n_classes), "filters": int(net.features[0].out_channels),

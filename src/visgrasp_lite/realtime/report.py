@@ -294,43 +294,70 @@ def photo_table(recs: dict[str, ResultRecord]) -> pd.DataFrame:
 
 
 def best_photo_variant(recs: dict[str, ResultRecord]) -> str:
-    """The variant whose seed-0 network scores best on the photos (ties: the earlier one)."""
+    """The variant whose seed-0 network scores best on the photos (ties: the earlier one).  It is
+    chosen on the same photos it is scored on, so its number is an optimistic one."""
     return max(recs, key=lambda k: recs[k].metrics["photos"]["accuracy"])
 
 
 def photo_verdicts(recs: dict[str, ResultRecord], margin: float = PHOTO_MARGIN) -> list[Verdict]:
-    """The book's goal on real photographs, for the best variant: the majority class beaten by
+    """The book's goal on real photographs, for every variant: the majority class beaten by
     ``margin`` points, and every one of the three grips predicted at least once."""
-    best = best_photo_variant(recs)
-    ph = recs[best].metrics["photos"]
-    maj = ph["majority"]
-    return [at_least(f"The best variant beats always answering {maj['grip']} by {margin:g} points",
-                     f"'{best}' on {ph['photos']} {ph['dataset']} photos", ph["accuracy"],
-                     f"the majority class + {margin:g}", maj["accuracy"] + margin),
-            Verdict("It predicts every one of the three grips", ph["grips_predicted"] == 3,
-                    f"'{best}' predicted " + ", ".join(f"{g} {ph['predicted'][g]}" for g in ph["labels"])
-                    + f" times ({ph['grips_predicted']} of the 3 grips).",
-                    {g: float(ph["predicted"][g]) for g in ph["labels"]})]
+    out = []
+    for name, r in recs.items():
+        ph = r.metrics["photos"]
+        maj = ph["majority"]
+        out.append(at_least(f"'{name}' beats always answering {maj['grip']} by {margin:g} points",
+                            f"{ph['photos']} {ph['dataset']} photos", ph["accuracy"],
+                            f"the majority class + {margin:g}", maj["accuracy"] + margin))
+        out.append(Verdict(f"'{name}' predicts every one of the three grips", ph["grips_predicted"] == 3,
+                           "predicted " + ", ".join(f"{g} {ph['predicted'][g]}" for g in ph["labels"])
+                           + f" times ({ph['grips_predicted']} of the 3 grips).",
+                           {g: float(ph["predicted"][g]) for g in ph["labels"]}))
+    return out
+
+
+def segmentation_on_photos(ph: dict) -> str:
+    """Whether the snapshot pipeline's boxes land on the photos' labelled objects."""
+    n, found, on = ph["photos"], ph["photos"] - ph["no_object_found"], ph.get("boxes_on_object")
+    if on is None:
+        return f"The snapshot pipeline found an object in {found} of the {n} photographs (no grasp rectangles to check it)."
+    share = 100 * on / n
+    verdict = ("segmentation transfers" if share >= 90 else "segmentation partly transfers" if share >= 50
+               else "segmentation does not transfer")
+    return (f"The snapshot pipeline found an object in {found} of the {n} photographs, and its box holds one of the "
+            f"labelled object's grasp rectangles in {on} ({share:.0f} %): {verdict}.")
 
 
 def photo_sentence(recs: dict[str, ResultRecord]) -> str:
     """What transfers to real photographs and what does not, read off this run's records."""
     best = best_photo_variant(recs)
     ph = recs[best].metrics["photos"]
-    n, found = ph["photos"], ph["photos"] - ph["no_object_found"]
     cm = np.array(ph["confusion"]["counts"])[:, :3]
     rows, cols = ph["confusion"]["rows"], ph["confusion"]["columns"]
     off = cm - np.diag(np.diag(cm))
-    i, j = np.unravel_index(int(np.argmax(off)), off.shape)
     recall = ph["per_grip"]
     weakest = min(recall, key=lambda g: recall[g])
     gap = ph["accuracy"] - ph["majority"]["accuracy"]
-    return (f"The snapshot pipeline found an object in {found} of the {n} photographs: segmentation transfers. "
-            f"The grip does {'not ' if gap < PHOTO_MARGIN else ''}transfer as far: the best variant, '{best}', gets "
-            f"{ph['accuracy']:.1f} % where always answering {ph['majority']['grip']} gets "
-            f"{ph['majority']['accuracy']:.1f} % ({gap:+.1f} points); its weakest grip is {weakest} "
-            f"({recall[weakest]:.1f} % recall), and its most common mistake is calling {rows[i]} photos {cols[j]} "
-            f"({int(off[i, j])} of {int(cm[i].sum())}).")
+    text = (segmentation_on_photos(ph) + f" The grip {'does not transfer as far' if gap < PHOTO_MARGIN else 'transfers'}"
+            f": the best variant (chosen on these photos), '{best}', gets {ph['accuracy']:.1f} % where always answering "
+            f"{ph['majority']['grip']} gets {ph['majority']['accuracy']:.1f} % ({gap:+.1f} points); its weakest grip "
+            f"is {weakest} ({recall[weakest]:.1f} % recall)")
+    if off.sum():
+        i, j = np.unravel_index(int(np.argmax(off)), off.shape)
+        text += f", and its most common mistake is calling {rows[i]} photos {cols[j]} ({int(off[i, j])} of {int(cm[i].sum())})"
+    return text + "."
+
+
+def size_sentence(rec: ResultRecord) -> str:
+    """The objects' apparent size on the photos against the webcam test's, from one record."""
+    ph = rec.metrics["photos"]
+    a, b = ph["median_box_px"], ph.get("webcam_median_box_px", float("nan"))
+    if not (np.isfinite(a) and np.isfinite(b)):
+        return "The boxes' sizes were not measured."
+    rel = "smaller" if a < b else "larger"
+    return (f"Resized to the webcam frame, the photos' snapshot boxes have a median longest side of {a:.0f} px, the "
+            f"webcam test objects' boxes {b:.0f} px: the photographed objects look {b / a if a < b else a / b:.1f} "
+            f"times {rel} than the ones the network is tested on.")
 
 
 def scale_table(sweep: dict[str, dict[float, dict]]) -> pd.DataFrame:

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import cv2
 import numpy as np
 import torch
 
@@ -210,22 +211,38 @@ def hold_out(ds: GraspDataset, seed: int, share: float = 1 / 3) -> set[int]:
     return out
 
 
+def framed(real: GraspDataset, zoom: float, pipeline: SnapshotPipeline) -> np.ndarray:
+    """A real set's images as the network sees a snapshot: each object (its mask) shrunk by
+    ``zoom`` to the synthetic library's apparent size and moved to the lower centre on black by
+    the pipeline's last stage, (N, out, out, 3) uint8."""
+    z = pipeline.scale * zoom  # webcam pixels per real-image pixel
+    out = []
+    for img, m in zip(real.images, real.masks):
+        size = (max(1, int(round(img.shape[1] * z))), max(1, int(round(img.shape[0] * z))))
+        small = cv2.resize(img, size, interpolation=cv2.INTER_AREA if z < 1 else cv2.INTER_LINEAR)
+        mask = cv2.resize(m.astype(np.uint8), size, interpolation=cv2.INTER_NEAREST) > 0
+        out.append(pipeline.cut_out(small, mask))
+    return np.stack(out)
+
+
 def real_training_set(config: Config, tt: GraspDataset, real: GraspDataset, train: np.ndarray, prep: Preprocess,
                       augmentations: tuple[str, ...] | None = None, copies: int | None = None,
                       progress: bool = True) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
-    """The real set's images ``train`` as they are plus ``copies`` domain-randomised frames of
-    each (the objects shrunk to the synthetic library's apparent size, :func:`real_zoom`, and
-    clutter cut from the other training objects), like :func:`training_set` for the synthetic
-    library; and a summary for the record."""
+    """The real set's images ``train``, each framed as a snapshot (:func:`framed`: the objects
+    shrunk to the synthetic library's median apparent size, :func:`real_zoom`, measured on
+    these training images only) plus ``copies`` domain-randomised frames of each (clutter cut
+    from the other training objects), like :func:`training_set` for the synthetic library; and
+    a summary for the record."""
     names = config.realtime.augmentations if augmentations is None else tuple(augmentations)
     copies = config.realtime.copies if copies is None else int(copies)
     part = real.subset(train)
-    X = prep(part.images)
+    pipe = pipeline_for(config)
+    zoom = real_zoom(tt, part)
+    X = prep(framed(part, zoom, pipe))
     y = part.labels
-    zoom = real_zoom(tt, real)
-    info: dict[str, Any] = {"real_images": len(part), "real_zoom": zoom, "real_view_step": config.realtime.real_view_step}
+    info: dict[str, Any] = {"real_images": len(part), "real_zoom": zoom, "real_view_step": config.realtime.real_view_step,
+                            "real_objects_trained_ids": sorted(int(o) for o in np.unique(part.object_ids))}
     if copies > 0:
-        pipe = pipeline_for(config)
         rand = dataclasses.replace(randomiser_for(config, names), zoom=pipe.scale * zoom)
         aug = training_inputs(part, rand, pipe, prep, copies, config.seed, progress=progress)
         X = np.concatenate([X, aug.X.astype(np.float32)])
@@ -247,7 +264,8 @@ def prepare_realtime(config: Config, progress: bool = True, augmentations: tuple
 
     ``library``: a real turntable set from :func:`real_library` to train on instead (a third of
     its objects held out, :func:`hold_out`), and with ``mix`` the synthetic library as well;
-    the test frames are the same synthetic webcam frames either way."""
+    the test frames are the same synthetic webcam frames either way (without ``mix`` all 24
+    test objects are novel to the network, none seen)."""
     grips = config.realtime.grips if grips is None else int(grips)
     if library is not None and grips != 4:
         raise ValueError(f"{library.name} has four-grip labels: train on it with grips=4, not {grips}")
@@ -273,8 +291,10 @@ def prepare_realtime(config: Config, progress: bool = True, augmentations: tuple
         real_train = np.flatnonzero(~np.isin(library.object_ids, list(held)))
         Xr, yr, info_r = real_training_set(config, tt, library, real_train, prep, augmentations, copies, progress)
         X, y = np.concatenate([X, Xr]), np.concatenate([y, yr])
-        info.update(info_r, real_objects_trained=int(len(np.unique(library.object_ids[real_train]))),
+        info.update(info_r, real_objects_trained=len(info_r["real_objects_trained_ids"]),
                     real_objects_held_out=sorted(held))
+        if not mix:  # no synthetic object was trained on: every test object is novel to this network
+            novel = set(objects)
     train_seed = config.seed if train_seed is None else int(train_seed)
     epochs = (config.realtime.epochs or config.cnn.epochs) if epochs is None else int(epochs)
     model, reused = train_network(config, X, y, len(tt.classes), train_seed, epochs, progress)
@@ -286,14 +306,16 @@ def prepare_realtime(config: Config, progress: bool = True, augmentations: tuple
 
 def held_out_accuracy(setup: RealtimeSetup, library: GraspDataset) -> dict[str, Any]:
     """The network on the real set's held-out objects' own photographs (between-object, never
-    trained on): accuracy overall and per grip, and the majority class's share."""
+    trained on), framed as its training images were: accuracy overall and per grip, and the
+    majority class's share."""
     from ..training import predict_proba
 
     held = setup.training.get("real_objects_held_out", [])
     idx = np.flatnonzero(np.isin(library.object_ids, held))
     if not len(idx):
         return {"accuracy": float("nan"), "images": 0, "objects": 0}
-    pred = predict_proba(setup.model, setup.prep(library.images[idx])).argmax(1)
+    pred = predict_proba(setup.model, setup.prep(framed(library.subset(idx), setup.training["real_zoom"],
+                                                        setup.pipeline))).argmax(1)
     y = library.labels[idx]
     return {"accuracy": float(100 * (pred == y).mean()), "images": int(len(idx)), "objects": len(held),
             "per_grip": {g: float(100 * (pred[y == k] == k).mean()) if (y == k).any() else float("nan")
