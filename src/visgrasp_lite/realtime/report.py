@@ -354,10 +354,12 @@ def size_sentence(rec: ResultRecord) -> str:
     a, b = ph["median_box_px"], ph.get("webcam_median_box_px", float("nan"))
     if not (np.isfinite(a) and np.isfinite(b)):
         return "The boxes' sizes were not measured."
-    rel = "smaller" if a < b else "larger"
+    ratio = max(a, b) / min(a, b)
+    how = ("about as large as" if ratio < 1.1 else
+           f"{ratio:.1f} times {'smaller' if a < b else 'larger'} than")
     return (f"Resized to the webcam frame, the photos' snapshot boxes have a median longest side of {a:.0f} px, the "
-            f"webcam test objects' boxes {b:.0f} px: the photographed objects look {b / a if a < b else a / b:.1f} "
-            f"times {rel} than the ones the network is tested on.")
+            f"webcam test objects' boxes {b:.0f} px: the photographed objects look {how} the ones the network is "
+            "tested on.")
 
 
 def scale_table(sweep: dict[str, dict[float, dict]]) -> pd.DataFrame:
