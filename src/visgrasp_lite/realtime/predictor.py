@@ -18,14 +18,13 @@ from typing import Any
 
 import cv2
 import numpy as np
-import torch
 
 from ..data.labels import GRIPS3, grip4_to_grip3
-from ..devices import to_device
 from ..grasp.detector import read_model, write_model
 from ..grip.preprocess import Preprocess
 from ..models.cnn import GripCNN
-from ..training import probabilities
+from ..results import _json_default
+from ..training import predict_proba
 from .snapshot import SnapshotPipeline
 
 MODEL_FORMAT = "visgrasp-lite real-time grip model 1"
@@ -81,12 +80,8 @@ class RealtimeGripModel:
         Where no object is found every grip is given alike and ``grip`` is None."""
         fr, fx, fy = self.frame(image)
         snap = self.pipeline(fr)
-        if not snap.found:
-            p = np.full(len(self.classes), 1 / len(self.classes))
-        else:
-            with torch.no_grad():  # on the network's device (the run's, where the experiment moved it)
-                net = to_device(self.model).eval()
-                p = probabilities(net(to_device(torch.from_numpy(self.prep(snap.image))))).cpu()[0].numpy()
+        p = (predict_proba(self.model, self.prep(snap.image))[0] if snap.found
+             else np.full(len(self.classes), 1 / len(self.classes)))
         p3 = collapse_to_three(p, self.classes)
         box = None
         if snap.bbox is not None:
@@ -107,8 +102,7 @@ class RealtimeGripModel:
             "in_shape": list(net.in_shape), "n_classes": int(net.n_classes), "filters": int(net.features[0].out_channels),
             "kernel_size": int(net.features[0].kernel_size[0]), "state": net.state_dict(),
             "preprocess": _plain(dataclasses.asdict(self.prep)), "pipeline": _plain(dataclasses.asdict(self.pipeline)),
-            "frame_size": list(self.frame_size), "classes": list(self.classes),
-            "training": json.loads(json.dumps(self.training, default=_json_default))})
+            "frame_size": list(self.frame_size), "classes": list(self.classes), "training": _plain(self.training)})
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "RealtimeGripModel":
@@ -127,12 +121,4 @@ class RealtimeGripModel:
 def _plain(d: dict) -> dict:
     """Settings as plain Python values (tuples as lists, NumPy scalars as numbers): a model file
     holds nothing ``weights_only`` loading would refuse."""
-    return {k: list(v) if isinstance(v, tuple) else v.item() if isinstance(v, np.generic) else v for k, v in d.items()}
-
-
-def _json_default(o: Any) -> Any:
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, (np.ndarray, set, tuple)):
-        return list(o.tolist() if isinstance(o, np.ndarray) else o)
-    return str(o)
+    return json.loads(json.dumps(d, default=_json_default))
