@@ -300,3 +300,24 @@ def test_majority_sentence_names_the_designs_at_or_below_it():
     low, _ = _records(a11=55.0)
     text = majority_sentence("x", low)
     assert "at or below it" in text and "A1-1 (WOC 55.0 %)" in text and "A5" not in text.split("below it:")[1]
+
+
+def test_chapter_five_fcrn_is_chapter_fours_with_its_grasp_weight_and_the_difference_is_listed():
+    """The multi-task and fusion experiments train chapter 4's FCRN recipe with the grasp term's
+    foreground weight of the fusion section: weighted in the CPU profiles, plain L2 (the
+    thesis) in full; the differences table lists the setting."""
+    from dataclasses import replace
+
+    from visgrasp_lite.config import differences, get_config
+    from visgrasp_lite.fusion.multitask import chapter_fcrn
+
+    for profile in ("smoke", "fast", "full"):
+        cfg = get_config(profile)
+        fc = chapter_fcrn(cfg)
+        assert fc.fg_weight == cfg.fusion.grasp_fg_weight
+        assert replace(fc, fg_weight=cfg.fcrn.fg_weight) == cfg.fcrn
+    assert get_config("fast").fusion.grasp_fg_weight > 0 and get_config("full").fusion.grasp_fg_weight == 0
+    assert get_config("fast").fcrn.fg_weight == 0  # chapter 4's CPU recipe is plain L2
+    table = differences(("fusion", "fcrn"))
+    assert table.loc["fusion.grasp_fg_weight", "fast"] == 20.0 and table.loc["fusion.grasp_fg_weight", "thesis"] == 0
+    assert "fcrn.fg_weight" not in table.index  # every profile trains chapter 4's FCRN on the plain L2

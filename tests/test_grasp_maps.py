@@ -354,7 +354,8 @@ def test_cached_features_train_the_same_network_faster(tiny_scenes):
     from visgrasp_lite.config import get_config
     from visgrasp_lite.grasp.detector import GraspDetector, caches_features, prepare
 
-    cfg = replace(get_config("smoke").fcrn, dihedral=2, epochs=30, schedule="onecycle")
+    # the plate pixels weighted (fg_weight) so that the loss of eight crops halves within 30 epochs
+    cfg = replace(get_config("smoke").fcrn, dihedral=2, epochs=30, schedule="onecycle", fg_weight=20.0)
     assert caches_features(cfg) and not caches_features(get_config("full").fcrn)
     prep = prepare(tiny_scenes, cfg.input_size)
     idx = np.array([k for k in range(len(prep.images)) if len(prep.rects[k])])[:8]

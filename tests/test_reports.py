@@ -7,6 +7,7 @@ import copy
 
 import pytest
 
+from visgrasp_lite.config import get_config
 from visgrasp_lite.grasp import report as grasp_report
 from visgrasp_lite.grip import report as grip_report
 from visgrasp_lite.realtime import report as rt_report
@@ -146,7 +147,9 @@ def test_fcrn_tables_and_verdicts(smoke):
     recipe, _ = smoke["fcrn-recipe"]
     table = grasp_report.recipe_table(recipe)
     names = list(recipe.metrics["variants"])
-    assert len(table) == len(names) == 5 and table.loc[names[3], "against"] == names[1]
+    assert len(table) == len(names) == 6 and table.loc[names[3], "against"] == names[1]
+    multi = recipe.metrics["variants"][names[1]]["multi"]["hypotheses"]
+    assert multi == max(get_config("smoke").fcrn.hypotheses) and f"M = {multi} any right %" in table.columns
     def rows(changes):  # variant names hold dots ("lr 0.002"), so not _with's dotted keys
         out = copy.deepcopy(recipe)
         for (i, key), value in changes.items():
@@ -159,6 +162,23 @@ def test_fcrn_tables_and_verdicts(smoke):
     assert _holds(grasp_report.recipe_verdicts(down), "More scenes help") is False
     gap = rows({(1, "accuracy_top_train"): 95.0, (1, "accuracy_top"): 50.0})
     assert _holds(grasp_report.recipe_verdicts(gap), "The profile's network fits") is True
+    def multi_top(i, value):
+        out = copy.deepcopy(recipe)
+        out.metrics["variants"][names[i]]["multi"]["accuracy_top"] = value
+        out.metrics["variants"][names[i]]["accuracy_top"] = 40.0
+        return out
+
+    claim = f"With the profile's recipe, M = {multi} hypotheses beat one"
+    assert _holds(grasp_report.recipe_verdicts(multi_top(1, 55.0)), claim) is True
+    assert _holds(grasp_report.recipe_verdicts(multi_top(1, 35.0)), claim) is False
+    earlier = f"With {names[4].split(' instead')[0]} (this book's earlier loss), M = {multi} hypotheses do not"
+    assert _holds(grasp_report.recipe_verdicts(multi_top(4, 35.0)), earlier) is True
+    assert _holds(grasp_report.recipe_verdicts(multi_top(4, 55.0)), earlier) is False
+    epochs = "The profile's epochs"
+    assert _holds(grasp_report.recipe_verdicts(multi_top(5, 1e-3)), epochs) == (
+        recipe.metrics["variants"][names[1]]["multi"]["accuracy_top"] > 1e-3)
+    assert _holds(grasp_report.recipe_verdicts(multi_top(5, 101.0)), epochs) is False
+    assert table[f"M = {multi} top %"].isna().sum() == 3  # the largest M only where the choice is about it
     ms = recipe.metrics["step_ms"]
     assert _holds(grasp_report.recipe_verdicts(recipe), "Caching") == (
         ms["encoder frozen, features cached"] < ms["encoder frozen"] < ms["encoder trained"])

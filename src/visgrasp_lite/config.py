@@ -128,7 +128,8 @@ class FCRNConfig:
 @dataclass(frozen=True)
 class FusionConfig:
     """Thesis chapter 5: the multi-task FCRN (5.2.1) and the grip classifiers A1 to A6 (5.2.2).
-    The FCRN itself is the ``fcrn`` section's recipe with M = ``hypotheses``."""
+    The FCRN itself is the ``fcrn`` section's recipe with M = ``hypotheses`` and the grasp
+    term's foreground weight ``grasp_fg_weight``."""
 
     input_size: int  # classifier input, px (the thesis: 224; maps 112 resized to it)
     epochs: int  # classifier training epochs (the thesis: 40)
@@ -136,6 +137,7 @@ class FusionConfig:
     hypotheses: int = 5
     depth_weight: float = 0.5  # loss = 1 x grasp (Eq 4.4) + depth_weight x depth (Eq 4.2), 5.2.1
     grip_weight: float = 10.0  # A2's third task: + grip_weight x cross-entropy (the thesis: not stated)
+    grasp_fg_weight: float = 0.0  # the grasp term's foreground weight in this chapter's FCRNs (0: Eq 4.2's plain L2)
     class_from: str = "encoder"  # A2's grip head pools "encoder" features (the thesis) or the first "decoder" layer
     freeze_backbone: bool = False  # classifiers: train only new layers (first convolution, head, voter)
     optimizer: str = "sgd"
@@ -193,14 +195,19 @@ class Config:
 
 
 # The FCRN recipe of the CPU profiles; the FCRN chapter's fcrn-recipe experiment measures what
-# the skips, the foreground weight and the frozen encoder buy.
-_CPU_FCRN: dict[str, Any] = dict(skips=True, freeze_encoder=True, fg_weight=20.0, decoder_width=128, augment=False,
+# the skips, the schedule, the epochs and the foreground weight buy, at M = 1 and the largest M.
+# The loss is Eq 4.2's plain L2 and fast trains 12 epochs: this book's earlier recipe (a
+# foreground weight of 20, 7 epochs) held M = 5 below M = 1, which that table shows.
+_CPU_FCRN: dict[str, Any] = dict(skips=True, freeze_encoder=True, decoder_width=128, augment=False,
                                  lr=2e-3, schedule="onecycle")
 
 # The classifier recipe of the CPU profiles: the pretrained backbone frozen (only new layers learn),
-# Adam at a rate a linear head learns at in a few epochs, A2's grip head on a layer that trains.
+# Adam at a rate a linear head learns at in a few epochs, A2's grip head on a layer that trains;
+# the grasp term of this chapter's FCRNs weighted on the plates: with Eq 4.2's plain L2 the depth
+# term drowned the sparse grasp maps in the narrow shared decoder (the multitask experiment, fast:
+# multi-task grasp 0.0 % WOC at depth weight 0.5, 1.1 % at 0.05).
 _CPU_FUSION: dict[str, Any] = dict(freeze_backbone=True, optimizer="adam", lr=3e-3, weight_decay=1e-4, dropout=0.5,
-                                   batch_size=16, class_from="decoder")
+                                   batch_size=16, class_from="decoder", grasp_fg_weight=20.0)
 
 _SIZES: dict[str, dict[str, Any]] = {
     "smoke": dict(
@@ -223,7 +230,7 @@ _SIZES: dict[str, dict[str, Any]] = {
         classical=ClassicalConfig(n_words=200, sift_step=12),
         transfer=TransferConfig(image_size=96, finetune_folds=1, finetune_epochs=3, view_step=4, batch_size=16,
                                 finetune_woc=False),
-        fcrn=FCRNConfig(input_size=96, epochs=7, folds=2, **_CPU_FCRN),
+        fcrn=FCRNConfig(input_size=96, epochs=12, folds=2, **_CPU_FCRN),
         fusion=FusionConfig(input_size=64, epochs=6, folds=2, **_CPU_FUSION),
         realtime=RealtimeConfig(copies=3, epochs=10, ablation_copies=1, ablation_view_step=3, seeds=2,
                                 real_view_step=2),
@@ -330,6 +337,7 @@ THESIS_SETTINGS: dict[str, ThesisSetting] = {
     "fusion.weight_decay": ThesisSetting(1e-3, "5.3.3"),
     "fusion.dropout": ThesisSetting(0.8, "5.3.3", "0.8: a drop rate or a keep probability, not said"),
     "fusion.batch_size": ThesisSetting(10, "5.3.3"),
+    "fusion.grasp_fg_weight": ThesisSetting(0.0, "5.2.1", "Eq 4.4 on Eq 4.2's plain L2"),
     "fusion.voter_hidden": ThesisSetting(NOT_STATED, "5.2.2", "A5 / A6 voter architecture not given"),
     "fusion.voter_folds": ThesisSetting(NOT_STATED, "5.2.2", "what the voter is trained on is not said"),
     "fcrn.decoder_width": ThesisSetting(1024, "4.3.2", "Laina et al.'s decoder after ResNet-50's 2048 channels"),

@@ -18,7 +18,7 @@ from . import thesis
 from .data import KINDS, describe, grip_dataset, grip_splits
 from .depth import depth_errors
 from .designs import BASELINE, DESIGNS, fusion_inputs, make_design, save_design
-from .multitask import fold_detector, mean_scale, predicted_depth_metres, prepare_tasks
+from .multitask import chapter_fcrn, fold_detector, mean_scale, predicted_depth_metres, prepare_tasks
 
 _SPLIT = Param("split", "strs", None, "folds: woc (image-wise) and/or boc (object-wise, stratified by grip); "
                                       "default both", choices=KINDS)
@@ -26,7 +26,7 @@ _FOLDS = Param("folds", int, None, "evaluate only the first N folds of each kind
 
 
 def _load(ctx: Context):
-    fc = ctx.config.fcrn
+    fc = chapter_fcrn(ctx.config)
     ds = grip_dataset(load_dataset(ctx.dataset, ctx.config, ctx.data, progress=ctx.progress))
     prep = prepare_tasks(ds, fc.input_size)
     if caches_features(fc):  # computed once here, sent to every worker with the crops
@@ -59,7 +59,7 @@ def multitask(ctx: Context, split: tuple[str, ...] | None = None, folds: int | N
     """Per fold kind: ``single`` and ``multi`` (grasp accuracy as chapter 4 scores it, time per
     image, training seconds, loss curves), and the multi-task network's depth ``rmse_cm`` and
     ``mare``; each the mean over folds, with every fold's value."""
-    fc, fu = ctx.config.fcrn, ctx.config.fusion
+    fc, fu = chapter_fcrn(ctx.config), ctx.config.fusion
     if depth_weight is not None:
         if not depth_weight >= 0:
             raise ParamError(f"depth_weight must be a number >= 0, got {depth_weight}")
@@ -138,7 +138,7 @@ def fusion(ctx: Context, designs: tuple[str, ...] | None = None, split: tuple[st
     """Per fold kind and design: ``accuracy`` (top-1, %), per-grip accuracy, the confusion
     matrix (summed over folds), ``seconds_per_image`` (one image at a time, with the FCRN
     where the design uses it) and ``train_seconds``; means over folds with every fold's value."""
-    fc, fu = ctx.config.fcrn, ctx.config.fusion
+    fc, fu = chapter_fcrn(ctx.config), ctx.config.fusion
     names = list(designs or DESIGNS + (BASELINE,))
     ds, prep = _load(ctx)
     if train_on == "all":

@@ -173,6 +173,12 @@ class MultiTaskDetector(GraspDetector):
         return read_model(path, MODEL_FORMAT, "a multi-task FCRN model", build)
 
 
+def chapter_fcrn(config) -> FCRNConfig:
+    """The FCRN recipe of this chapter's networks: the ``fcrn`` section's, with the grasp term's
+    foreground weight ``fusion.grasp_fg_weight``."""
+    return replace(config.fcrn, fg_weight=config.fusion.grasp_fg_weight)
+
+
 def fold_detector(fc: FCRNConfig, fu, prep: Prepared, train: np.ndarray, seed: int, model_dir: str | os.PathLike,
                   reuse: bool = True) -> tuple[MultiTaskDetector, float | None]:
     """The multi-task FCRN (depth + ``fu.hypotheses`` maps) of one fold, and the seconds its

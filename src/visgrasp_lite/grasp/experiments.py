@@ -175,17 +175,24 @@ def _fit_and_score(prep: Any, job: tuple, threads: int) -> tuple[Any, dict | Non
 
 
 # fcrn-recipe: the profile's recipe on fewer scenes, then as it is, then with each of its choices
-# undone, all on the same image-wise fold (M = 1).
+# undone, all on the same image-wise fold, at M = 1 and at the profile's largest M.
 FEWER_OBJECTS = 6  # objects per family of the smaller set (the book's first fast profile had 6)
+EARLIER_FG_WEIGHT = 20.0  # the per-pixel foreground weight of this book's earlier CPU recipe
 
 
-def recipe_variants(cfg) -> list[tuple[str, Any, int | None]]:
-    """(name, FCRN config, objects per family to train on or None for all) of each fcrn-recipe row."""
-    return [(f"the profile's recipe on the scenes of {FEWER_OBJECTS} objects per family", cfg, FEWER_OBJECTS),
-            ("the profile's recipe", cfg, None),
-            ("constant learning rate 1e-3 instead of one-cycle", replace(cfg, lr=1e-3, schedule="constant"), None),
-            ("without long skip connections", replace(cfg, skips=False), None),
-            ("plain L2 loss (no foreground weight)", replace(cfg, fg_weight=0.0), None)]
+def recipe_variants(cfg) -> list[tuple[str, Any, int | None, bool]]:
+    """(name, FCRN config, objects per family to train on or None for all, whether the largest M
+    is trained beside M = 1) of each fcrn-recipe row: the largest M where the choice is about
+    the hypotheses (the profile's recipe, the loss, the epochs), to keep the chapter's time."""
+    fewer = max(1, cfg.epochs // 2)
+    return [(f"the profile's recipe on the scenes of {FEWER_OBJECTS} objects per family", cfg, FEWER_OBJECTS, False),
+            ("the profile's recipe", cfg, None, True),
+            ("constant learning rate 1e-3 instead of one-cycle", replace(cfg, lr=1e-3, schedule="constant"), None,
+             False),
+            ("without long skip connections", replace(cfg, skips=False), None, False),
+            (f"foreground weight {EARLIER_FG_WEIGHT:g} instead of plain L2", replace(cfg, fg_weight=EARLIER_FG_WEIGHT),
+             None, True),
+            (f"{fewer} epochs instead of {cfg.epochs}", replace(cfg, epochs=fewer), None, True)]
 
 
 def _step_ms(cfg, prep, idx: np.ndarray, frozen: bool, cached: bool, seed: int, repeats: int = 5) -> float:
@@ -215,11 +222,12 @@ def _step_ms(cfg, prep, idx: np.ndarray, frozen: bool, cached: bool, seed: int, 
                            "change at a time, on the same image-wise fold; and the time of a training step",
             datasets=("synthetic-scenes",))
 def fcrn_recipe(ctx: Context) -> Outcome:
-    """Each row trains M = 1 on the first image-wise fold and scores it on the same test crops:
-    the profile's recipe trained on the scenes of the first objects of each family only, then on
-    all its scenes, then with one of its choices undone (all for the profile's epochs).  ``step_ms`` times one training
-    step with the encoder trained, frozen, and frozen with its features cached."""
+    """Each row trains M = 1 and the profile's largest M on the first image-wise fold and scores
+    them on the same test crops: the profile's recipe trained on the scenes of the first objects
+    of each family only, then on all its scenes, then with one of its choices undone.  ``step_ms``
+    times one training step with the encoder trained, frozen, and frozen with its features cached."""
     cfg = ctx.config.fcrn
+    multi = max(cfg.hypotheses)
     ds = load_dataset(ctx.dataset, ctx.config, ctx.data, progress=ctx.progress)
     prep = prepare(ds, cfg.input_size)
     fold = grasp_splits(ds, "image", replace(cfg, folds=1), ctx.config.seed).folds[0]
@@ -227,17 +235,21 @@ def fcrn_recipe(ctx: Context) -> Outcome:
     prep.views(build_fcrn(cfg, 1), max(1, min(8, cfg.dihedral)))  # computed once for every row
     variants = recipe_variants(cfg)
     jobs = []
-    for _name, vcfg, objects in variants:
+    for _name, vcfg, objects, many in variants:
         train = fold.train if objects is None else fold.train[(ds.object_ids[fold.train] % 1000) < objects]
-        jobs.append(("fcrn", vcfg, (1,), train, fold.test, seed, False, None, None, 150))
+        jobs.append(("fcrn", vcfg, (1, multi) if many else (1,), train, fold.test, seed, False, None, None, 150))
     t0 = time.perf_counter()
-    done = ctx.run_cells(_timed_fit_and_score, jobs, [(name,) for name, _, _ in variants], tag="recipe rows",
+    done = ctx.run_cells(_timed_fit_and_score, jobs, [(name,) for name, *_ in variants], tag="recipe rows",
                          fingerprint=ds.fingerprint(), shared=prep, workers=cfg.workers or None)
     rows = {}
-    for (name, vcfg, objects), job, (cells, seconds, threads) in zip(variants, jobs, done):
-        cell = cells[1]
+    for (name, vcfg, _objects, _many), job, (cells, seconds, threads) in zip(variants, jobs, done):
+        cell, many = cells[1], cells.get(multi)
         rows[name] = {"accuracy_top": cell.metrics["accuracy_top"], "accuracy_ceiling": cell.metrics["accuracy_ceiling"],
                       "accuracy_top_train": cell.metrics["accuracy_top_train"],
+                      "multi": None if many is None or multi == 1 else
+                      {"hypotheses": multi, "accuracy_top": many.metrics["accuracy_top"],
+                       "accuracy_upper": many.metrics["accuracy_upper"],
+                       "accuracy_top_train": many.metrics["accuracy_top_train"]},
                       "seconds": seconds, "threads": threads, "train_images": int(len(job[3])),
                       "settings": {k: getattr(vcfg, k) for k in ("epochs", "lr", "schedule", "skips", "fg_weight",
                                                                   "dihedral", "decoder_width", "batch_size")}}
@@ -246,7 +258,7 @@ def fcrn_recipe(ctx: Context) -> Outcome:
                "encoder frozen": _step_ms(cfg, prep, idx, True, False, seed),
                "encoder frozen, features cached": _step_ms(cfg, prep, idx, True, True, seed)}
     metrics = {"variants": rows, "test_images": int(len(fold.test)), "step_ms": step_ms, "batch": len(idx),
-               "wall_seconds": time.perf_counter() - t0}
+               "wall_seconds": time.perf_counter() - t0, "epochs": cfg.epochs}
     return Outcome(metrics=metrics, data_fingerprint=ds.fingerprint(), artifacts={"dataset": ds, "prepared": prep})
 
 

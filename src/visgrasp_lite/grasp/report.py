@@ -198,47 +198,71 @@ def cornell_table(real: ResultRecord, sim: ResultRecord | None = None) -> pd.Dat
     return pd.DataFrame(rows).set_index(["training", "split", "method"])
 
 
+def _multi(row: dict) -> dict:
+    """A recipe row's scores at the largest M (records from before it was trained: none)."""
+    return row.get("multi") or {}
+
+
 def recipe_table(rec: ResultRecord) -> pd.DataFrame:
-    """``fcrn-recipe``: each row's accuracy on the same test crops (M = 1, image-wise), and the
-    difference to the row it is compared with: the profile's recipe against the same recipe on
-    fewer scenes (what the scenes buy), each changed recipe against the profile's (what the
-    change costs); and the seconds each took to train and score."""
+    """``fcrn-recipe``: each row's accuracy on the same test crops (image-wise) at M = 1 and at
+    the profile's largest M, and the difference to the row it is compared with: the profile's
+    recipe against the same recipe on fewer scenes (what the scenes buy), each changed recipe
+    against the profile's (what the change costs); and the seconds each took to train and score
+    both networks."""
     v = rec.metrics["variants"]
     names = list(v)
     profile = names[1]
+    multi = _multi(v[profile]).get("hypotheses")
     rows = {}
     for i, name in enumerate(names):
         ref = names[0] if i == 1 else (profile if i > 1 else None)
-        x = v[name]
-        rows[name] = {"top %": round(x["accuracy_top"], 1), "top % on 150 of its training crops":
-                      round(x["accuracy_top_train"], 1),
-                      "bought (points)": None if ref is None else round(x["accuracy_top"] - v[ref]["accuracy_top"], 1),
-                      "against": ref or "", "training images": x["train_images"],
-                      "seconds (train and score)": round(x["seconds"], 1), "threads": x["threads"]}
+        x, mx = v[name], _multi(v[name])
+        row = {"M = 1 top %": round(x["accuracy_top"], 1),
+               "M = 1 bought (points)": None if ref is None else round(x["accuracy_top"] - v[ref]["accuracy_top"], 1)}
+        if multi:
+            has, against = bool(mx), ref is not None and bool(_multi(v[ref]))
+            row[f"M = {multi} top %"] = round(mx["accuracy_top"], 1) if has else None
+            row[f"M = {multi} bought (points)"] = (round(mx["accuracy_top"] - _multi(v[ref])["accuracy_top"], 1)
+                                                   if has and against else None)
+            row[f"M = {multi} any right %"] = round(mx["accuracy_upper"], 1) if has else None
+        row.update({"M = 1 top % on 150 of its training crops": round(x["accuracy_top_train"], 1),
+                    "against": ref or "", "training images": x["train_images"],
+                    "seconds (train and score)": round(x["seconds"], 1), "threads": x["threads"]})
+        rows[name] = row
     return pd.DataFrame(rows).T
 
 
 def recipe_verdicts(rec: ResultRecord) -> list[Verdict]:
     """What the recipe's choices buy in this run: more scenes and the schedule each raise the
-    accuracy; the skips and the foreground weight each do better than without; caching the
-    features makes a training step faster."""
+    accuracy; the skips help; where the record has the largest M: it beats M = 1 with the
+    profile's recipe, not with the foreground weight, and gains from the profile's epochs;
+    caching the features makes a training step faster."""
     v = rec.metrics["variants"]
     n = list(v)
     top = {k: v[k]["accuracy_top"] for k in n}
     ms = rec.metrics["step_ms"]
     cached, frozen, trained = ms["encoder frozen, features cached"], ms["encoder frozen"], ms["encoder trained"]
-    return [higher("The profile's network fits its training crops far better than the test crops (short of data, "
-                   "not of capacity)", "its training crops", v[n[1]]["accuracy_top_train"], "the test crops", top[n[1]],
-                   margin=20.0, ours=True),
-            higher("More scenes help", "all the profile's scenes", top[n[1]], "fewer scenes", top[n[0]], ours=True),
-            higher("The one-cycle schedule helps", "one-cycle", top[n[1]], "constant", top[n[2]], ours=True),
-            higher("Long skip connections help a frozen encoder at this size", "with skips", top[n[1]],
-                   "without", top[n[3]], ours=True),
-            higher("The foreground weight helps", "with the weight", top[n[1]], "plain L2", top[n[4]], ours=True),
-            Verdict("Caching the frozen encoder's features makes a step faster", cached < frozen < trained,
-                    f"one step on {rec.metrics['batch']} crops takes {trained:.0f} ms with the encoder trained, "
-                    f"{frozen:.0f} ms frozen and {cached:.0f} ms with its features cached "
-                    f"({trained / cached:.1f} times faster than training it).", dict(ms))]
+    out = [higher("The profile's network fits its training crops far better than the test crops (short of data, "
+                  "not of capacity)", "its training crops", v[n[1]]["accuracy_top_train"], "the test crops", top[n[1]],
+                  margin=20.0, ours=True),
+           higher("More scenes help", "all the profile's scenes", top[n[1]], "fewer scenes", top[n[0]], ours=True),
+           higher("The one-cycle schedule helps", "one-cycle", top[n[1]], "constant", top[n[2]], ours=True),
+           higher("Long skip connections help a frozen encoder at this size", "with skips", top[n[1]],
+                  "without", top[n[3]], ours=True)]
+    m = _multi(v[n[1]]).get("hypotheses")
+    if m and len(n) > 5:
+        out += [higher(f"With the profile's recipe, M = {m} hypotheses beat one (Table 4.1)", f"M = {m}",
+                       _multi(v[n[1]])["accuracy_top"], "M = 1", top[n[1]]),
+                higher(f"With {n[4].split(' instead')[0]} (this book's earlier loss), M = {m} hypotheses do not beat "
+                       "one", f"M = {m}", _multi(v[n[4]])["accuracy_top"], "M = 1", top[n[4]], expect=False, ours=True),
+                higher(f"The profile's epochs ({rec.metrics.get('epochs', '?')}) help M = {m} against "
+                       f"{n[5].split(' instead')[0]}", "the profile's epochs", _multi(v[n[1]])["accuracy_top"],
+                       n[5].split(' instead')[0], _multi(v[n[5]])["accuracy_top"], ours=True)]
+    out.append(Verdict("Caching the frozen encoder's features makes a step faster", cached < frozen < trained,
+                       f"one step on {rec.metrics['batch']} crops takes {trained:.0f} ms with the encoder trained, "
+                       f"{frozen:.0f} ms frozen and {cached:.0f} ms with its features cached "
+                       f"({trained / cached:.1f} times faster than training it).", dict(ms)))
+    return out
 
 
 def scale_sentence(rec: ResultRecord) -> str:
