@@ -231,6 +231,12 @@ def test_experiments_train_on_all_and_predict_grip_cli(tmp_path, capsys):
     rec, _ = registry.run("fusion", config=cfg, progress=False, out=tmp_path, train_on="all", designs=["A5"],
                           save_model_to=str(model))
     assert model.is_file() and rec.metrics["design"] == "A5"
+    from visgrasp_lite.fusion.designs import load_design
+
+    w = cfg.fusion.grasp_fg_weight  # every chapter 5 FCRN is trained with the fusion section's grasp weight
+    assert w != cfg.fcrn.fg_weight
+    assert mt.metrics["protocol"]["fcrn"]["fg_weight"] == fu.metrics["protocol"]["fcrn"]["fg_weight"] == w
+    assert load_design(model)[2].cfg.fg_weight == w
     folder = tmp_path / "imgs"
     folder.mkdir()
     rng = np.random.default_rng(1)

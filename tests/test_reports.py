@@ -175,10 +175,25 @@ def test_fcrn_tables_and_verdicts(smoke):
     assert _holds(grasp_report.recipe_verdicts(multi_top(4, 35.0)), earlier) is True
     assert _holds(grasp_report.recipe_verdicts(multi_top(4, 55.0)), earlier) is False
     epochs = "The profile's epochs"
-    assert _holds(grasp_report.recipe_verdicts(multi_top(5, 1e-3)), epochs) == (
-        recipe.metrics["variants"][names[1]]["multi"]["accuracy_top"] > 1e-3)
-    assert _holds(grasp_report.recipe_verdicts(multi_top(5, 101.0)), epochs) is False
+    # smoke's one epoch cannot be halved: its last row repeats the profile's and gets no verdict
+    assert not [v for v in grasp_report.recipe_verdicts(recipe) if v.claim.startswith(epochs)]
+
+    def epochs_row(profile_top, fewer_top):
+        out = copy.deepcopy(recipe)
+        rows_ = out.metrics["variants"]
+        rows_[names[5]]["settings"]["epochs"] = rows_[names[1]]["settings"]["epochs"] + 5
+        rows_[names[1]]["multi"]["accuracy_top"], rows_[names[5]]["multi"]["accuracy_top"] = profile_top, fewer_top
+        return out
+
+    assert _holds(grasp_report.recipe_verdicts(epochs_row(50.0, 40.0)), epochs) is True
+    assert _holds(grasp_report.recipe_verdicts(epochs_row(40.0, 50.0)), epochs) is False
     assert table[f"M = {multi} top %"].isna().sum() == 3  # the largest M only where the choice is about it
+    assert list(table["networks"]) == [1, 2, 1, 1, 2, 2]
+    old = copy.deepcopy(recipe)  # a record from before the largest M was trained: M = 1 only
+    for row in old.metrics["variants"].values():
+        row.pop("multi")
+    assert not any("M = 3" in c for c in grasp_report.recipe_table(old).columns)
+    assert not [v for v in grasp_report.recipe_verdicts(old) if "hypotheses" in v.claim]
     ms = recipe.metrics["step_ms"]
     assert _holds(grasp_report.recipe_verdicts(recipe), "Caching") == (
         ms["encoder frozen, features cached"] < ms["encoder frozen"] < ms["encoder trained"])

@@ -195,7 +195,8 @@ class Config:
 
 
 # The FCRN recipe of the CPU profiles; the FCRN chapter's fcrn-recipe experiment measures what
-# the skips, the schedule, the epochs and the foreground weight buy, at M = 1 and the largest M.
+# the skips, the schedule, the epochs and the foreground weight buy (at M = 1, and at the largest
+# M in the rows about the loss and the epochs).
 # The loss is Eq 4.2's plain L2 and fast trains 12 epochs: this book's earlier recipe (a
 # foreground weight of 20, 7 epochs) held M = 5 below M = 1, which that table shows.
 _CPU_FCRN: dict[str, Any] = dict(skips=True, freeze_encoder=True, decoder_width=128, augment=False,
@@ -356,7 +357,8 @@ FIXED_DIFFERENCES: tuple[tuple[tuple[str, ...], str, str, str, str], ...] = (
     (("fcrn",), "grasp data", "Cornell, 885 images of 240 objects (4.4.1)",
      "synthetic grasp scenes (Cornell when given)", "4.4.1"),
     (("fusion",), "multi-task FCRN", "ResNet-50 encoder trained, 320 px centre crop, Adam lr 1e-3, 60 epochs, "
-     "batch 5, 5 augmented copies per image", "the fcrn section's recipe (object-centred crop, M = 5); "
+     "batch 5, 5 augmented copies per image", "the fcrn section's recipe (object-centred crop, M = 5) with the grasp term weighted by "
+     "fusion.grasp_fg_weight; "
      "no augmentation (depth is not transformed with the image)", "5.2.1, 5.3.1"),
     (("fusion",), "classifier augmentation", "rotation +-60 degrees, translation +-20 px, scale 0.9-1.1, illumination; "
      "5 copies per image (4250 images)", "none: each image once", "5.3.3"),

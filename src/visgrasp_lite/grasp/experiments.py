@@ -185,6 +185,7 @@ def recipe_variants(cfg) -> list[tuple[str, Any, int | None, bool]]:
     is trained beside M = 1) of each fcrn-recipe row: the largest M where the choice is about
     the hypotheses (the profile's recipe, the loss, the epochs), to keep the chapter's time."""
     fewer = max(1, cfg.epochs // 2)
+    # (in smoke, with 1 epoch, the last row is the profile's recipe again: its verdict is left out)
     return [(f"the profile's recipe on the scenes of {FEWER_OBJECTS} objects per family", cfg, FEWER_OBJECTS, False),
             ("the profile's recipe", cfg, None, True),
             ("constant learning rate 1e-3 instead of one-cycle", replace(cfg, lr=1e-3, schedule="constant"), None,
@@ -222,10 +223,11 @@ def _step_ms(cfg, prep, idx: np.ndarray, frozen: bool, cached: bool, seed: int, 
                            "change at a time, on the same image-wise fold; and the time of a training step",
             datasets=("synthetic-scenes",))
 def fcrn_recipe(ctx: Context) -> Outcome:
-    """Each row trains M = 1 and the profile's largest M on the first image-wise fold and scores
-    them on the same test crops: the profile's recipe trained on the scenes of the first objects
-    of each family only, then on all its scenes, then with one of its choices undone.  ``step_ms``
-    times one training step with the encoder trained, frozen, and frozen with its features cached."""
+    """Each row trains M = 1 (and, in the rows about the hypotheses, the profile's largest M) on
+    the first image-wise fold and scores them on the same test crops: the profile's recipe
+    trained on the scenes of the first objects of each family only, then on all its scenes, then
+    with one of its choices undone.  ``step_ms`` times one training step with the encoder
+    trained, frozen, and frozen with its features cached."""
     cfg = ctx.config.fcrn
     multi = max(cfg.hypotheses)
     ds = load_dataset(ctx.dataset, ctx.config, ctx.data, progress=ctx.progress)
@@ -237,7 +239,8 @@ def fcrn_recipe(ctx: Context) -> Outcome:
     jobs = []
     for _name, vcfg, objects, many in variants:
         train = fold.train if objects is None else fold.train[(ds.object_ids[fold.train] % 1000) < objects]
-        jobs.append(("fcrn", vcfg, (1, multi) if many else (1,), train, fold.test, seed, False, None, None, 150))
+        jobs.append(("fcrn", vcfg, (1, multi) if many and multi > 1 else (1,), train, fold.test, seed, False, None,
+                     None, 150))
     t0 = time.perf_counter()
     done = ctx.run_cells(_timed_fit_and_score, jobs, [(name,) for name, *_ in variants], tag="recipe rows",
                          fingerprint=ds.fingerprint(), shared=prep, workers=cfg.workers or None)
@@ -258,7 +261,7 @@ def fcrn_recipe(ctx: Context) -> Outcome:
                "encoder frozen": _step_ms(cfg, prep, idx, True, False, seed),
                "encoder frozen, features cached": _step_ms(cfg, prep, idx, True, True, seed)}
     metrics = {"variants": rows, "test_images": int(len(fold.test)), "step_ms": step_ms, "batch": len(idx),
-               "wall_seconds": time.perf_counter() - t0, "epochs": cfg.epochs}
+               "wall_seconds": time.perf_counter() - t0}
     return Outcome(metrics=metrics, data_fingerprint=ds.fingerprint(), artifacts={"dataset": ds, "prepared": prep})
 
 

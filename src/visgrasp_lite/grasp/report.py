@@ -208,7 +208,7 @@ def recipe_table(rec: ResultRecord) -> pd.DataFrame:
     the profile's largest M, and the difference to the row it is compared with: the profile's
     recipe against the same recipe on fewer scenes (what the scenes buy), each changed recipe
     against the profile's (what the change costs); and the seconds each took to train and score
-    both networks."""
+    its networks (two where the row has the largest M, else one)."""
     v = rec.metrics["variants"]
     names = list(v)
     profile = names[1]
@@ -227,9 +227,20 @@ def recipe_table(rec: ResultRecord) -> pd.DataFrame:
             row[f"M = {multi} any right %"] = round(mx["accuracy_upper"], 1) if has else None
         row.update({"M = 1 top % on 150 of its training crops": round(x["accuracy_top_train"], 1),
                     "against": ref or "", "training images": x["train_images"],
-                    "seconds (train and score)": round(x["seconds"], 1), "threads": x["threads"]})
+                    "networks": 2 if mx else 1, "seconds (train and score)": round(x["seconds"], 1),
+                    "threads": x["threads"]})
         rows[name] = row
     return pd.DataFrame(rows).T
+
+
+def _row_changing(v: dict, profile: str, key: str) -> str | None:
+    """The recipe row whose settings differ from the profile row's in ``key`` alone, if any."""
+    base = v[profile].get("settings", {})
+    for name, row in v.items():
+        s = row.get("settings", {})
+        if {k for k in base if s.get(k) != base[k]} == {key}:
+            return name
+    return None
 
 
 def recipe_verdicts(rec: ResultRecord) -> list[Verdict]:
@@ -250,14 +261,19 @@ def recipe_verdicts(rec: ResultRecord) -> list[Verdict]:
            higher("Long skip connections help a frozen encoder at this size", "with skips", top[n[1]],
                   "without", top[n[3]], ours=True)]
     m = _multi(v[n[1]]).get("hypotheses")
-    if m and len(n) > 5:
-        out += [higher(f"With the profile's recipe, M = {m} hypotheses beat one (Table 4.1)", f"M = {m}",
-                       _multi(v[n[1]])["accuracy_top"], "M = 1", top[n[1]]),
-                higher(f"With {n[4].split(' instead')[0]} (this book's earlier loss), M = {m} hypotheses do not beat "
-                       "one", f"M = {m}", _multi(v[n[4]])["accuracy_top"], "M = 1", top[n[4]], expect=False, ours=True),
-                higher(f"The profile's epochs ({rec.metrics.get('epochs', '?')}) help M = {m} against "
-                       f"{n[5].split(' instead')[0]}", "the profile's epochs", _multi(v[n[1]])["accuracy_top"],
-                       n[5].split(' instead')[0], _multi(v[n[5]])["accuracy_top"], ours=True)]
+    if m:
+        many = _multi(v[n[1]])["accuracy_top"]
+        out.append(higher(f"With the profile's recipe, M = {m} hypotheses beat one (Table 4.1)", f"M = {m}", many,
+                          "M = 1", top[n[1]]))
+        fg, ep = _row_changing(v, n[1], "fg_weight"), _row_changing(v, n[1], "epochs")
+        if fg and _multi(v[fg]):
+            out.append(higher(f"With {fg.split(' instead')[0]} (this book's earlier loss), M = {m} hypotheses do not "
+                              "beat one", f"M = {m}", _multi(v[fg])["accuracy_top"], "M = 1", top[fg], expect=False,
+                              ours=True))
+        if ep and _multi(v[ep]):  # (none in smoke, whose one epoch cannot be halved)
+            fewer = ep.split(" instead")[0]
+            out.append(higher(f"The profile's epochs ({v[n[1]]['settings']['epochs']}) help M = {m} against {fewer}",
+                              "the profile's epochs", many, fewer, _multi(v[ep])["accuracy_top"], ours=True))
     out.append(Verdict("Caching the frozen encoder's features makes a step faster", cached < frozen < trained,
                        f"one step on {rec.metrics['batch']} crops takes {trained:.0f} ms with the encoder trained, "
                        f"{frozen:.0f} ms frozen and {cached:.0f} ms with its features cached "
