@@ -246,10 +246,10 @@ def fcrn_recipe(ctx: Context) -> Outcome:
                          fingerprint=ds.fingerprint(), shared=prep, workers=cfg.workers or None)
     rows = {}
     for (name, vcfg, _objects, _many), job, (cells, seconds, threads) in zip(variants, jobs, done):
-        cell, many = cells[1], cells.get(multi)
+        cell, many = cells[1], cells.get(multi) if multi > 1 else None
         rows[name] = {"accuracy_top": cell.metrics["accuracy_top"], "accuracy_ceiling": cell.metrics["accuracy_ceiling"],
                       "accuracy_top_train": cell.metrics["accuracy_top_train"],
-                      "multi": None if many is None or multi == 1 else
+                      "multi": None if many is None else
                       {"hypotheses": multi, "accuracy_top": many.metrics["accuracy_top"],
                        "accuracy_upper": many.metrics["accuracy_upper"],
                        "accuracy_top_train": many.metrics["accuracy_top_train"]},
