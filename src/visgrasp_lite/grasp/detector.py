@@ -177,6 +177,13 @@ class GraspDetector:
                 raise ValueError("cached features need the frozen ImageNet encoder (encoder lite0, pretrained)")
             feats = data.views(self.model, views)
             rects = [[dihedral_rects(data.rects[i], size, k) for k in range(views)] for i in idx]
+            made: dict[tuple[int, int, int], Any] = {}  # each target encoded once: (crop, view, rectangle)
+
+            def target(p: int, v: int) -> Any:
+                j = choose(rects[p][v])
+                if (p, v, j) not in made:
+                    made[p, v, j] = self._target(data, int(idx[p]), rects[p][v][j], v)
+                return made[p, v, j]
 
             def batches(_epoch: int) -> Iterable[tuple[tuple[torch.Tensor, ...], torch.Tensor]]:
                 order = rng.permutation(len(idx))
@@ -185,9 +192,7 @@ class GraspDetector:
                     view = rng.integers(views, size=len(pos))
                     x = tuple(torch.stack([feats[v][level][idx[p]] for v, p in zip(view, pos)]).float()
                               for level in range(4))
-                    targets = [self._target(data, int(idx[p]), rects[p][v][choose(rects[p][v])], int(v))
-                               for v, p in zip(view, pos)]
-                    yield x, self._collate(targets)
+                    yield x, self._collate([target(int(p), int(v)) for v, p in zip(view, pos)])
             module: nn.Module = FeatureDecoder(self.model, tasks=self._tasks())
         else:
             translate = 20 * cfg.input_size / THESIS_CROP_PX  # 4.4.2: 20 px at the thesis's crop scale
