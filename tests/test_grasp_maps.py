@@ -258,6 +258,31 @@ def test_fcrn_experiment_and_predict_cli(tmp_path, capsys):
     assert len(out_json["grasps"]) == 2 and out_json["hypotheses"] == 2
 
 
+def test_scene_views_and_recipe_params_change_the_run_and_are_recorded(tmp_path):
+    """fcrn's scene_views renders more views of the same objects and the recipe params replace
+    the profile's; the record's name and protocol say so, and values that cannot be are
+    refused."""
+    from visgrasp_lite import registry
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.registry import ParamError
+
+    cfg = get_config("smoke")
+    base, _ = registry.run("fcrn", config=cfg, progress=False, out=tmp_path, hypotheses=[1], split="image", peer=False)
+    more, _ = registry.run("fcrn", config=cfg, progress=False, out=tmp_path, hypotheses=[1], split="image", peer=False,
+                           scene_views=3, epochs=2, batch_size=4, lr=0.004)
+    assert more.filename == ("fcrn__synthetic-scenes__smoke__batch_size=4__epochs=2__hypotheses=1__lr=0.004__peer=false"
+                             "__scene_views=3__split=image.json")
+    p0, p1 = base.metrics["protocol"], more.metrics["protocol"]
+    assert p0["scenes"]["views_per_object"] == cfg.scenes.views_per_object == 2
+    assert p1["scenes"]["views_per_object"] == 3 and p1["images"] == p0["images"] * 3 // 2
+    assert (p1["epochs"], p1["batch_size"], p1["lr"]) == (2, 4, 0.004)
+    assert (p0["epochs"], p0["batch_size"], p0["lr"]) == (cfg.fcrn.epochs, cfg.fcrn.batch_size, cfg.fcrn.lr)
+    with pytest.raises(ParamError, match="cornell has its own images"):
+        registry.run("fcrn", config=cfg, progress=False, out=tmp_path, dataset="cornell", scene_views=3)
+    with pytest.raises(ParamError, match="epochs must be above 0"):
+        registry.run("fcrn", config=cfg, progress=False, out=tmp_path, epochs=0)
+
+
 def test_train_on_all_then_predict_a_folder(tmp_path, capsys):
     """train_on=all trains on every image and saves the network; predict-grasp on a folder
     writes one JSON per image into --out (with the depth found by the Cornell naming), names

@@ -99,6 +99,26 @@ def test_realtime_tables_and_verdicts(smoke):
     assert "ms" in rt_report.latency_sentence(rt, 300)
 
 
+def test_scaling_table_and_verdicts(smoke):
+    """The more-scenes comparison: one row per split and M of both records, and verdicts that
+    flip with the numbers (more scenes above or below; the 75 % goal reached or not)."""
+    rec, _ = smoke["fcrn"]
+    n = rec.metrics["protocol"]["images"]
+    more = _with(rec, {"protocol.images": 4 * n, "image.M1.accuracy_top": 80.0,  # object-wise: no better
+                       "object.M1.accuracy_top": rec.metrics["object"]["M1"]["accuracy_top"]})
+    t = grasp_report.scaling_table(rec, more)
+    assert set(t.index) == {(k, m) for k in ("image-wise", "object-wise", "between-shape") for m in (1, 3)}
+    assert t.loc[("image-wise", 1), f"top, {4 * n} scenes"] == 80.0
+    assert t.loc[("image-wise", 1), "top (thesis, Cornell)"] == 83.3
+    assert t.loc[("image-wise", 3), f"any right, {n} scenes"] == round(rec.metrics["image"]["M3"]["accuracy_upper"], 1)
+    v = grasp_report.scaling_verdicts(rec, more)
+    assert _holds(v, f"image-wise, M = 1: {4 * n} scenes beat") is (rec.metrics["image"]["M1"]["accuracy_top"] < 80)
+    assert _holds(v, f"object-wise, M = 1: {4 * n} scenes beat") is False
+    assert _holds(v, "image-wise, M = 1 on") is True
+    assert _holds(grasp_report.scaling_verdicts(rec, _with(more, {"image.M1.accuracy_top": 74.9})),
+                  "image-wise, M = 1 on") is False
+
+
 def test_fcrn_tables_and_verdicts(smoke):
     rec, _ = smoke["fcrn"]
     t = grasp_report.fcrn_table(rec)

@@ -43,27 +43,37 @@ PEER_SPLITS = ("image", "object")  # GG-CNN is scored where Table 4.1's peers ar
                                                     "(nothing scored) and save the network", choices=("folds", "all")),
                     Param("save_model_to", str, None, "save a network to this file: with train_on=all the one of "
                                                       "the largest M, else the first split's first fold's",
-                          affects_results=False)))
+                          affects_results=False),
+                    Param("scene_views", int, None, "views of each object in the synthetic scenes (default: the "
+                                                    "profile's): more training images of the same objects"),
+                    Param("epochs", int, None, "override the profile's training epochs"),
+                    Param("batch_size", int, None, "override the profile's batch size"),
+                    Param("lr", float, None, "override the profile's (peak) learning rate")))
 def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[str, ...] | None = None,
          random_gt: bool = False, skips: bool | None = None, peer: bool = True, pretrain: str | None = None,
-         folds: int | None = None, train_on: str = "folds", save_model_to: str | None = None) -> Outcome:
+         folds: int | None = None, train_on: str = "folds", save_model_to: str | None = None,
+         scene_views: int | None = None, epochs: int | None = None, batch_size: int | None = None,
+         lr: float | None = None) -> Outcome:
     """Metrics per split and M: ``accuracy_top``, ``accuracy_lower``, ``accuracy_upper``,
     ``accuracy_mean_hypothesis``, ``accuracy_ceiling``, ``accuracy_top_consistency`` and
     ``ms_per_image``, each the mean over the evaluated folds (with the top accuracy of every
     fold); ``GG-CNN`` the peer's on the same folds.  Every network of a fold starts from the
-    seed of (run seed, fold)."""
-    fc = ctx.config.fcrn if skips is None else replace(ctx.config.fcrn, skips=skips)
-    ds = load_dataset(ctx.dataset, ctx.config, ctx.data, progress=ctx.progress)
+    seed of (run seed, fold).  ``scene_views``, ``epochs``, ``batch_size`` and ``lr`` change
+    the data or the recipe of a run away from its profile (the protocol records them)."""
+    config, fc = scaled(ctx, scene_views, pretrain, epochs=epochs, batch_size=batch_size, lr=lr)
+    fc = fc if skips is None else replace(fc, skips=skips)
+    ds = load_dataset(ctx.dataset, config, ctx.data, progress=ctx.progress)
     hyps = sorted(set(hypotheses or fc.hypotheses))
     prep = prepare(ds, fc.input_size)
     base: dict[int, GraspDetector] = {}
     pre_info: dict[str, Any] = {}
     if pretrain:
-        src = load_dataset(pretrain, ctx.config, ctx.data, progress=ctx.progress)
+        src = load_dataset(pretrain, config, ctx.data, progress=ctx.progress)
         base, pre_info = pretrained_detectors(src, fc, hyps, ctx.config.seed, ctx.progress)
     protocol = {**asdict(fc), "map_size": fc.input_size // 2, "random_gt": random_gt, "images": len(ds),
                 "optimiser": f"{fc.optimizer} lr {fc.lr} ({fc.schedule})", "pretrain": pre_info or None,
-                "train_on": train_on, "features_cached": caches_features(fc)}
+                "train_on": train_on, "features_cached": caches_features(fc),
+                "scenes": asdict(config.scenes) if ctx.dataset == "synthetic-scenes" or pretrain else None}
     if train_on == "all":
         if not save_model_to:
             raise ParamError("train_on=all trains on every image and scores nothing: give save_model_to=PATH")
@@ -122,6 +132,24 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
     metrics["protocol"] = protocol
     return Outcome(metrics=metrics, thesis=thesis.cells(kinds, hyps), data_fingerprint=ds.fingerprint(),
                    artifacts={"dataset": ds, "prepared": prep, "cells": cells})
+
+
+def scaled(ctx: Context, scene_views: int | None = None, pretrain: str | None = None,
+           **recipe: Any) -> tuple[Any, Any]:
+    """The run's config and FCRN config with ``scene_views`` views per object in the synthetic
+    scenes (trained on, or pretrained on) and the recipe's settings given (``None``: the
+    profile's); a clear error for values that cannot be, or for scene views where no synthetic
+    scenes are used."""
+    config = ctx.config
+    for name, value in {"scene_views": scene_views, **recipe}.items():
+        if value is not None and not value > 0:
+            raise ParamError(f"fcrn: {name} must be above 0, not {value}")
+    if scene_views is not None:
+        if not (ctx.dataset.startswith("synthetic") or pretrain):
+            raise ParamError(f"fcrn: scene_views sets the synthetic scenes' views; {ctx.dataset} has its own images "
+                             "(with pretrain=synthetic-scenes it sets the scenes pretrained on)")
+        config = replace(config, scenes=replace(config.scenes, views_per_object=scene_views))
+    return config, replace(config.fcrn, **{k: v for k, v in recipe.items() if v is not None})
 
 
 def pretrained_detectors(src, fc, hyps: list[int], seed: int, progress: bool) -> tuple[dict[int, GraspDetector], dict]:

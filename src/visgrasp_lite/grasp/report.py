@@ -49,6 +49,45 @@ def table41(rec: ResultRecord) -> pd.DataFrame:
     return pd.DataFrame(rows).set_index("method")
 
 
+def _images(rec: ResultRecord) -> int:
+    return int(rec.metrics["protocol"]["images"])
+
+
+def scaling_table(base: ResultRecord, more: ResultRecord) -> pd.DataFrame:
+    """Top-ranked accuracy (and any right, M > 1) per split and M of a run and of a run on more
+    scenes (``fcrn --param scene_views=...``), with the thesis beside: what more data of the
+    same objects buys."""
+    rows = []
+    b, m = _cells(base), _cells(more)
+    for k in SPLIT_NAMES:
+        for mm in sorted(set(b.get(k, {})) & set(m.get(k, {})), key=lambda x: int(x[1:])):
+            rows.append({"split": SPLIT_NAMES[k], "M": int(mm[1:]),
+                         f"top, {_images(base)} scenes": b[k][mm]["accuracy_top"],
+                         f"top, {_images(more)} scenes": m[k][mm]["accuracy_top"],
+                         "top (thesis, Cornell)": thesis.T41[k].get(mm),
+                         f"any right, {_images(base)} scenes": b[k][mm]["accuracy_upper"] if mm != "M1" else None,
+                         f"any right, {_images(more)} scenes": m[k][mm]["accuracy_upper"] if mm != "M1" else None})
+    return pd.DataFrame(rows).set_index(["split", "M"]).round(1)
+
+
+def scaling_verdicts(base: ResultRecord, more: ResultRecord, target: float = 75.0) -> list[Verdict]:
+    """Per split present in both: more scenes lift M = 1 (this book's expectation: the networks
+    are short of data), and, image-wise, whether M = 1 on more scenes reaches ``target`` %
+    (the book's goal on the way to the thesis's 83.3 %)."""
+    out = []
+    b, m = _cells(base), _cells(more)
+    for k in SPLIT_NAMES:
+        if "M1" in b.get(k, {}) and "M1" in m.get(k, {}):
+            out.append(higher(f"{SPLIT_NAMES[k]}, M = 1: {_images(more)} scenes beat {_images(base)}",
+                              f"{_images(more)} scenes", m[k]["M1"]["accuracy_top"], f"{_images(base)} scenes",
+                              b[k]["M1"]["accuracy_top"], ours=True))
+    if "M1" in m.get("image", {}):
+        out.append(higher(f"image-wise, M = 1 on {_images(more)} scenes reaches {target:g} % (Table 4.1: "
+                          f"{thesis.T41['image']['M1']} % on Cornell)", f"{_images(more)} scenes",
+                          m["image"]["M1"]["accuracy_top"], f"{target:g} %", target, margin=-1e-9, ours=True))
+    return out
+
+
 def table42(rec: ResultRecord) -> pd.DataFrame:
     """Table 4.2: the lower limit read both ways (all M right; the mean success over the M, what
     a random pick would score) and the upper limit (any right), with the thesis's values."""

@@ -43,7 +43,8 @@ def coverage(config) -> list:
                    + ("" if 10 in f.hypotheses else " (M = 10 image-wise in a named fast-size run committed in "
                                                      "book/records, and in the full profile)")
                    + f", {f.folds} fold(s) of each evaluated with the spread, on synthetic scenes and the Cornell "
-                   "subset (real only and sim-to-real); GG-CNN rerun on the same folds; the other peers quoted"),
+                   "subset (real only and sim-to-real); GG-CNN rerun on the same folds; the other peers quoted; "
+                   "a named fast-size run on four times the scenes (book/records) beside the grid"),
         ThesisItem("Table 4.2", "4.5.2", "reproduced", "07_fcrn",
                    "the same cells; lower limit read both as all hypotheses right and as the mean over hypotheses"),
         ThesisItem("Fig 4.6", "4.5.1", "reproduced", "07_fcrn", "ranked hypotheses of test images"),
