@@ -275,7 +275,8 @@ def test_scene_views_and_recipe_params_change_the_run_and_are_recorded(tmp_path)
     p0, p1 = base.metrics["protocol"], more.metrics["protocol"]
     assert p0["scenes"]["views_per_object"] == cfg.scenes.views_per_object == 2
     assert p1["scenes"]["views_per_object"] == 3 and p1["images"] == p0["images"] * 3 // 2
-    assert (p1["epochs"], p1["batch_size"], p1["lr"]) == (2, 4, 0.004)
+    assert (p1["epochs"], p1["batch_size"], p1["batch_size_single"], p1["lr"]) == (2, 4, 0, 0.004)
+    assert more.notes.startswith("run away from its profile: scenes with 3 views per object, epochs 2") and not base.notes
     assert (p0["epochs"], p0["batch_size"], p0["lr"]) == (cfg.fcrn.epochs, cfg.fcrn.batch_size, cfg.fcrn.lr)
     with pytest.raises(ParamError, match="cornell has its own images"):
         registry.run("fcrn", config=cfg, progress=False, out=tmp_path, dataset="cornell", scene_views=3)

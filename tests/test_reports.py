@@ -108,9 +108,13 @@ def test_scaling_table_and_verdicts(smoke):
                        "object.M1.accuracy_top": rec.metrics["object"]["M1"]["accuracy_top"]})
     t = grasp_report.scaling_table(rec, more)
     assert set(t.index) == {(k, m) for k in ("image-wise", "object-wise", "between-shape") for m in (1, 3)}
-    assert t.loc[("image-wise", 1), f"top, {4 * n} scenes"] == 80.0
+    p = rec.metrics["protocol"]
+    recipe = f"batch {p['batch_size']}, lr {p['lr']:g}, {p['epochs']} epochs"
+    assert t.loc[("image-wise", 1), f"top: {4 * n} scenes, {recipe}"] == 80.0
     assert t.loc[("image-wise", 1), "top (thesis, Cornell)"] == 83.3
-    assert t.loc[("image-wise", 3), f"any right, {n} scenes"] == round(rec.metrics["image"]["M3"]["accuracy_upper"], 1)
+    assert t.loc[("image-wise", 3), f"any right: {n} scenes, {recipe}"] == round(rec.metrics["image"]["M3"]["accuracy_upper"], 1)
+    with pytest.raises(ValueError, match="same scenes and recipe"):
+        grasp_report.scaling_table(rec, rec)
     v = grasp_report.scaling_verdicts(rec, more)
     assert _holds(v, f"image-wise, M = 1: {4 * n} scenes beat") is (rec.metrics["image"]["M1"]["accuracy_top"] < 80)
     assert _holds(v, f"object-wise, M = 1: {4 * n} scenes beat") is False

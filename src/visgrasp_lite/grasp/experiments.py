@@ -44,11 +44,15 @@ PEER_SPLITS = ("image", "object")  # GG-CNN is scored where Table 4.1's peers ar
                     Param("save_model_to", str, None, "save a network to this file: with train_on=all the one of "
                                                       "the largest M, else the first split's first fold's",
                           affects_results=False),
-                    Param("scene_views", int, None, "views of each object in the synthetic scenes (default: the "
-                                                    "profile's): more training images of the same objects"),
-                    Param("epochs", int, None, "override the profile's training epochs"),
-                    Param("batch_size", int, None, "override the profile's batch size"),
-                    Param("lr", float, None, "override the profile's (peak) learning rate")))
+                    Param("scene_views", int, None, "views of each object in the synthetic scenes trained or "
+                                                    "pretrained on (default: the profile's): more images of the same "
+                                                    "objects"),
+                    Param("epochs", int, None, "override the profile's training epochs (every network of the run: "
+                                               "the FCRNs, their pretraining and GG-CNN)"),
+                    Param("batch_size", int, None, "override the profile's batch size (the FCRNs of every M and their "
+                                                   "pretraining; GG-CNN keeps its own)"),
+                    Param("lr", float, None, "override the profile's (peak) learning rate (the FCRNs and their "
+                                             "pretraining; GG-CNN keeps its own)")))
 def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[str, ...] | None = None,
          random_gt: bool = False, skips: bool | None = None, peer: bool = True, pretrain: str | None = None,
          folds: int | None = None, train_on: str = "folds", save_model_to: str | None = None,
@@ -84,7 +88,8 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
             trained[f"M{m}"] = {"images": int(sum(len(r) > 0 for r in prep.rects)), "final_loss": det.history["loss"][-1]}
         det.save(save_model_to)
         return Outcome(metrics={"trained": trained, "model": str(save_model_to), "protocol": protocol},
-                       data_fingerprint=ds.fingerprint(), artifacts={"dataset": ds, "prepared": prep, "detector": det})
+                       data_fingerprint=ds.fingerprint(), artifacts={"dataset": ds, "prepared": prep, "detector": det},
+                       notes=scaled_note(scene_views, epochs=epochs, batch_size=batch_size, lr=lr))
     kinds = list(split or (SPLITS if ctx.dataset.startswith("synthetic") else ("image", "object")))
     if folds is not None:
         fc = replace(fc, folds=folds)
@@ -131,6 +136,7 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
                                        "GG-CNN": done[peers[0]][2] if peers else None}
     metrics["protocol"] = protocol
     return Outcome(metrics=metrics, thesis=thesis.cells(kinds, hyps), data_fingerprint=ds.fingerprint(),
+                   notes=scaled_note(scene_views, epochs=epochs, batch_size=batch_size, lr=lr),
                    artifacts={"dataset": ds, "prepared": prep, "cells": cells})
 
 
@@ -149,7 +155,17 @@ def scaled(ctx: Context, scene_views: int | None = None, pretrain: str | None = 
             raise ParamError(f"fcrn: scene_views sets the synthetic scenes' views; {ctx.dataset} has its own images "
                              "(with pretrain=synthetic-scenes it sets the scenes pretrained on)")
         config = replace(config, scenes=replace(config.scenes, views_per_object=scene_views))
-    return config, replace(config.fcrn, **{k: v for k, v in recipe.items() if v is not None})
+    given = {k: v for k, v in recipe.items() if v is not None}
+    if "batch_size" in given:  # one batch size for every M (the profile's M = 1 size would ignore it)
+        given["batch_size_single"] = 0
+    return config, replace(config.fcrn, **given)
+
+
+def scaled_note(scene_views: int | None, **recipe: Any) -> str:
+    """The record's note on what :func:`scaled` changed (its config is the profile's)."""
+    parts = ([f"scenes with {scene_views} views per object"] if scene_views is not None else []) + \
+        [f"{k} {v}" for k, v in recipe.items() if v is not None]
+    return ("run away from its profile: " + ", ".join(parts) + " (the protocol has the settings used)") if parts else ""
 
 
 def pretrained_detectors(src, fc, hyps: list[int], seed: int, progress: bool) -> tuple[dict[int, GraspDetector], dict]:

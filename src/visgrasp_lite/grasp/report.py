@@ -53,38 +53,47 @@ def _images(rec: ResultRecord) -> int:
     return int(rec.metrics["protocol"]["images"])
 
 
+def _setup(rec: ResultRecord) -> str:
+    """A run's data and recipe in a few words: "540 scenes, batch 8, lr 0.002, 12 epochs"."""
+    p = rec.metrics["protocol"]
+    return f"{_images(rec)} scenes, batch {p['batch_size']}, lr {p['lr']:g}, {p['epochs']} epochs"
+
+
 def scaling_table(base: ResultRecord, more: ResultRecord) -> pd.DataFrame:
     """Top-ranked accuracy (and any right, M > 1) per split and M of a run and of a run on more
-    scenes (``fcrn --param scene_views=...``), with the thesis beside: what more data of the
-    same objects buys."""
+    scenes with its own recipe (``fcrn --param scene_views=... batch_size=...``), with the
+    thesis beside: what more data of the same objects, trained for it, buys.  The columns name
+    each run's scenes and recipe."""
+    a, b = _setup(base), _setup(more)
+    if a == b:
+        raise ValueError(f"both runs have the same scenes and recipe ({a}): nothing to compare")
     rows = []
-    b, m = _cells(base), _cells(more)
+    cb, cm = _cells(base), _cells(more)
     for k in SPLIT_NAMES:
-        for mm in sorted(set(b.get(k, {})) & set(m.get(k, {})), key=lambda x: int(x[1:])):
+        for mm in sorted(set(cb.get(k, {})) & set(cm.get(k, {})), key=lambda x: int(x[1:])):
             rows.append({"split": SPLIT_NAMES[k], "M": int(mm[1:]),
-                         f"top, {_images(base)} scenes": b[k][mm]["accuracy_top"],
-                         f"top, {_images(more)} scenes": m[k][mm]["accuracy_top"],
+                         f"top: {a}": cb[k][mm]["accuracy_top"], f"top: {b}": cm[k][mm]["accuracy_top"],
                          "top (thesis, Cornell)": thesis.T41[k].get(mm),
-                         f"any right, {_images(base)} scenes": b[k][mm]["accuracy_upper"] if mm != "M1" else None,
-                         f"any right, {_images(more)} scenes": m[k][mm]["accuracy_upper"] if mm != "M1" else None})
+                         f"any right: {a}": cb[k][mm]["accuracy_upper"] if mm != "M1" else None,
+                         f"any right: {b}": cm[k][mm]["accuracy_upper"] if mm != "M1" else None})
     return pd.DataFrame(rows).set_index(["split", "M"]).round(1)
 
 
 def scaling_verdicts(base: ResultRecord, more: ResultRecord, target: float = 75.0) -> list[Verdict]:
-    """Per split present in both: more scenes lift M = 1 (this book's expectation: the networks
-    are short of data), and, image-wise, whether M = 1 on more scenes reaches ``target`` %
-    (the book's goal on the way to the thesis's 83.3 %)."""
+    """Per split present in both: the run on more scenes (with its recipe) lifts M = 1 (this
+    book's expectation: the networks are short of data), and, image-wise, whether its M = 1
+    reaches ``target`` % (the book's goal on the way to the thesis's 83.3 %)."""
     out = []
-    b, m = _cells(base), _cells(more)
+    a, b = _setup(base), _setup(more)
+    cb, cm = _cells(base), _cells(more)
     for k in SPLIT_NAMES:
-        if "M1" in b.get(k, {}) and "M1" in m.get(k, {}):
-            out.append(higher(f"{SPLIT_NAMES[k]}, M = 1: {_images(more)} scenes beat {_images(base)}",
-                              f"{_images(more)} scenes", m[k]["M1"]["accuracy_top"], f"{_images(base)} scenes",
-                              b[k]["M1"]["accuracy_top"], ours=True))
-    if "M1" in m.get("image", {}):
+        if "M1" in cb.get(k, {}) and "M1" in cm.get(k, {}):
+            out.append(higher(f"{SPLIT_NAMES[k]}, M = 1: {_images(more)} scenes beat {_images(base)} (each with "
+                              "its recipe)", b, cm[k]["M1"]["accuracy_top"], a, cb[k]["M1"]["accuracy_top"], ours=True))
+    if "M1" in cm.get("image", {}):
         out.append(higher(f"image-wise, M = 1 on {_images(more)} scenes reaches {target:g} % (Table 4.1: "
-                          f"{thesis.T41['image']['M1']} % on Cornell)", f"{_images(more)} scenes",
-                          m["image"]["M1"]["accuracy_top"], f"{target:g} %", target, margin=-1e-9, ours=True))
+                          f"{thesis.T41['image']['M1']} % on Cornell)", b, cm["image"]["M1"]["accuracy_top"],
+                          f"{target:g} %", target, margin=-1e-9, ours=True))
     return out
 
 
