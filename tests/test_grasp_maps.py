@@ -395,6 +395,60 @@ def test_cached_features_train_the_same_network_faster(tiny_scenes):
     assert all(torch.equal(v, det.model.encoder.state_dict()[k]) for k, v in enc_before.items())
 
 
+def test_augmented_copies_are_drawn_once_per_crop_and_train(tiny_scenes):
+    """``copies`` adds 4.4.2-augmented copies of every crop as cached views: each copy's
+    rectangles are its crop's moved by the copy's own transform (a rectangle drawn into the crop
+    lands on the same pixels of the copy), a crop's copies depend on the crop and not on which
+    crops train, and fit trains on them with the features computed once."""
+    from dataclasses import replace
+
+    import cv2
+
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.grasp.detector import GraspDetector, precompute_features, prepare, translate_px
+
+    cfg = replace(get_config("smoke").fcrn, copies=3, epochs=2)
+    prep = prepare(tiny_scenes, cfg.input_size)
+    k = next(i for i in range(len(prep.images)) if len(prep.rects[i]))
+    plate = np.zeros_like(prep.images)
+    for i, r in enumerate(prep.rects):
+        for rect in r:
+            cv2.fillPoly(plate[i], [np.round(rect).astype(np.int32)], (255, 255, 255))
+    drawn = replace(prep, images=plate, features={})
+    net = GraspDetector(cfg, 1)._build(cfg, 1, True)
+    feats, rects = drawn.copies(net, cfg.copies, translate_px(cfg))
+    assert len(rects) == 3 and len(rects[0]) == len(prep.images)
+    assert not np.allclose(rects[0][k], prep.rects[k])  # moved
+    # the same draws, re-made from the drawn plates: the copies' plates are where their rectangles say
+    rng = np.random.default_rng([0, k])
+    from visgrasp_lite.grasp.crop import augment
+    img_copy, r_copy = augment(plate[k], prep.rects[k], rng, translate_px(cfg))
+    assert np.allclose(r_copy, rects[0][k])
+    redrawn = np.zeros_like(img_copy)
+    for rect in r_copy:
+        cv2.fillPoly(redrawn, [np.round(rect).astype(np.int32)], (255, 255, 255))
+    assert np.mean((img_copy[..., 0] > 127) != (redrawn[..., 0] > 0)) < 0.03
+    from visgrasp_lite.grasp.detector import encoder_views
+
+    own = encoder_views(net, img_copy[None], 1)[0]  # the copy's features are those of the copy's image
+    assert all(torch.allclose(feats[0][level][k].float(), own[level][0].float(), rtol=1e-2, atol=0.05)
+               for level in range(4))  # (half precision)
+    # independent of the fold: another Prepared of the same crops gives the same copies
+    _, again = replace(prep, images=plate, features={}).copies(net, cfg.copies, translate_px(cfg))
+    assert all(np.array_equal(a, b) for a, b in zip(again[2], rects[2]))
+    precompute_features(prep, cfg)
+    assert len(prep.features) == 2  # the crop's own view and the copies
+    idx = np.array([i for i in range(len(prep.images)) if len(prep.rects[i])])[:6]
+    det = GraspDetector(cfg, 1).fit(prep, idx, seed=0, progress=False)
+    assert len(prep.features) == 2 and np.isfinite(det.history["loss"]).all()
+    plain = GraspDetector(replace(cfg, copies=0), 1).fit(prep, idx, seed=0, progress=False)
+    assert plain.history["loss"] != det.history["loss"]  # the copies were trained on
+    with pytest.raises(ValueError, match="copies"):
+        GraspDetector(replace(cfg, copies=-1), 1).fit(prep, idx, seed=0, progress=False)
+    with pytest.raises(ValueError, match="copies"):  # fresh augmentation each step has no copies to draw
+        GraspDetector(replace(cfg, copies=2, augment=True), 1).fit(prep, idx, seed=0, progress=False)
+
+
 def test_ggcnn_peer_has_its_size_targets_and_decoding():
     """GG-CNN as published has about 62 k parameters (depth input); its targets decode back to
     the rectangle's centre, angle and opening; it trains and scores on the FCRN's crops."""

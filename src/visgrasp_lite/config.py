@@ -123,6 +123,8 @@ class FCRNConfig:
     batch_size_single: int = 0  # batch size of the M = 1 network; 0: batch_size (4.4.2: 20 for M = 1, 5 for M > 1)
     dihedral: int = 1  # with a frozen encoder and no augmentation, features are computed once for each
     #                    crop in 1 (as is), 2 (and mirrored), 4 (and turned upside down) or 8 views
+    copies: int = 0  # with a frozen encoder and no augmentation: this many 4.4.2-augmented copies of every
+    #                  crop, drawn once and their features cached, as extra views (the thesis drew 6 once)
 
 
 @dataclass(frozen=True)
@@ -195,8 +197,8 @@ class Config:
 
 
 # The FCRN recipe of the CPU profiles; the FCRN chapter's fcrn-recipe experiment measures what
-# the skips, the schedule, the epochs and the foreground weight buy (at M = 1, and at the largest
-# M in the rows about the loss and the epochs).
+# the skips, the schedule, the epochs, the foreground weight and the thesis's augmented copies
+# buy (at M = 1, and at the largest M in the rows about the loss, the epochs and the copies).
 # The loss is Eq 4.2's plain L2 and fast trains 12 epochs: this book's earlier recipe (a
 # foreground weight of 20, 7 epochs) held M = 5 below M = 1, which that table shows.
 _CPU_FCRN: dict[str, Any] = dict(skips=True, freeze_encoder=True, decoder_width=128, augment=False,
@@ -350,7 +352,8 @@ FIXED_DIFFERENCES: tuple[tuple[tuple[str, ...], str, str, str, str], ...] = (
     (("transfer", "fcrn"), "pretrained backbone", "ResNet-50, ImageNet weights", "EfficientNet-Lite0, ImageNet weights",
      "3.6, 4.3.2: no ImageNet ResNet-50 weights install offline"),
     (("fcrn",), "FCRN augmentation", "6 augmented copies per image, drawn once (5310 images)",
-     "a fresh draw for every image at every step", "4.4.2"),
+     "full: a fresh draw for every image at every step; the CPU profiles: none, as their frozen encoder's "
+     "features are computed once (fcrn-recipe measures the thesis's copies drawn once, as cached views)", "4.4.2"),
     (("cnn", "transfer", "classical"), "grip-classifier data", "ALOI + Newcastle photographs (Table 3.1)",
      "the synthetic turntable library (real sets when given)",
      "3.4: the ALOI grip labels and the Newcastle library are not public"),

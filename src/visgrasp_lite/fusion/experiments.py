@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from ..data import load_dataset
-from ..grasp.detector import GraspDetector, build_fcrn, caches_features
+from ..grasp.detector import GraspDetector, caches_features, precompute_features
 from ..grasp.evaluation import aggregate, evaluate
 from ..registry import Context, Outcome, Param, ParamError, experiment
 from ..timing import median_ms
@@ -29,8 +29,7 @@ def _load(ctx: Context):
     fc = chapter_fcrn(ctx.config)
     ds = grip_dataset(load_dataset(ctx.dataset, ctx.config, ctx.data, progress=ctx.progress))
     prep = prepare_tasks(ds, fc.input_size)
-    if caches_features(fc):  # computed once here, sent to every worker with the crops
-        prep.views(build_fcrn(fc, 1), max(1, min(8, fc.dihedral)))
+    precompute_features(prep, fc)  # computed once here, sent to every worker with the crops
     return ds, prep
 
 

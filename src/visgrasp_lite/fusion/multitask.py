@@ -85,7 +85,7 @@ class MultiTaskDetector(GraspDetector):
 
     def __init__(self, cfg: FCRNConfig, hypotheses: int, depth_weight: float = 0.5, grip_weight: float = 0.0,
                  classes: int = 0, class_from: str = "encoder", class_dropout: float = 0.5, model: FCRN | None = None):
-        super().__init__(replace(cfg, augment=False), hypotheses, model)
+        super().__init__(replace(cfg, augment=False, copies=0), hypotheses, model)
         self.depth_weight, self.grip_weight = float(depth_weight), float(grip_weight)
         self.classes, self.class_from, self.class_dropout = int(classes), class_from, float(class_dropout)
 
@@ -116,6 +116,8 @@ class MultiTaskDetector(GraspDetector):
         return net.freeze_encoder() if cfg.freeze_encoder else net
 
     def _target(self, data: Prepared, i: int, rect: np.ndarray, view: int) -> Any:
+        if not 0 <= view < 8:  # an augmented copy: its depth would need the copy's own transform
+            raise ValueError(f"the multi-task FCRN's depth follows dihedral views 0 to 7 only, not view {view}")
         truth = data.depth[i]
         norm = DepthScale.of(truth).normalise(truth)
         d = dihedral(norm, np.zeros((0, 4, 2)), view)[0]
@@ -175,8 +177,9 @@ class MultiTaskDetector(GraspDetector):
 
 def chapter_fcrn(config) -> FCRNConfig:
     """The FCRN recipe of this chapter's networks: the ``fcrn`` section's, with the grasp term's
-    foreground weight ``fusion.grasp_fg_weight``."""
-    return replace(config.fcrn, fg_weight=config.fusion.grasp_fg_weight)
+    foreground weight ``fusion.grasp_fg_weight`` and no augmented copies (depth is not
+    transformed with the image)."""
+    return replace(config.fcrn, fg_weight=config.fusion.grasp_fg_weight, copies=0)
 
 
 def fold_detector(fc: FCRNConfig, fu, prep: Prepared, train: np.ndarray, seed: int, model_dir: str | os.PathLike,

@@ -6,7 +6,8 @@ sample, the largest-area ground truth (M = 1) or a random one (M > 1, or ``rando
 4.5.3), augments image and rectangles together when the config says so, and minimises the
 meta-loss (Eq 4.4; the L2 loss of Eq 4.2 for M = 1).  With a frozen encoder and no
 augmentation (the CPU profiles), the encoder's features of every training crop, in each of
-``dihedral`` exact views (mirror, right-angle turns), are computed once and only the decoder
+``dihedral`` exact views (mirror, right-angle turns) and of ``copies`` augmented copies drawn
+once (as the thesis drew its augmented set once), are computed once and only the decoder
 runs in the epochs: the same network and loss, at a fraction of the cost of a step
 (``fcrn-recipe`` times both).  ``predict`` crops one image around the
 object found from depth, predicts M maps, ranks them by the Gaussian-mixture fit (4.3.4) and
@@ -66,6 +67,29 @@ class Prepared:
             self.features[key] = encoder_views(net, self.images, views)
         return self.features[key]
 
+    def copies(self, net: FCRN, copies: int, translate_px: float, seed: int = 0
+               ) -> tuple[list[list[torch.Tensor]], list[list[np.ndarray]]]:
+        """``copies`` augmented copies of every crop (4.4.2's rotation, translation and scale,
+        see :func:`augment`), drawn once, as the thesis drew its six: the frozen encoder's
+        features of each copy, ``out[copy][level]`` (N, C, h, w), and each copy's rectangles,
+        ``rects[copy][crop]``.  Crop ``i``'s copies depend only on ``(seed, i)``, not on the fold;
+        a copy whose every rectangle left the crop is the crop itself.  Kept like :meth:`views`."""
+        key = ("copies", net.encoder_name, self.images.shape[1], copies, float(translate_px), seed)
+        if key not in self.features:
+            images: list[list[np.ndarray]] = [[] for _ in range(copies)]
+            rects: list[list[np.ndarray]] = [[] for _ in range(copies)]
+            for i, (img, r) in enumerate(zip(self.images, self.rects)):
+                rng = np.random.default_rng([seed, i])
+                for c in range(copies):
+                    img2, r2 = augment(img, r, rng, translate_px) if len(r) else (img, r)
+                    if not len(r2):
+                        img2, r2 = img, r
+                    images[c].append(img2)
+                    rects[c].append(np.asarray(r2, np.float32))
+            feats = [encoder_views(net, np.stack(images[c]), 1)[0] for c in range(copies)]
+            self.features[key] = (feats, rects)
+        return self.features[key]
+
 
 def prepare(ds: GraspDataset, size: int) -> Prepared:
     """Crop every image of ``ds`` around its object (from depth) to ``size`` pixels."""
@@ -97,9 +121,25 @@ def train_settings(cfg: FCRNConfig, steps_per_epoch: int = 0) -> TrainSettings:
                          steps_per_epoch)
 
 
+def translate_px(cfg: FCRNConfig) -> float:
+    """4.4.2's largest translation, 20 px at the thesis's crop scale, in this config's crop pixels."""
+    return 20 * cfg.input_size / THESIS_CROP_PX
+
+
 def caches_features(cfg: FCRNConfig) -> bool:
     """Whether training computes the encoder's features once (frozen encoder, no augmentation)."""
     return cfg.freeze_encoder and not cfg.augment
+
+
+def precompute_features(data: Prepared, cfg: FCRNConfig) -> None:
+    """Compute, once, the frozen encoder's features that ``cfg``'s training reads (its dihedral
+    views and augmented copies; nothing when it does not cache them), so that workers sharing
+    ``data`` do not each compute them."""
+    if caches_features(cfg):
+        net = build_fcrn(cfg, 1)
+        data.views(net, max(1, min(8, cfg.dihedral)))
+        if cfg.copies:
+            data.copies(net, cfg.copies, translate_px(cfg))
 
 
 class FeatureDecoder(nn.Module):
@@ -162,6 +202,9 @@ class GraspDetector:
         or one that starts from ``init_from``'s weights (fine-tuning, as sim-to-real does);
         ``after_epoch(epoch, detector)`` looks at the detector after each epoch."""
         m = self.hypotheses
+        if self.cfg.copies < 0 or (self.cfg.copies and not caches_features(self.cfg)):
+            raise ValueError(f"copies={self.cfg.copies}: augmented copies drawn once are a number >= 0, for a frozen "
+                             "encoder with augment off (augment=True draws a fresh augmentation every step)")
         cfg = replace(self.cfg, batch_size=self.cfg.batch_size_single) if (m == 1 and self.cfg.batch_size_single) else self.cfg
         rng = np.random.default_rng(seed)
         torch.manual_seed(seed)
@@ -175,8 +218,13 @@ class GraspDetector:
             views = max(1, min(8, cfg.dihedral))
             if self.model.encoder_name != "lite0" or not pretrained:
                 raise ValueError("cached features need the frozen ImageNet encoder (encoder lite0, pretrained)")
-            feats = data.views(self.model, views)
+            feats = list(data.views(self.model, views))
             rects = [[dihedral_rects(data.rects[i], size, k) for k in range(views)] for i in idx]
+            if cfg.copies:
+                copy_feats, copy_rects = data.copies(self.model, cfg.copies, translate_px(cfg))
+                feats += copy_feats
+                rects = [r + [copy_rects[c][i] for c in range(cfg.copies)] for r, i in zip(rects, idx)]
+                views += cfg.copies
             made: dict[tuple[int, int, int], Any] = {}  # each target encoded once: (crop, view, rectangle)
 
             def target(p: int, v: int) -> Any:
@@ -195,7 +243,7 @@ class GraspDetector:
                     yield x, self._collate([target(int(p), int(v)) for v, p in zip(view, pos)])
             module: nn.Module = FeatureDecoder(self.model, tasks=self._tasks())
         else:
-            translate = 20 * cfg.input_size / THESIS_CROP_PX  # 4.4.2: 20 px at the thesis's crop scale
+            translate = translate_px(cfg)
 
             def batches(_epoch: int) -> Iterable[tuple[torch.Tensor, torch.Tensor]]:
                 order = rng.permutation(idx)

@@ -16,7 +16,8 @@ from ..registry import Context, Outcome, Param, ParamError, experiment
 from ..timing import median_ms
 from ..training import init_seed, make_optimizer, step
 from . import thesis
-from .detector import FeatureDecoder, GraspDetector, build_fcrn, caches_features, largest, prepare, train_settings
+from .detector import (FeatureDecoder, GraspDetector, build_fcrn, caches_features, largest, precompute_features, prepare,
+                       train_settings)
 from .evaluation import CellResult, aggregate, evaluate, grasp_splits
 from .geometry import GraspRectangle
 from .loss import meta_loss
@@ -65,6 +66,7 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
     seed of (run seed, fold).  ``scene_views``, ``epochs``, ``batch_size`` and ``lr`` change
     the data or the recipe of a run away from its profile (the protocol records them)."""
     config, fc = scaled(ctx, scene_views, pretrain, epochs=epochs, batch_size=batch_size, lr=lr)
+    note = scaled_note(scene_views, epochs=epochs, batch_size=batch_size, lr=lr)
     fc = fc if skips is None else replace(fc, skips=skips)
     ds = load_dataset(ctx.dataset, config, ctx.data, progress=ctx.progress)
     hyps = sorted(set(hypotheses or fc.hypotheses))
@@ -89,12 +91,11 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
         det.save(save_model_to)
         return Outcome(metrics={"trained": trained, "model": str(save_model_to), "protocol": protocol},
                        data_fingerprint=ds.fingerprint(), artifacts={"dataset": ds, "prepared": prep, "detector": det},
-                       notes=scaled_note(scene_views, epochs=epochs, batch_size=batch_size, lr=lr))
+                       notes=note)
     kinds = list(split or (SPLITS if ctx.dataset.startswith("synthetic") else ("image", "object")))
     if folds is not None:
         fc = replace(fc, folds=folds)
-    if caches_features(fc):  # computed once here, sent to every worker with the crops
-        prep.views(build_fcrn(fc, 1), max(1, min(8, fc.dihedral)))
+    precompute_features(prep, fc)  # computed once here, sent to every worker with the crops
     jobs, where = [], []
     for kind in kinds:
         for f in grasp_splits(ds, kind, fc, ctx.config.seed):
@@ -136,7 +137,7 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
                                        "GG-CNN": done[peers[0]][2] if peers else None}
     metrics["protocol"] = protocol
     return Outcome(metrics=metrics, thesis=thesis.cells(kinds, hyps), data_fingerprint=ds.fingerprint(),
-                   notes=scaled_note(scene_views, epochs=epochs, batch_size=batch_size, lr=lr),
+                   notes=note,
                    artifacts={"dataset": ds, "prepared": prep, "cells": cells})
 
 
@@ -227,9 +228,11 @@ EARLIER_FG_WEIGHT = 20.0  # the per-pixel foreground weight of this book's earli
 def recipe_variants(cfg) -> list[tuple[str, Any, int | None, bool]]:
     """(name, FCRN config, objects per family to train on or None for all, whether the largest M
     is trained beside M = 1) of each fcrn-recipe row: the largest M where the choice is about
-    the hypotheses (the profile's recipe, the loss, the epochs), to keep the chapter's time."""
+    the hypotheses (the profile's recipe, the loss, the epochs, the augmentation), to keep the
+    chapter's time.  Where the profile caches the encoder's features without augmentation, the
+    last row adds the thesis's augmented copies (as cached views)."""
     fewer = max(1, cfg.epochs // 2)
-    # (in smoke, with 1 epoch, the last row is the profile's recipe again: its verdict is left out)
+    # (in smoke, with 1 epoch, the epochs row is the profile's recipe again: its verdict is left out)
     return [(f"the profile's recipe on the scenes of {FEWER_OBJECTS} objects per family", cfg, FEWER_OBJECTS, False),
             ("the profile's recipe", cfg, None, True),
             ("constant learning rate 1e-3 instead of one-cycle", replace(cfg, lr=1e-3, schedule="constant"), None,
@@ -237,7 +240,9 @@ def recipe_variants(cfg) -> list[tuple[str, Any, int | None, bool]]:
             ("without long skip connections", replace(cfg, skips=False), None, False),
             (f"foreground weight {EARLIER_FG_WEIGHT:g} instead of plain L2", replace(cfg, fg_weight=EARLIER_FG_WEIGHT),
              None, True),
-            (f"{fewer} epochs instead of {cfg.epochs}", replace(cfg, epochs=fewer), None, True)]
+            (f"{fewer} epochs instead of {cfg.epochs}", replace(cfg, epochs=fewer), None, True)] + (
+        [(f"4.4.2's augmentation: {thesis.COPIES} copies of each crop, drawn once", replace(cfg, copies=thesis.COPIES),
+          None, True)] if caches_features(cfg) and not cfg.copies else [])
 
 
 def _step_ms(cfg, prep, idx: np.ndarray, frozen: bool, cached: bool, seed: int, repeats: int = 5) -> float:
@@ -278,14 +283,19 @@ def fcrn_recipe(ctx: Context) -> Outcome:
     prep = prepare(ds, cfg.input_size)
     fold = grasp_splits(ds, "image", replace(cfg, folds=1), ctx.config.seed).folds[0]
     seed = init_seed(ctx.config.seed, fold.index)
-    prep.views(build_fcrn(cfg, 1), max(1, min(8, cfg.dihedral)))  # computed once for every row
     variants = recipe_variants(cfg)
+    t0 = time.perf_counter()
+    precompute_features(prep, cfg)  # the crops' own features, computed once for every row
+    own = {}  # the seconds of the features one row needs alone (the copies' row: its copies)
+    for name, vcfg, *_ in variants:
+        t = time.perf_counter()
+        precompute_features(prep, vcfg)
+        own[name] = time.perf_counter() - t
     jobs = []
     for _name, vcfg, objects, many in variants:
         train = fold.train if objects is None else fold.train[(ds.object_ids[fold.train] % 1000) < objects]
         jobs.append(("fcrn", vcfg, (1, multi) if many and multi > 1 else (1,), train, fold.test, seed, False, None,
                      None, 150))
-    t0 = time.perf_counter()
     done = ctx.run_cells(_timed_fit_and_score, jobs, [(name,) for name, *_ in variants], tag="recipe rows",
                          fingerprint=ds.fingerprint(), shared=prep, workers=cfg.workers or None)
     rows = {}
@@ -297,9 +307,10 @@ def fcrn_recipe(ctx: Context) -> Outcome:
                       {"hypotheses": multi, "accuracy_top": many.metrics["accuracy_top"],
                        "accuracy_upper": many.metrics["accuracy_upper"],
                        "accuracy_top_train": many.metrics["accuracy_top_train"]},
-                      "seconds": seconds, "threads": threads, "train_images": int(len(job[3])),
+                      "seconds": seconds + own[name], "feature_seconds": own[name], "threads": threads,
+                      "train_images": int(len(job[3])),
                       "settings": {k: getattr(vcfg, k) for k in ("epochs", "lr", "schedule", "skips", "fg_weight",
-                                                                  "dihedral", "decoder_width", "batch_size")}}
+                                                                  "dihedral", "copies", "decoder_width", "batch_size")}}
     idx = np.array([i for i in fold.train if len(prep.rects[i])])[:8]
     step_ms = {"encoder trained": _step_ms(cfg, prep, idx, False, False, seed),
                "encoder frozen": _step_ms(cfg, prep, idx, True, False, seed),

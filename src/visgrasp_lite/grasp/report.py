@@ -294,8 +294,8 @@ def _row_changing(v: dict, profile: str, key: str) -> str | None:
 def recipe_verdicts(rec: ResultRecord) -> list[Verdict]:
     """What the recipe's choices buy in this run: more scenes and the schedule each raise the
     accuracy; the skips help; where the record has the largest M: it beats M = 1 with the
-    profile's recipe, not with the foreground weight, and gains from the profile's epochs;
-    caching the features makes a training step faster."""
+    profile's recipe, not with the foreground weight, and gains from the profile's epochs; the
+    thesis's augmented copies help M = 1 and the largest M; caching the features makes a training step faster."""
     v = rec.metrics["variants"]
     n = list(v)
     top = {k: v[k]["accuracy_top"] for k in n}
@@ -308,6 +308,11 @@ def recipe_verdicts(rec: ResultRecord) -> list[Verdict]:
            higher("The one-cycle schedule helps", "one-cycle", top[n[1]], "constant", top[n[2]], ours=True),
            higher("Long skip connections help a frozen encoder at this size", "with skips", top[n[1]],
                   "without", top[n[3]], ours=True)]
+    aug = _row_changing(v, n[1], "copies")  # (records from before that row: none)
+    copies = aug and f"{aug.split(': ')[1]} (4.4.2's augmentation)"
+    if aug:
+        out.append(higher(f"At the profile's epochs, {copies} help M = 1", "with the copies", top[aug], "without",
+                          top[n[1]], ours=True))
     m = _multi(v[n[1]]).get("hypotheses")
     if m:
         many = _multi(v[n[1]])["accuracy_top"]
@@ -318,6 +323,9 @@ def recipe_verdicts(rec: ResultRecord) -> list[Verdict]:
             out.append(higher(f"With {fg.split(' instead')[0]} (this book's earlier loss), M = {m} hypotheses do not "
                               "beat one", f"M = {m}", _multi(v[fg])["accuracy_top"], "M = 1", top[fg], expect=False,
                               ours=True))
+        if aug and _multi(v[aug]):
+            out.append(higher(f"At the profile's epochs, {copies} help M = {m}", "with the copies",
+                              _multi(v[aug])["accuracy_top"], "without", many, ours=True))
         if ep and _multi(v[ep]):  # (none in smoke, whose one epoch cannot be halved)
             fewer = ep.split(" instead")[0]
             out.append(higher(f"The profile's epochs ({v[n[1]]['settings']['epochs']}) help M = {m} against {fewer}",

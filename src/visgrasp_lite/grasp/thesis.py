@@ -11,6 +11,7 @@ PEERS_T41 = {"Jiang et al. 2011": (60.5, 58.3), "Lenz et al. 2015": (73.9, 75.6)
              "Redmon and Angelova 2015": (88.0, 87.1), "Asif et al. 2017": (88.2, 87.5),
              "Kumra and Kanan 2017 (RGB-D)": (89.2, 89.0), "Guo et al. 2017": (93.2, 89.1),
              "Kumra and Kanan 2017 (RGB)": (88.8, 87.7)}
+COPIES = 6  # 4.4.2: each training image augmented six times, the copies drawn once
 RUNTIME_MS = 56.0  # per image on a Titan Xp, independent of M (4.5.1)
 RANDOM_GT = {"largest": 82.0, "random": 68.0}  # 4.5.3: single-grasp model, largest against a random ground truth
 
