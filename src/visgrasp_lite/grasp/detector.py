@@ -81,8 +81,8 @@ class Prepared:
             for i, (img, r) in enumerate(zip(self.images, self.rects)):
                 rng = np.random.default_rng([seed, i])
                 for c in range(copies):
-                    img2, r2 = augment(img, r, rng, translate_px) if len(r) else (img, r)
-                    if not len(r2):
+                    img2, r2 = augment(img, r, rng, translate_px)
+                    if not len(r2):  # (a crop without rectangles, too)
                         img2, r2 = img, r
                     images[c].append(img2)
                     rects[c].append(np.asarray(r2, np.float32))
@@ -126,6 +126,11 @@ def translate_px(cfg: FCRNConfig) -> float:
     return 20 * cfg.input_size / THESIS_CROP_PX
 
 
+def dihedral_views(cfg: FCRNConfig) -> int:
+    """How many dihedral views of every crop a config's cached-feature training reads (1 to 8)."""
+    return max(1, min(8, cfg.dihedral))
+
+
 def caches_features(cfg: FCRNConfig) -> bool:
     """Whether training computes the encoder's features once (frozen encoder, no augmentation)."""
     return cfg.freeze_encoder and not cfg.augment
@@ -137,7 +142,7 @@ def precompute_features(data: Prepared, cfg: FCRNConfig) -> None:
     ``data`` do not each compute them."""
     if caches_features(cfg):
         net = build_fcrn(cfg, 1)
-        data.views(net, max(1, min(8, cfg.dihedral)))
+        data.views(net, dihedral_views(cfg))
         if cfg.copies:
             data.copies(net, cfg.copies, translate_px(cfg))
 
@@ -215,7 +220,7 @@ class GraspDetector:
         choose = (lambda r: int(rng.integers(len(r)))) if (m > 1 or random_gt) else largest
         size = data.images.shape[1]
         if caches_features(cfg):
-            views = max(1, min(8, cfg.dihedral))
+            views = dihedral_views(cfg)
             if self.model.encoder_name != "lite0" or not pretrained:
                 raise ValueError("cached features need the frozen ImageNet encoder (encoder lite0, pretrained)")
             feats = list(data.views(self.model, views))
