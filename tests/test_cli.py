@@ -13,11 +13,25 @@ def _run(*args):
                           timeout=300)
 
 
-def test_help_texts():
-    for args in (["--help"], ["run", "--help"], ["data", "check", "--help"]):
-        out = _run(*args)
-        assert out.returncode == 0, out.stderr
-        assert "usage: visgrasp" in out.stdout
+def _main(capsys, *args):
+    """``visgrasp ARGS`` in this process (a subprocess costs seconds of imports): exit code, stdout, stderr."""
+    capsys.readouterr()
+    try:
+        code = main(list(args))
+    except SystemExit as e:  # argparse's --help and usage errors
+        code = e.code if isinstance(e.code, int) else 1
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_help_texts(capsys):
+    out = _run("--help")  # the installed entry point, once
+    assert out.returncode == 0, out.stderr
+    assert "usage: visgrasp" in out.stdout and "predict-grasp" in out.stdout  # the parts' commands are found
+    for args in (["run", "--help"], ["data", "check", "--help"]):
+        code, stdout, stderr = _main(capsys, *args)
+        assert code == 0, stderr
+        assert "usage: visgrasp" in stdout
 
 
 def test_info_lists_datasets(monkeypatch, capsys):
@@ -75,32 +89,27 @@ def test_parameters_are_declared_checked_and_listed(capsys, tmp_path):
     assert "KEY=VALUE" in capsys.readouterr().err
 
 
-def test_part_commands_are_found():
-    out = _run("--help")
-    assert "predict-grasp" in out.stdout
-
-
-def test_data_check_wrong_layout_exits_non_zero(tmp_path):
-    out = _run("data", "check", "--kind", "coil100", str(tmp_path))
-    assert out.returncode != 0
-    assert "obj{N}__{angle}.png" in out.stderr
+def test_data_check_wrong_layout_exits_non_zero(tmp_path, capsys):
+    code, _, stderr = _main(capsys, "data", "check", "--kind", "coil100", str(tmp_path))
+    assert code != 0
+    assert "obj{N}__{angle}.png" in stderr
 
 
 @needs_cornell
-def test_data_check_cornell_counts():
-    out = _run("data", "check", "--kind", "cornell", str(CORNELL_DIR), "--json")
-    assert out.returncode == 0, out.stderr
-    rep = json.loads(out.stdout)
+def test_data_check_cornell_counts(capsys):
+    code, stdout, stderr = _main(capsys, "data", "check", "--kind", "cornell", str(CORNELL_DIR), "--json")
+    assert code == 0, stderr
+    rep = json.loads(stdout)
     assert rep["images"] == 75 and rep["objects"] == 22
     assert rep["nan_rectangles"] == {"pcd0132cpos.txt": [9, 13], "pcd0165cpos.txt": [9]}
     assert rep["nan_rectangles_skipped"] == 3
 
 
 @needs_coil
-def test_data_check_coil_counts():
-    out = _run("data", "check", "--kind", "coil100", str(COIL_DIR), "--json")
-    assert out.returncode == 0, out.stderr
-    rep = json.loads(out.stdout)
+def test_data_check_coil_counts(capsys):
+    code, stdout, stderr = _main(capsys, "data", "check", "--kind", "coil100", str(COIL_DIR), "--json")
+    assert code == 0, stderr
+    rep = json.loads(stdout)
     assert rep["objects"] == 50 and rep["images"] == 3568
     assert rep["missing_views_total"] == 32
     assert rep["missing_views"]["22"] == [120, 190, 195, 275]

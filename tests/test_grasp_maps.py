@@ -199,6 +199,27 @@ def test_evaluation_counts_top_lower_upper_and_mean_from_known_maps(tiny_scenes)
     assert m["ms_per_image"]["network"] > 0 and set(m["ms_per_image"]) >= {"network", "network_batched", "total"}
 
 
+def test_each_scored_network_is_timed_on_the_profiles_timing_crops(tiny_scenes, monkeypatch):
+    """A fold's networks are timed one image at a time on ``fcrn.timing_images`` test crops (smoke 2,
+    the other profiles 10): the experiment's cell passes the config's number to ``evaluate``."""
+    from dataclasses import replace
+
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.grasp import evaluation, experiments
+    from visgrasp_lite.grasp.detector import prepare
+
+    assert get_config("smoke").fcrn.timing_images == 2
+    assert get_config("fast").fcrn.timing_images == get_config("full").fcrn.timing_images == 10
+    cfg = replace(get_config("smoke").fcrn, timing_images=3, augment=False)
+    prep = prepare(tiny_scenes, cfg.input_size)
+    timed = []
+    real = evaluation.median_ms
+    monkeypatch.setattr(evaluation, "median_ms", lambda fn, **kw: timed.append(kw) or real(fn, **kw))
+    idx = np.arange(len(prep.images))
+    cells, _, _ = experiments._fit_and_score(prep, ("fcrn", cfg, (1,), idx[:4], idx[4:], 0, False, None, None), 1)
+    assert len(timed) == 3 and cells[1].metrics["ms_per_image"]["network"] > 0
+
+
 def test_fcrn_loss_falls_and_it_fits_eight_crops(tiny_scenes):
     """The CPU recipe can memorise eight training crops: the meta-loss falls and most of the
     crops' own rectangles come back out of the maps (what fcrn-recipe measures for the book)."""

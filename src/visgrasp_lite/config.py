@@ -125,6 +125,7 @@ class FCRNConfig:
     #                    crop in 1 (as is), 2 (and mirrored), 4 (and turned upside down) or 8 views
     copies: int = 0  # with a frozen encoder and no augmentation: this many 4.4.2-augmented copies of every
     #                  crop, drawn once and their features cached, as extra views (the thesis drew 6 once)
+    timing_images: int = 10  # test crops each scored network is timed on one at a time (its ms per image)
 
 
 @dataclass(frozen=True)
@@ -221,7 +222,7 @@ _SIZES: dict[str, dict[str, Any]] = {
         classical=ClassicalConfig(n_words=32, sift_step=16, max_descriptors=4000),
         transfer=TransferConfig(image_size=64, finetune_folds=1, finetune_epochs=1, view_step=2),
         fcrn=FCRNConfig(input_size=64, epochs=1, folds=2, hypotheses=(1, 3), batch_size=8, workers=1,
-                        **_CPU_FCRN),
+                        timing_images=2, **_CPU_FCRN),
         fusion=FusionConfig(input_size=32, epochs=1, folds=1, **_CPU_FUSION),
         realtime=RealtimeConfig(copies=1, ablation_copies=1, real_view_step=12),
     ),

@@ -113,7 +113,7 @@ def _multitask_fold(prep: Any, job: tuple, threads: int) -> dict[str, Any]:
     multi, seconds = fold_detector(fc, fu, prep, train, seed, model_dir, reuse=False)
     out["multi"] = {"seconds": seconds, "history": multi.history}
     for name, det in (("single", single), ("multi", multi)):
-        cell = evaluate(det, prep, test)
+        cell = evaluate(det, prep, test, fc.timing_images)
         cell.detector = None
         out[name]["cell"] = cell
     out["depth"] = depth_errors(*predicted_depth_metres(multi, prep, test))

@@ -201,7 +201,8 @@ def _fit_and_score(prep: Any, job: tuple, threads: int) -> tuple[Any, dict | Non
     kind, fc, hyps, train, test, seed, random_gt, init, keep, *rest = job
     score_train = int(rest[0]) if rest else 0
     if kind == "ggcnn":
-        return GGCNNDetector(fc.epochs, views=fc.dihedral).fit(prep, train, seed).evaluate(prep, test), None, threads
+        peer = GGCNNDetector(fc.epochs, views=fc.dihedral).fit(prep, train, seed)
+        return peer.evaluate(prep, test, fc.timing_images), None, threads
     cells, state = {}, None
     for m in hyps:
         start = None
@@ -209,7 +210,7 @@ def _fit_and_score(prep: Any, job: tuple, threads: int) -> tuple[Any, dict | Non
             start = GraspDetector(fc, m, build_fcrn(fc, m, pretrained=False))
             start.model.load_state_dict(init[m])
         det = GraspDetector(fc, m).fit(prep, train, init_seed(seed, m), False, random_gt=random_gt, init_from=start)
-        cell = evaluate(det, prep, test)
+        cell = evaluate(det, prep, test, fc.timing_images)
         if score_train:  # how well it fits its own training crops: short of data, or of capacity?
             cell.metrics["accuracy_top_train"] = evaluate(det, prep, np.asarray(train)[:score_train], 1).metrics["accuracy_top"]
         cell.detector = None  # the cell travels back without its network
