@@ -49,12 +49,12 @@ unit: $(STAMP)
 
 # the chapters two at a time (pytest-xdist), each kernel on one thread and one worker; the longest
 # first (so that neither lane is left with a long one at the end), cnn before the two that reuse
-# its record, then every other chapter
+# its record, then every other chapter; the log lists each chapter's seconds
 FIRST := $(addprefix chapters/,$(addsuffix .ipynb,07_fcrn 05_realtime 08_fusion 02_cnn 03_sift_vs_cnn 04_transfer))
 NOTEBOOKS := $(FIRST) $(filter-out $(FIRST),$(sort $(wildcard chapters/*.ipynb)))
 notebooks: $(STAMP)
 	VISGRASP_PROFILE=smoke VISGRASP_THREADS=1 VISGRASP_WORKERS=1 PATH=$(abspath $(BIN)):$$PATH $(BIN)/python -m pytest -q \
-		-n 2 --nbmake --nbmake-kernel=python3 --nbmake-timeout=600 -p no:cacheprovider $(NOTEBOOKS)
+		-n 2 --nbmake --nbmake-kernel=python3 --nbmake-timeout=600 -p no:cacheprovider --durations=0 $(NOTEBOOKS)
 
 data: $(STAMP)
 	VISGRASP_PROFILE=$(PROFILE) $(BIN)/visgrasp data prepare
