@@ -47,11 +47,11 @@ test: unit notebooks
 unit: $(STAMP)
 	VISGRASP_PROFILE=smoke $(BIN)/python -m pytest -q -p no:cacheprovider tests
 
-# the chapters two at a time (pytest-xdist), each kernel on one thread and one worker; the longest
-# first (so that neither lane is left with a long one at the end), cnn before the two that reuse
-# its record, then every other chapter; the log lists each chapter's seconds
-FIRST := $(addprefix chapters/,$(addsuffix .ipynb,07_fcrn 05_realtime 08_fusion 02_cnn 03_sift_vs_cnn 04_transfer))
-NOTEBOOKS := $(FIRST) $(filter-out $(FIRST),$(sort $(wildcard chapters/*.ipynb)))
+# the chapters two at a time (pytest-xdist), each kernel on one thread and one worker, in the book's
+# order: the data chapter renders the synthetic sets before the long chapters need them (longest
+# first measured slower from a fresh clone, 295 s against 258 s: two chapters rendered the same
+# data at once); the log lists each chapter's seconds
+NOTEBOOKS := $(sort $(wildcard chapters/*.ipynb))
 notebooks: $(STAMP)
 	VISGRASP_PROFILE=smoke VISGRASP_THREADS=1 VISGRASP_WORKERS=1 PATH=$(abspath $(BIN)):$$PATH $(BIN)/python -m pytest -q \
 		-n 2 --nbmake --nbmake-kernel=python3 --nbmake-timeout=600 -p no:cacheprovider --durations=0 $(NOTEBOOKS)
