@@ -49,7 +49,7 @@ unit: $(STAMP)
 
 # the chapters two at a time (pytest-xdist), each kernel on one thread and one worker, in the book's
 # order: the data chapter renders the synthetic sets before the long chapters need them (longest
-# first measured slower from a fresh clone, 295 s against 258 s: two chapters rendered the same
+# first measured slower from a fresh clone, 295 s against 258 s: most likely two chapters rendering the same
 # data at once); the log lists each chapter's seconds
 NOTEBOOKS := $(sort $(wildcard chapters/*.ipynb))
 notebooks: $(STAMP)
