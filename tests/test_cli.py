@@ -19,7 +19,7 @@ def _main(capsys, *args):
     try:
         code = main(list(args))
     except SystemExit as e:  # argparse's --help and usage errors
-        code = e.code if isinstance(e.code, int) else 1
+        code = 0 if e.code is None else (e.code if isinstance(e.code, int) else 1)
     out = capsys.readouterr()
     return code, out.out, out.err
 

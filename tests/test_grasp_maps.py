@@ -205,7 +205,7 @@ def test_each_scored_network_is_timed_on_the_profiles_timing_crops(tiny_scenes, 
     from dataclasses import replace
 
     from visgrasp_lite.config import get_config
-    from visgrasp_lite.grasp import evaluation, experiments
+    from visgrasp_lite.grasp import evaluation, experiments, peer
     from visgrasp_lite.grasp.detector import prepare
 
     assert get_config("smoke").fcrn.timing_images == 2
@@ -218,6 +218,10 @@ def test_each_scored_network_is_timed_on_the_profiles_timing_crops(tiny_scenes, 
     idx = np.arange(len(prep.images))
     cells, _, _ = experiments._fit_and_score(prep, ("fcrn", cfg, (1,), idx[:4], idx[4:], 0, False, None, None), 1)
     assert len(timed) == 3 and cells[1].metrics["ms_per_image"]["network"] > 0
+    timed.clear()  # GG-CNN, the peer: the same crops, and one more call that times its decoding
+    monkeypatch.setattr(peer, "median_ms", lambda fn, **kw: timed.append(kw) or real(fn, **kw))
+    row, _, _ = experiments._fit_and_score(prep, ("ggcnn", cfg, (), idx[:4], idx[4:], 0, False, None, None), 1)
+    assert len(timed) == 3 + 1 and row["ms_per_image"]["network"] > 0
 
 
 def test_fcrn_loss_falls_and_it_fits_eight_crops(tiny_scenes):
