@@ -48,13 +48,11 @@ unit: $(STAMP)
 	VISGRASP_PROFILE=smoke $(BIN)/python -m pytest -q -p no:cacheprovider tests
 
 # the chapters two at a time (pytest-xdist), each kernel on one thread and one worker, in the book's
-# order: the data chapter renders the synthetic sets before the long chapters need them (longest
-# first measured slower from a fresh clone, 295 s against 258 s: most likely two chapters rendering the same
-# data at once); the log lists each chapter's seconds
-NOTEBOOKS := $(sort $(wildcard chapters/*.ipynb))
+# order (longest first measured slower from a fresh clone: 295 s against 258 s); the log lists each
+# chapter's seconds
 notebooks: $(STAMP)
 	VISGRASP_PROFILE=smoke VISGRASP_THREADS=1 VISGRASP_WORKERS=1 PATH=$(abspath $(BIN)):$$PATH $(BIN)/python -m pytest -q \
-		-n 2 --nbmake --nbmake-kernel=python3 --nbmake-timeout=600 -p no:cacheprovider --durations=0 $(NOTEBOOKS)
+		-n 2 --nbmake --nbmake-kernel=python3 --nbmake-timeout=600 -p no:cacheprovider --durations=0 chapters/*.ipynb
 
 data: $(STAMP)
 	VISGRASP_PROFILE=$(PROFILE) $(BIN)/visgrasp data prepare
