@@ -125,7 +125,8 @@ class FCRNConfig:
     #                    crop in 1 (as is), 2 (and mirrored), 4 (and turned upside down) or 8 views
     copies: int = 0  # with a frozen encoder and no augmentation: this many 4.4.2-augmented copies of every
     #                  crop, drawn once and their features cached, as extra views (the thesis drew 6 once)
-    timing_images: int = 10  # test crops each scored network is timed on one at a time (its ms per image)
+    timing_images: int = 10  # test crops each network of Table 4.1 (every FCRN, GG-CNN) is timed on one at a
+    #                          time (its ms per image); Table 5.2 times each fusion design on one test crop
 
 
 @dataclass(frozen=True)

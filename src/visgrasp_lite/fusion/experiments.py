@@ -195,7 +195,8 @@ def _fusion_fold(prep: Any, job: tuple, threads: int) -> dict[str, Any]:
     """One fold (a cell of the grid, every design of it): the fold's multi-task FCRN (trained, or reused from ``multitask``), its maps
     and depth for every image, then each design trained on the training images and scored
     on the test images.  On BOC the voters' inner folds keep each object on one side
-    (``objects``), as the outer folds do."""
+    (``objects``), as the outer folds do.  Each design's seconds per image (Table 5.2) are
+    timed on the fold's first test crop, 3 calls after a warm-up, in every profile."""
     fc, fu, cnn, train, test, seed, names, model_dir, keep_examples, objects = job
     det, fcrn_seconds = fold_detector(fc, fu, prep, train, seed, model_dir)
     xtr = fusion_inputs(det, prep, train, fu.input_size)

@@ -52,7 +52,7 @@ class CellResult:
     detector: GraspDetector | None = field(default=None, repr=False)
 
 
-def evaluate(detector: GraspDetector, data: Prepared, idx: np.ndarray, timing_images: int = 10) -> CellResult:
+def evaluate(detector: GraspDetector, data: Prepared, idx: np.ndarray, timing_images: int) -> CellResult:
     """The Cornell metric on the top-ranked hypothesis (Table 4.1), and, over the M hypotheses:
     all right (``accuracy_lower``), any right (``accuracy_upper``), and the mean success of a
     hypothesis (``accuracy_mean_hypothesis``: what picking one at random would score; deformed
@@ -65,8 +65,8 @@ def evaluate(detector: GraspDetector, data: Prepared, idx: np.ndarray, timing_im
     ``accuracy_ceiling`` is the share of images with a ground truth that survives its own round
     trip through a belief map of this size: no network can beat it.
 
-    ``ms_per_image``: ``network`` is one image at a time (a user's snapshot; median over
-    ``timing_images`` test crops), ``network_batched`` the per-image time in batches of 8,
+    ``ms_per_image``: ``network`` is one image at a time (a user's snapshot; median over the
+    first ``timing_images`` test crops, the profile's ``fcrn.timing_images``), ``network_batched`` the per-image time in batches of 8,
     then the ranking and the conversion to rectangles; ``total`` adds the first three."""
     codec = detector.codec
     sw = Stopwatch()

@@ -97,9 +97,9 @@ class GGCNNDetector:
         """One rectangle (crop pixels) per crop."""
         return [decode_ggcnn(m) for m in self.predict_maps(crops)]
 
-    def evaluate(self, data: Prepared, idx: np.ndarray, timing_images: int = 10) -> dict[str, float]:
+    def evaluate(self, data: Prepared, idx: np.ndarray, timing_images: int) -> dict[str, float]:
         """The Cornell metric of its one grasp per crop, and the ms of one image (network, then
-        the smoothing and peak)."""
+        the smoothing and peak; the network's median over the first ``timing_images`` test crops)."""
         rects = self.predict_rects(data.images[idx])
         ok = [cornell_match(r, rectangles_from_array(data.rects[i])) for r, i in zip(rects, idx)]
         probe = data.images[idx[:max(1, timing_images)]]
