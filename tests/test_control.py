@@ -1,3 +1,4 @@
+import cv2
 import numpy as np
 import pytest
 
@@ -195,6 +196,67 @@ def test_snapshot_pipeline_keeps_a_thin_object_on_a_grained_table():
     now = SnapshotPipeline(out_size=64)
     assert box_found(now(frame), mask)
     assert not box_found(SnapshotPipeline.first_version(now)(frame), mask)
+
+
+def test_edge_magnitude_is_the_same_on_every_call():
+    """cv2.magnitude gave other last bits on some calls with the same input, which moved a few
+    training snapshots between runs of the same code; the pipeline's magnitude must not."""
+    from visgrasp_lite.realtime.snapshot import edge_magnitude
+
+    rng = np.random.default_rng(0)
+    grey = (rng.random((240, 320)) * 255).astype(np.uint8)
+    first = edge_magnitude(grey)
+    assert all(np.array_equal(first, edge_magnitude(grey)) for _ in range(20))
+    gx = cv2.Sobel(cv2.GaussianBlur(grey, (0, 0), 1.0), cv2.CV_64F, 1, 0, ksize=3)
+    gy = cv2.Sobel(cv2.GaussianBlur(grey, (0, 0), 1.0), cv2.CV_64F, 0, 1, ksize=3)
+    np.testing.assert_allclose(first, np.hypot(gx, gy), rtol=1e-5, atol=1e-3)
+
+
+def _thin_object_frame() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A 4 px pen on a grained table, its true mask, and a rough mask such as the edge
+    pipeline leaves on a thin object: a 2 px margin round the part of the pen it found (all but
+    its last 6 px, which lie inside the padding GrabCut may claim)."""
+    h, w = 120, 160
+    yy, xx = np.mgrid[0:h, 0:w]
+    grain = (110 + 10 * np.sin(xx / 2.0 + 3 * np.sin(yy / 9.0))).astype(np.uint8)
+    frame = np.repeat(grain[..., None], 3, axis=2)
+    truth = np.zeros((h, w), bool)
+    truth[58:62, 50:110] = True
+    frame[truth] = (30, 40, 200)
+    found = np.zeros((h, w), np.uint8)
+    found[58:62, 50:104] = 1
+    rough = cv2.dilate(found, np.ones((5, 5), np.uint8)) > 0
+    return frame, truth, rough
+
+
+def test_refine_mask_recovers_a_thin_object_and_falls_back_when_it_cannot():
+    from visgrasp_lite.realtime.experiments import mask_iou
+    from visgrasp_lite.realtime.snapshot import refine_mask
+
+    frame, truth, rough = _thin_object_frame()
+    ys, xs = np.nonzero(rough)
+    box = (int(xs.min()), int(ys.min()), int(np.ptp(xs)) + 1, int(np.ptp(ys)) + 1)
+    refined = refine_mask(frame, rough, box, iters=2)
+    assert mask_iou(refined, truth) > mask_iou(rough, truth) + 0.1
+    assert refined[58:62, 104:110].all()  # the part the edges lost is the pen's again
+    empty = np.zeros_like(rough)
+    assert not refine_mask(frame, empty, (0, 0, 5, 5)).any()  # nothing to refine: nothing comes back
+    # a rough mask GrabCut would shrink to under keep_share of itself comes back as it was
+    assert np.array_equal(refine_mask(frame, rough, box, iters=2, keep_share=0.99), rough)
+
+
+def test_pipeline_refines_the_kept_mask_only_when_asked():
+    frame, truth, _ = _thin_object_frame()
+    plain = SnapshotPipeline(out_size=64)(frame)
+    refined = SnapshotPipeline(out_size=64, refine_iters=2)(frame)
+    assert plain.found and refined.found and "refined" not in plain.stages and "refined" in refined.stages
+    from visgrasp_lite.realtime.experiments import mask_iou
+
+    assert mask_iou(refined.mask, truth) > mask_iou(plain.mask, truth)
+    x, y, w, h = refined.bbox  # the box is the refined mask's
+    ys, xs = np.nonzero(refined.mask)
+    assert (x, y, x + w - 1, y + h - 1) == (xs.min(), ys.min(), xs.max(), ys.max())
+    assert SnapshotPipeline.first_version(SnapshotPipeline(refine_iters=2)).refine_iters == 0
 
 
 def test_unclosed_outline_is_filled_by_its_hull():

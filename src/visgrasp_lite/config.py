@@ -170,6 +170,8 @@ class RealtimeConfig:
     ablation_view_step: int = 1  # the ablation's networks see every n-th turntable image
     seeds: int = 1  # networks trained (initialisation and shuffling seeds seed, seed + 1, ...) for the spread
     real_view_step: int = 1  # trained on a real turntable set (COIL-100, ALOI): every n-th 5-degree view
+    refine_iters: int = 2  # GrabCut rounds refining the snapshot's mask in the system's test pipeline (0: none);
+    #                        the training frames keep the edge pipeline's masks (realtime.system.system_pipeline)
 
 
 @dataclass(frozen=True)
@@ -307,6 +309,8 @@ THESIS_SETTINGS: dict[str, ThesisSetting] = {
     "realtime.grips": ThesisSetting(4, "3.4", "lateral is future work, 3.7.5"),
     "realtime.seeds": ThesisSetting(1, "3.5.2", "one network"),
     "realtime.real_view_step": ThesisSetting(1, "3.4.1", "every ALOI view"),
+    "realtime.refine_iters": ThesisSetting(0, "3.4.6, Fig 3.11", "the thesis's pipeline ends at erosion and noise "
+                                                                 "filtering; no colour refinement of the mask"),
     "realtime.ablation_copies": ThesisSetting(NOT_STATED, "-", "no ablation in the thesis"),
     "realtime.ablation_view_step": ThesisSetting(NOT_STATED, "-", "no ablation in the thesis"),
     "scenes.width": ThesisSetting(640, "4.4.1", "Cornell"),

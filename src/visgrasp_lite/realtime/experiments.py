@@ -93,6 +93,36 @@ def segmentation_table(setup: RealtimeSetup) -> dict[str, Any]:
         out[name] = {g: float(100 * hits[labels == k].mean()) if (labels == k).any() else float("nan")
                      for k, g in enumerate(wc.classes)}
         out[name]["all"] = float(100 * hits.mean())
+    if setup.pipeline.refine_iters > 0:
+        out["mask_iou"] = mask_iou_table(setup, idx)
+    return out
+
+
+def mask_iou(a: np.ndarray, b: np.ndarray) -> float:
+    """Intersection over union of two boolean masks (0 when both are empty)."""
+    union = np.logical_or(a, b).sum()
+    return float(np.logical_and(a, b).sum() / union) if union else 0.0
+
+
+def mask_iou_table(setup: RealtimeSetup, idx: np.ndarray) -> dict[str, dict[str, float]]:
+    """Per grip, the mean intersection over union of the snapshot's mask with the object's own,
+    over the test frames ``idx`` where the object's box is found, for the edge pipeline's mask
+    (``edges``) and the same refined by GrabCut (``refined``, the system's)."""
+    wc = setup.webcam
+    pipes = {"edges": dataclasses.replace(setup.pipeline, refine_iters=0), "refined": setup.pipeline}
+    out: dict[str, dict[str, float]] = {}
+    for name, pipe in pipes.items():
+        ious, labels = [], []
+        with opencv_one_thread():
+            for i in idx:
+                snap = pipe(wc.images[i])
+                if box_found(snap, wc.masks[i]):
+                    ious.append(mask_iou(snap.mask, wc.masks[i]))
+                    labels.append(int(wc.labels[i]))
+        ious_a, labels_a = np.array(ious), np.array(labels)
+        out[name] = {g: float(ious_a[labels_a == k].mean()) if (labels_a == k).any() else float("nan")
+                     for k, g in enumerate(wc.classes)}
+        out[name]["all"] = float(ious_a.mean()) if len(ious_a) else float("nan")
     return out
 
 
@@ -179,6 +209,10 @@ def realtime(ctx: Context, augment: str | None = None, grips: int | None = None,
     photos = photos_for(ctx)
     metrics, rows = evaluate(setup)
     metrics["ceilings"] = ceilings(setup, cfg)
+    if setup.pipeline.refine_iters > 0:  # the same network on the edge pipeline's masks: what refining buys
+        m0, _ = evaluate(dataclasses.replace(setup, pipeline=dataclasses.replace(setup.pipeline, refine_iters=0)))
+        metrics["unrefined"] = {k: m0[k] for k in ("accuracy", "accuracy_seen", "accuracy_novel", "per_grip",
+                                                   "no_object_found")}
     if library is None:  # the pipeline's own errors (the same whatever the network) and the test as first run
         metrics["segmentation"] = segmentation_table(setup)
         metrics["before"] = before(cfg, grips)

@@ -193,6 +193,36 @@ def segmentation_frame(rec: ResultRecord) -> pd.DataFrame:
         index=lambda g: SHORT.get(g, g)).round(1)
 
 
+def refinement_frame(rec: ResultRecord) -> pd.DataFrame | None:
+    """Per grip, the snapshot mask's mean IoU with the object's own (frames whose box is found)
+    from the edges alone and refined by GrabCut, and the same network's accuracy with each;
+    None when the run did not refine."""
+    seg, un = rec.metrics.get("segmentation", {}), rec.metrics.get("unrefined")
+    if "mask_iou" not in seg or un is None:
+        return None
+    m = rec.metrics
+    acc_edges = {**un["per_grip"], "all": un["accuracy"]}
+    acc_refined = {**m["per_grip"], "all": m["accuracy"]}
+    return pd.DataFrame({"mask IoU, edges": seg["mask_iou"]["edges"], "mask IoU, refined": seg["mask_iou"]["refined"],
+                         "accuracy, edges (%)": acc_edges, "accuracy, refined (%)": acc_refined}).rename(
+        index=lambda g: SHORT.get(g, g)).round(2)
+
+
+def refinement_sentence(rec: ResultRecord) -> str:
+    """What the GrabCut refinement bought on this run's test, from its own numbers."""
+    un = rec.metrics.get("unrefined")
+    if un is None:
+        return "This run did not refine the snapshot's mask (`realtime.refine_iters` is 0)."
+    m, iou = rec.metrics, rec.metrics["segmentation"]["mask_iou"]
+    worst = min((g for g in iou["edges"] if g != "all"), key=iou["edges"].get)
+    return (f"Refining the mask raised its overlap with the object's own from {iou['edges']['all']:.2f} to "
+            f"{iou['refined']['all']:.2f} (IoU, all test frames whose box is found), and for {SHORT.get(worst, worst)} "
+            f"objects, the worst segmented, from {iou['edges'][worst]:.2f} to {iou['refined'][worst]:.2f}. The same "
+            f"network scores {un['accuracy']:.1f} % on the edge pipeline's masks and {m['accuracy']:.1f} % on the "
+            f"refined ones ({m['accuracy'] - un['accuracy']:+.1f} points; novel objects {un['accuracy_novel']:.1f} -> "
+            f"{m['accuracy_novel']:.1f} %), at {m['latency_ms']['preprocess']:.1f} ms for the whole pipeline per frame.")
+
+
 def spread_table(rec: ResultRecord) -> pd.DataFrame:
     """The test for every network trained (seeds of initialisation and shuffling, same data)."""
     sd = rec.metrics["seeds"]

@@ -15,7 +15,10 @@ textured tables do not defeat it:
 * the kept blob is the one **nearest the frame's centre**, where the user points the hand,
   among those that do not touch the frame's edge (a table edge or horizon crosses it);
 * an outline the edges did not close (the blob fills under half its convex hull) is filled
-  by its hull.
+  by its hull;
+* optionally (``refine_iters`` > 0; the real-time system's test pipeline, see
+  :func:`refine_mask`), the kept blob's mask is refined by GrabCut inside its box, since
+  dilation and erosion leave a thin object's mask a blob around its edges.
 
 An empty frame gives ``found = False`` and no image.  :meth:`SnapshotPipeline.first_version`
 is the pipeline before these choices, kept for the chapter's before / after table.
@@ -65,6 +68,8 @@ class SnapshotPipeline:
     open_outline: float = 0.5  # a kept blob filling less of its convex hull than this is an outline the
     #                            edges did not close (a thin or low-contrast object): its hull is filled
     select: str = "aim"  # which blob: "aim" (nearest the frame's centre, where the user points) or "largest"
+    refine_iters: int = 0  # GrabCut iterations refining the kept blob's mask inside its box (0: no refinement)
+    refine_pad: int = 8  # frame pixels around the blob's box that GrabCut may take as object or background
 
     @classmethod
     def first_version(cls, like: "SnapshotPipeline") -> "SnapshotPipeline":
@@ -72,7 +77,8 @@ class SnapshotPipeline:
         largest blob off the frame's edge, a larger noise threshold, no hull; kept to show what
         the present one changed (it lost most thin objects)."""
         return dataclasses.replace(like, edge_threshold=0.18, strong_threshold=None, blur_sigma=1.5,
-                                   min_area_fraction=0.002, select="largest", open_outline=0.0, lines_first=False)
+                                   min_area_fraction=0.002, select="largest", open_outline=0.0, lines_first=False,
+                                   refine_iters=0)
 
     def __call__(self, frame: np.ndarray) -> SnapshotResult:
         if frame is None or frame.ndim != 3 or frame.shape[2] != 3:
@@ -80,10 +86,7 @@ class SnapshotPipeline:
         st: dict[str, np.ndarray] = {"original": frame}
         grey = cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY)
         st["grey"] = grey
-        smooth = cv2.GaussianBlur(grey, (0, 0), self.blur_sigma) if self.blur_sigma > 0 else grey
-        gx = cv2.Sobel(smooth, cv2.CV_32F, 1, 0, ksize=3)
-        gy = cv2.Sobel(smooth, cv2.CV_32F, 0, 1, ksize=3)
-        mag = cv2.magnitude(gx, gy)
+        mag = edge_magnitude(grey, self.blur_sigma)
         peak = float(mag.max())
         if peak <= 1e-6:
             return SnapshotResult(False, st, reason="empty frame: no edges")
@@ -126,9 +129,14 @@ class SnapshotPipeline:
                 mask = hull > 0
                 st["hull filled"] = hull * 255
         st["eroded"] = (mask * 255).astype(np.uint8)
+        x, y, w, h = (int(v) for v in stats[keep, :4])
+        if self.refine_iters > 0:
+            mask = refine_mask(frame, mask, (x, y, w, h), self.refine_iters, self.refine_pad)
+            st["refined"] = (mask * 255).astype(np.uint8)
+            ys, xs = np.nonzero(mask)
+            x, y, w, h = int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1)
         masked = frame * mask[..., None]
         st["masked"] = masked
-        x, y, w, h = (int(v) for v in stats[keep, :4])
         out = self._recentre(masked, (x, y, w, h))
         st["recentred"] = out
         return SnapshotResult(True, st, mask, (x, y, w, h), out)
@@ -183,6 +191,47 @@ class SnapshotPipeline:
         if sx1 > sx0 and sy1 > sy0:
             canvas[sy0 - y0:sy1 - y0, sx0 - x0:sx1 - x0] = masked[sy0:sy1, sx0:sx1]
         return cv2.resize(canvas, (self.out_size, self.out_size), interpolation=cv2.INTER_AREA)
+
+
+def edge_magnitude(grey: np.ndarray, blur_sigma: float = 1.0) -> np.ndarray:
+    """Sobel gradient magnitude (float32) of a grey image smoothed by a Gaussian of
+    ``blur_sigma`` (0: none).  The magnitude is NumPy's ``hypot``: ``cv2.magnitude`` differs
+    from call to call in the last bit on the same input, which flipped a few snapshots'
+    thresholds between runs."""
+    smooth = cv2.GaussianBlur(grey, (0, 0), blur_sigma) if blur_sigma > 0 else grey
+    gx = cv2.Sobel(smooth, cv2.CV_32F, 1, 0, ksize=3)
+    gy = cv2.Sobel(smooth, cv2.CV_32F, 0, 1, ksize=3)
+    return np.hypot(gx, gy)
+
+
+def refine_mask(frame: np.ndarray, mask: np.ndarray, bbox: tuple[int, int, int, int], iters: int = 2,
+                pad: int = 8, keep_share: float = 0.3) -> np.ndarray:
+    """The object's mask (H, W) bool refined by OpenCV's GrabCut inside its box padded by
+    ``pad`` pixels: the rough mask's eroded core is taken as object, the rest of the mask as
+    probably object, the padding as probably background and the window's outer two pixels as
+    background; colour models of the two then decide each pixel (``iters`` rounds).  Only the
+    window is segmented, so it costs a few milliseconds on one core.  The rough mask comes back
+    unchanged when GrabCut keeps less than ``keep_share`` of its pixels (it lost the object)
+    or fails."""
+    H, W = mask.shape
+    x, y, w, h = bbox
+    x0, y0, x1, y1 = max(0, x - pad), max(0, y - pad), min(W, x + w + pad), min(H, y + h + pad)
+    rough = mask[y0:y1, x0:x1] > 0
+    if not rough.any():
+        return mask > 0
+    labels = np.full(rough.shape, cv2.GC_PR_BGD, np.uint8)
+    labels[rough] = cv2.GC_PR_FGD
+    labels[cv2.erode(rough.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0] = cv2.GC_FGD
+    labels[:2, :] = labels[-2:, :] = cv2.GC_BGD
+    labels[:, :2] = labels[:, -2:] = cv2.GC_BGD
+    window = cv2.cvtColor(np.ascontiguousarray(frame[y0:y1, x0:x1]), cv2.COLOR_RGB2BGR)
+    try:
+        cv2.grabCut(window, labels, None, np.zeros((1, 65)), np.zeros((1, 65)), int(iters), cv2.GC_INIT_WITH_MASK)
+    except cv2.error:  # e.g. a window with no background pixel left to model
+        return mask > 0
+    out = np.zeros((H, W), bool)
+    out[y0:y1, x0:x1] = (labels == cv2.GC_FGD) | (labels == cv2.GC_PR_FGD)
+    return out if out.sum() >= keep_share * rough.sum() else mask > 0
 
 
 def _fill_holes(binary: np.ndarray) -> np.ndarray:

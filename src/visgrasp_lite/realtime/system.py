@@ -46,6 +46,15 @@ def pipeline_for(config: Config) -> SnapshotPipeline:
     return SnapshotPipeline(out_size=tt.image_size, scale=web_px_per_rad / tt_px_per_rad, base_row=base_row)
 
 
+def system_pipeline(config: Config) -> SnapshotPipeline:
+    """The pipeline the system classifies camera frames with: :func:`pipeline_for`'s, its mask
+    refined by GrabCut (``realtime.refine_iters`` rounds, :func:`~.snapshot.refine_mask`).  The
+    training frames keep the unrefined masks: on two generated worlds, refining at test time
+    only scored higher than refining both (measured while building it; the chapter measures
+    what the refinement buys on the test)."""
+    return dataclasses.replace(pipeline_for(config), refine_iters=int(config.realtime.refine_iters))
+
+
 @dataclass
 class RealtimeSetup:
     """A trained network, the 24 test objects' webcam frames and the pieces to classify a frame."""
@@ -300,7 +309,7 @@ def prepare_realtime(config: Config, progress: bool = True, augmentations: tuple
     model, reused = train_network(config, X, y, len(tt.classes), train_seed, epochs, progress)
     info.update(epochs=epochs, train_seed=train_seed, network_from_cache=reused)
     frames = {o: np.flatnonzero(webcam.object_ids == o) for o in objects}
-    return RealtimeSetup(model, prep, pipeline_for(config), webcam, objects, novel, frames,
+    return RealtimeSetup(model, prep, system_pipeline(config), webcam, objects, novel, frames,
                          {int(o) for o in np.unique(tt.object_ids[train])}, info)
 
 
