@@ -239,6 +239,8 @@ def test_refine_mask_recovers_a_thin_object_and_falls_back_when_it_cannot():
     refined = refine_mask(frame, rough, box, iters=2)
     assert mask_iou(refined, truth) > mask_iou(rough, truth) + 0.1
     assert refined[58:62, 104:110].all()  # the part the edges lost is the pen's again
+    shrunk = refine_mask(frame, rough, box, iters=2, max_side=32)  # the window segmented at half size
+    assert shrunk.shape == rough.shape and mask_iou(shrunk, truth) > mask_iou(rough, truth)
     empty = np.zeros_like(rough)
     assert not refine_mask(frame, empty, (0, 0, 5, 5)).any()  # nothing to refine: nothing comes back
     # a rough mask GrabCut would shrink to under keep_share of itself comes back as it was

@@ -70,6 +70,8 @@ class SnapshotPipeline:
     select: str = "aim"  # which blob: "aim" (nearest the frame's centre, where the user points) or "largest"
     refine_iters: int = 0  # GrabCut iterations refining the kept blob's mask inside its box (0: no refinement)
     refine_pad: int = 8  # frame pixels around the blob's box that GrabCut may take as object or background
+    refine_max_side: int = 64  # GrabCut runs on the window shrunk to this longest side (0: full size), so a
+    #                            large object costs no more than a small one
 
     @classmethod
     def first_version(cls, like: "SnapshotPipeline") -> "SnapshotPipeline":
@@ -131,7 +133,7 @@ class SnapshotPipeline:
         st["eroded"] = (mask * 255).astype(np.uint8)
         x, y, w, h = (int(v) for v in stats[keep, :4])
         if self.refine_iters > 0:
-            mask = refine_mask(frame, mask, (x, y, w, h), self.refine_iters, self.refine_pad)
+            mask = refine_mask(frame, mask, (x, y, w, h), self.refine_iters, self.refine_pad, self.refine_max_side)
             st["refined"] = (mask * 255).astype(np.uint8)
             ys, xs = np.nonzero(mask)
             x, y, w, h = int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1)
@@ -205,12 +207,13 @@ def edge_magnitude(grey: np.ndarray, blur_sigma: float = 1.0) -> np.ndarray:
 
 
 def refine_mask(frame: np.ndarray, mask: np.ndarray, bbox: tuple[int, int, int, int], iters: int = 2,
-                pad: int = 8, keep_share: float = 0.3) -> np.ndarray:
+                pad: int = 8, max_side: int = 0, keep_share: float = 0.3) -> np.ndarray:
     """The object's mask (H, W) bool refined by OpenCV's GrabCut inside its box padded by
     ``pad`` pixels: the rough mask's eroded core is taken as object, the rest of the mask as
     probably object, the padding as probably background and the window's outer two pixels as
     background; colour models of the two then decide each pixel (``iters`` rounds).  Only the
-    window is segmented, so it costs a few milliseconds on one core.  The rough mask comes back
+    window is segmented, shrunk to ``max_side`` pixels on its longest side when it is larger
+    (0: never), so it costs a few milliseconds on one core.  The rough mask comes back
     unchanged when GrabCut keeps less than ``keep_share`` of its pixels (it lost the object)
     or fails."""
     H, W = mask.shape
@@ -225,12 +228,23 @@ def refine_mask(frame: np.ndarray, mask: np.ndarray, bbox: tuple[int, int, int, 
     labels[:2, :] = labels[-2:, :] = cv2.GC_BGD
     labels[:, :2] = labels[:, -2:] = cv2.GC_BGD
     window = cv2.cvtColor(np.ascontiguousarray(frame[y0:y1, x0:x1]), cv2.COLOR_RGB2BGR)
+    wh = (x1 - x0, y1 - y0)
+    if max_side and max(wh) > max_side:
+        f = max_side / max(wh)
+        small = (max(4, round(wh[0] * f)), max(4, round(wh[1] * f)))
+        window = cv2.resize(window, small, interpolation=cv2.INTER_AREA)
+        labels = cv2.resize(labels, small, interpolation=cv2.INTER_NEAREST)
+        labels[:1, :] = labels[-1:, :] = cv2.GC_BGD
+        labels[:, :1] = labels[:, -1:] = cv2.GC_BGD
     try:
         cv2.grabCut(window, labels, None, np.zeros((1, 65)), np.zeros((1, 65)), int(iters), cv2.GC_INIT_WITH_MASK)
     except cv2.error:  # e.g. a window with no background pixel left to model
         return mask > 0
+    fg = ((labels == cv2.GC_FGD) | (labels == cv2.GC_PR_FGD)).astype(np.uint8)
+    if fg.shape != rough.shape:
+        fg = cv2.resize(fg, wh, interpolation=cv2.INTER_NEAREST)
     out = np.zeros((H, W), bool)
-    out[y0:y1, x0:x1] = (labels == cv2.GC_FGD) | (labels == cv2.GC_PR_FGD)
+    out[y0:y1, x0:x1] = fg > 0
     return out if out.sum() >= keep_share * rough.sum() else mask > 0
 
 
