@@ -19,7 +19,9 @@ def coverage(config) -> list:
     w, r = config.webcam, config.realtime
     return [
         ThesisItem("Fig 3.11", "3.4.6", "reproduced", "05_realtime",
-                   "every stage of the snapshot pipeline, OpenCV, with thin-object segmentation (before / after table)"),
+                   "every stage of the snapshot pipeline, OpenCV, with thin-object segmentation (before / after table)"
+                   + (", and the mask refined by GrabCut in its box (beyond the thesis; mask IoU and accuracy with and "
+                      "without)" if r.refine_iters > 0 else "")),
         ThesisItem("Fig 3.14", "3.5.2", "simulated", "05_realtime",
                    f"24 objects x {w.views_per_object} synthetic webcam frames ({w.width}x{w.height}), 16 novel; the "
                    f"network also trained on {r.copies} domain-randomised frame(s) per turntable image, "
