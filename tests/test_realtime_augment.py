@@ -142,7 +142,16 @@ def test_realtime_record_has_the_new_tables(smoke):
     rec, out = smoke["realtime"]
     m = rec.metrics
     seg = m["segmentation"]
-    assert set(seg) == {"before", "after"} and set(seg["after"]) == set(m["classes"]) | {"all"}
+    assert set(seg) == {"before", "after", "mask_iou"} and set(seg["after"]) == set(m["classes"]) | {"all"}
+    for kind in ("edges", "refined"):  # the system's pipeline refines its masks (realtime.refine_iters > 0)
+        iou = seg["mask_iou"][kind]
+        assert set(iou) == set(m["classes"]) | {"all"} and all(np.isnan(v) or 0 <= v <= 1 for v in iou.values())
+    assert 0 <= m["unrefined"]["accuracy"] <= 100 and set(m["unrefined"]["per_grip"]) == set(m["classes"])
+    from visgrasp_lite.realtime import report
+
+    table = report.refinement_frame(rec)
+    assert table.loc["all", "accuracy, refined (%)"] == round(m["accuracy"], 2)
+    assert f"{m['unrefined']['accuracy']:.1f} %" in report.refinement_sentence(rec)
     assert m["training"]["augmentations"] and m["training"]["copies"] >= 1
     assert m["training"]["randomised_frames"] == m["training"]["copies"] * m["training"]["clean_images"]
     sd = m["seeds"]
