@@ -41,7 +41,7 @@ from ..hashing import fingerprint
 from ..parallel import pool_map, workers
 from ..paths import cache_dir, save_npz_atomic
 from ..timing import opencv_one_thread
-from .snapshot import SnapshotPipeline, SnapshotResult
+from .snapshot import SnapshotPipeline, SnapshotResult, mask_box  # noqa: F401  (mask_box: part of this module's API)
 
 AUGMENTATIONS = ("background", "clutter", "lighting", "blur", "noise", "jitter")
 AUGMENT_VERSION = "1"
@@ -209,14 +209,6 @@ def box_overlap(a: tuple[int, int, int, int], b: tuple[int, int, int, int]) -> f
     inter = ix * iy
     union = a[2] * a[3] + b[2] * b[3] - inter
     return inter / union if union > 0 else 0.0
-
-
-def mask_box(mask: np.ndarray) -> tuple[int, int, int, int] | None:
-    """The (x, y, w, h) box of a mask's set pixels, or None when it is empty."""
-    ys, xs = np.nonzero(mask)
-    if not len(xs):
-        return None
-    return int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1)
 
 
 def box_found(snap: SnapshotResult, mask: np.ndarray, overlap: float = 0.5) -> bool:

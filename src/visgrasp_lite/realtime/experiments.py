@@ -81,49 +81,45 @@ def evaluate(setup: RealtimeSetup) -> tuple[dict[str, Any], list[dict[str, Any]]
 def segmentation_table(setup: RealtimeSetup) -> dict[str, Any]:
     """Per grip, the share (%) of test frames where the pipeline's box overlaps the object's own
     (intersection over union at least 0.5), for the pipeline as first built (one edge threshold,
-    the largest blob) and as it is now."""
+    the largest blob) and as it is now; and, when the system refines its masks, ``mask_iou``:
+    the mean IoU of the snapshot's mask with the object's own over the frames whose box is
+    found, for the edge pipeline's mask (``edges``) and the refined one (``refined``)."""
     wc = setup.webcam
     pipes = {"before": SnapshotPipeline.first_version(setup.pipeline), "after": setup.pipeline}
-    out: dict[str, Any] = {name: {} for name in pipes}
+    if setup.pipeline.refine_iters > 0:
+        pipes["edges"] = dataclasses.replace(setup.pipeline, refine_iters=0)
     idx = np.concatenate([setup.frames[o] for o in setup.objects])
+    labels = wc.labels[idx]
+    out: dict[str, Any] = {}
+    ious: dict[str, np.ndarray] = {}
     for name, pipe in pipes.items():
         with opencv_one_thread():
-            hits = np.array([box_found(pipe(wc.images[i]), wc.masks[i]) for i in idx])
-        labels = wc.labels[idx]
-        out[name] = {g: float(100 * hits[labels == k].mean()) if (labels == k).any() else float("nan")
-                     for k, g in enumerate(wc.classes)}
-        out[name]["all"] = float(100 * hits.mean())
-    if setup.pipeline.refine_iters > 0:
-        out["mask_iou"] = mask_iou_table(setup, idx)
+            snaps = [pipe(wc.images[i]) for i in idx]
+        hits = np.array([box_found(snap, wc.masks[i]) for snap, i in zip(snaps, idx)])
+        if name != "edges":
+            out[name] = _per_grip(100 * hits.astype(float), labels, wc.classes)
+        if "edges" in pipes and name != "before":
+            ious["refined" if name == "after" else name] = np.array(
+                [mask_iou(snap.mask, wc.masks[i]) if hit else np.nan for snap, i, hit in zip(snaps, idx, hits)])
+    if ious:
+        out["mask_iou"] = {name: _per_grip(v, labels, wc.classes) for name, v in (("edges", ious["edges"]),
+                                                                                   ("refined", ious["refined"]))}
     return out
+
+
+def _per_grip(values: np.ndarray, labels: np.ndarray, classes: Any) -> dict[str, float]:
+    """The mean of ``values`` per grip and over all (NaN values left out; NaN where none is left)."""
+    def mean(v: np.ndarray) -> float:
+        v = v[~np.isnan(v)]
+        return float(v.mean()) if len(v) else float("nan")
+
+    return {**{g: mean(values[labels == k]) for k, g in enumerate(classes)}, "all": mean(values)}
 
 
 def mask_iou(a: np.ndarray, b: np.ndarray) -> float:
     """Intersection over union of two boolean masks (0 when both are empty)."""
     union = np.logical_or(a, b).sum()
     return float(np.logical_and(a, b).sum() / union) if union else 0.0
-
-
-def mask_iou_table(setup: RealtimeSetup, idx: np.ndarray) -> dict[str, dict[str, float]]:
-    """Per grip, the mean intersection over union of the snapshot's mask with the object's own,
-    over the test frames ``idx`` where the object's box is found, for the edge pipeline's mask
-    (``edges``) and the same refined by GrabCut (``refined``, the system's)."""
-    wc = setup.webcam
-    pipes = {"edges": dataclasses.replace(setup.pipeline, refine_iters=0), "refined": setup.pipeline}
-    out: dict[str, dict[str, float]] = {}
-    for name, pipe in pipes.items():
-        ious, labels = [], []
-        with opencv_one_thread():
-            for i in idx:
-                snap = pipe(wc.images[i])
-                if box_found(snap, wc.masks[i]):
-                    ious.append(mask_iou(snap.mask, wc.masks[i]))
-                    labels.append(int(wc.labels[i]))
-        ious_a, labels_a = np.array(ious), np.array(labels)
-        out[name] = {g: float(ious_a[labels_a == k].mean()) if (labels_a == k).any() else float("nan")
-                     for k, g in enumerate(wc.classes)}
-        out[name]["all"] = float(ious_a.mean()) if len(ious_a) else float("nan")
-    return out
 
 
 def ceilings(setup: RealtimeSetup, config: Config) -> dict[str, float]:

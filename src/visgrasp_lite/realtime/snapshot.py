@@ -135,8 +135,7 @@ class SnapshotPipeline:
         if self.refine_iters > 0:
             mask = refine_mask(frame, mask, (x, y, w, h), self.refine_iters, self.refine_pad, self.refine_max_side)
             st["refined"] = (mask * 255).astype(np.uint8)
-            ys, xs = np.nonzero(mask)
-            x, y, w, h = int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1)
+            x, y, w, h = mask_box(mask)
         masked = frame * mask[..., None]
         st["masked"] = masked
         out = self._recentre(masked, (x, y, w, h))
@@ -173,10 +172,9 @@ class SnapshotPipeline:
     def cut_out(self, frame: np.ndarray, mask: np.ndarray) -> np.ndarray:
         """The network's image of an object whose mask is known: the mask applied and the object
         moved to the lower centre, as the pipeline's last stages do (an empty mask: black)."""
-        ys, xs = np.nonzero(mask)
-        if not len(xs):
+        box = mask_box(mask)
+        if box is None:
             return np.zeros((self.out_size, self.out_size, 3), frame.dtype)
-        box = (int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1))
         return self._recentre(frame * mask[..., None], box)
 
     def _recentre(self, masked: np.ndarray, bbox: tuple[int, int, int, int]) -> np.ndarray:
@@ -193,6 +191,14 @@ class SnapshotPipeline:
         if sx1 > sx0 and sy1 > sy0:
             canvas[sy0 - y0:sy1 - y0, sx0 - x0:sx1 - x0] = masked[sy0:sy1, sx0:sx1]
         return cv2.resize(canvas, (self.out_size, self.out_size), interpolation=cv2.INTER_AREA)
+
+
+def mask_box(mask: np.ndarray) -> tuple[int, int, int, int] | None:
+    """The (x, y, w, h) box of a mask's set pixels, or None when it is empty."""
+    ys, xs = np.nonzero(mask)
+    if not len(xs):
+        return None
+    return int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1)
 
 
 def edge_magnitude(grey: np.ndarray, blur_sigma: float = 1.0) -> np.ndarray:
@@ -215,7 +221,8 @@ def refine_mask(frame: np.ndarray, mask: np.ndarray, bbox: tuple[int, int, int, 
     window is segmented, shrunk to ``max_side`` pixels on its longest side when it is larger
     (0: never), so it costs a few milliseconds on one core.  The rough mask comes back
     unchanged when GrabCut keeps less than ``keep_share`` of its pixels (it lost the object)
-    or fails."""
+    or fails.  OpenCV's global random generator is reseeded (0) first, so that the result does
+    not depend on what ran before."""
     H, W = mask.shape
     x, y, w, h = bbox
     x0, y0, x1, y1 = max(0, x - pad), max(0, y - pad), min(W, x + w + pad), min(H, y + h + pad)
@@ -236,6 +243,7 @@ def refine_mask(frame: np.ndarray, mask: np.ndarray, bbox: tuple[int, int, int, 
         labels = cv2.resize(labels, small, interpolation=cv2.INTER_NEAREST)
         labels[:1, :] = labels[-1:, :] = cv2.GC_BGD
         labels[:, :1] = labels[:, -1:] = cv2.GC_BGD
+    cv2.setRNGSeed(0)  # GrabCut seeds its colour models by k-means++ on OpenCV's global RNG: the same mask every call
     try:
         cv2.grabCut(window, labels, None, np.zeros((1, 65)), np.zeros((1, 65)), int(iters), cv2.GC_INIT_WITH_MASK)
     except cv2.error:  # e.g. a window with no background pixel left to model
