@@ -1,6 +1,7 @@
 """Snapshot to grip on one CPU thread: the snapshot pipeline of Fig 3.11 on a webcam frame
 (grey, Sobel edges by hysteresis, dilation, hole filling, erosion, the kept blob, its mask
-refined by GrabCut in its box when ``realtime.refine_iters`` > 0, the crop)
+refined by GrabCut in its box when ``realtime.refine_iters`` > 0, the object's distance from the
+depth channel when ``realtime.depth_rescale``, the crop)
 plus the network's preprocessing, then the two-layer CNN, with the package's own
 ``RealtimeSetup.classify`` (the function the real-time test and the simulated user call).
 The goal is under 20 ms in all; the thesis measured about 110 ms and 40 ms on a 2014 laptop.
@@ -17,7 +18,6 @@ import dataclasses
 
 import numpy as np
 from visgrasp_lite.config import get_config
-from visgrasp_lite.data import load_dataset
 from visgrasp_lite.realtime.system import prepare_realtime
 from visgrasp_lite.timing import single_thread
 
@@ -28,15 +28,16 @@ def main() -> None:
     cfg = get_config()
     brief = dataclasses.replace(cfg, realtime=dataclasses.replace(cfg.realtime, copies=0, epochs=1, seeds=1))
     setup = prepare_realtime(brief, progress=False)
-    wc = load_dataset("synthetic-webcam", cfg, progress=False)
-    frames = wc.images[np.random.default_rng(0).choice(len(wc), size=min(len(wc), 100), replace=False)]
+    wc = setup.webcam
+    views = [setup.view(i) for i in np.random.default_rng(0).choice(len(wc), size=min(len(wc), 100), replace=False)]
+    frames = np.stack([f for f, _ in views])
     pre, cls, missed = [], [], 0
     with single_thread():  # torch and OpenCV on one thread
-        for f in frames[:5]:
-            setup.classify(f)  # warm up
+        for f, d in views[:5]:
+            setup.classify(f, d)  # warm up
         for _ in range(3):
-            for f in frames:
-                p, t, _ = setup.classify(f)
+            for f, d in views:
+                p, t, _ = setup.classify(f, d)
                 if p is None:  # no object found: no classification to time
                     missed += 1
                     continue

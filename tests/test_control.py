@@ -261,6 +261,71 @@ def test_pipeline_refines_the_kept_mask_only_when_asked():
     assert SnapshotPipeline.first_version(SnapshotPipeline(refine_iters=2)).refine_iters == 0
 
 
+def _disc_frame(radius: int, distance: float) -> tuple[np.ndarray, np.ndarray]:
+    """A bright disc on a grey table and a depth channel reading ``distance`` metres on it
+    (the table a little further, some pixels with no reading)."""
+    h, w = 240, 320
+    yy, xx = np.mgrid[0:h, 0:w]
+    disc = (xx - 160) ** 2 + (yy - 130) ** 2 <= radius ** 2
+    frame = np.full((h, w, 3), 90, np.uint8)
+    frame[disc] = (230, 200, 60)
+    depth = np.where(disc, distance, distance + 0.2).astype(np.float32)
+    depth[::7, ::5] = 0.0  # no reading
+    return frame, depth
+
+
+def test_object_distance_is_the_median_reading_under_the_mask():
+    from visgrasp_lite.realtime.snapshot import object_distance
+
+    depth = np.zeros((20, 20), np.float32)
+    mask = np.zeros((20, 20), bool)
+    mask[5:15, 5:15] = True
+    depth[5:15, 5:15] = np.linspace(1.0, 1.2, 100).reshape(10, 10)
+    depth[5, 5:10] = 0.0  # no reading: left out
+    depth[0, 0] = 9.0  # outside the mask: ignored
+    assert object_distance(depth, mask) == pytest.approx(np.median(depth[5:15, 5:15][depth[5:15, 5:15] > 0]))
+    assert object_distance(np.zeros_like(depth), mask) is None  # no reading at all
+    assert object_distance(depth, np.zeros_like(mask)) is None
+
+
+def test_depth_rescale_keeps_an_object_s_apparent_size_at_any_distance():
+    """The same disc seen from twice as far is half as wide in the frame; with the depth channel
+    the snapshot shows it as wide as from the reference distance, without it half as wide."""
+    near, d_near = _disc_frame(24, 1.0)
+    far, d_far = _disc_frame(12, 2.0)
+    pipe = SnapshotPipeline(out_size=64, scale=2.0, reference_depth=1.0)
+
+    def width(res):
+        cols = np.flatnonzero(res.image.any(axis=(0, 2)))
+        return cols.max() - cols.min() + 1
+
+    a, b = pipe(near, d_near), pipe(far, d_far)
+    assert a.distance == pytest.approx(1.0, abs=1e-6) and b.distance == pytest.approx(2.0, abs=1e-6)
+    assert b.scale == pytest.approx(a.scale / 2)
+    assert width(b) == pytest.approx(width(a), abs=2)
+    plain = SnapshotPipeline(out_size=64, scale=2.0)  # no reference distance: the depth is not used
+    pa, pb = plain(near, d_near), plain(far, d_far)
+    assert pb.distance is None and width(pb) == pytest.approx(width(pa) / 2, abs=2)
+    assert pipe(far).scale == 2.0  # no depth channel: the nominal scale
+    assert pipe.cut_out(far, b.mask, d_far).shape == (64, 64, 3)
+    assert np.array_equal(pipe.cut_out(far, b.mask, d_far), b.image)  # the true-mask cut-out is scaled alike
+    with pytest.raises(ValueError, match="depth channel"):
+        pipe(near, d_near[:, :100])
+    assert SnapshotPipeline.first_version(pipe).reference_depth == 0.0
+
+
+def test_misaim_shifts_the_depth_channel_with_the_frame():
+    from visgrasp_lite.realtime.user import misaim
+
+    frame, depth = _disc_frame(20, 1.0)
+    f1, d1 = misaim(frame, np.random.default_rng(3), depth)
+    f2, none = misaim(frame, np.random.default_rng(3))
+    assert np.array_equal(f1, f2) and none is None
+    disc, gone = f1[..., 0] > 200, f1.sum(axis=2) == 0  # the disc moved, and the part shifted in from outside
+    assert disc.sum() > 500 and gone.sum() > 1000
+    assert np.all(d1[disc] <= 1.0) and np.all(d1[gone] == 0) and np.all(d1[~disc & ~gone] != 1.0)
+
+
 def test_unclosed_outline_is_filled_by_its_hull():
     frame = np.full((120, 160, 3), 120, np.uint8)
     frame[30:90, 60:100] = 200

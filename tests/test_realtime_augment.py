@@ -152,6 +152,16 @@ def test_realtime_record_has_the_new_tables(smoke):
     table = report.refinement_frame(rec)
     assert table.loc["all", "accuracy, refined (%)"] == round(m["accuracy"], 2)
     assert f"{m['unrefined']['accuracy']:.1f} %" in report.refinement_sentence(rec)
+    # the system sizes its snapshots by the depth channel's distance (realtime.depth_rescale)
+    assert out.artifacts["setup"].pipeline.reference_depth == pytest.approx(m["training"]["reference_depth_m"])
+    assert 0.5 < m["training"]["reference_depth_m"] < 2.5  # metres: the turntable camera's distance
+    dist = m["distance"]
+    assert dist["frames"] > 0.8 * m["frames"] and 0 <= dist["median_error_pct"] <= dist["p90_error_pct"] < 15
+    assert set(m["without_depth"]["per_grip"]) == set(m["classes"])
+    sized = report.depth_frame(rec)
+    assert sized.loc["all", "sized by distance (%)"] == round(m["accuracy"], 1)
+    assert sized.loc["all", "nominal scale (%)"] == round(m["without_depth"]["accuracy"], 1)
+    assert f"{m['without_depth']['accuracy']:.1f} %" in report.depth_sentence(rec)
     assert m["training"]["augmentations"] and m["training"]["copies"] >= 1
     assert m["training"]["randomised_frames"] == m["training"]["copies"] * m["training"]["clean_images"]
     sd = m["seeds"]

@@ -166,3 +166,19 @@ def test_webcam_variants_differ_from_the_turntable():
     assert background.mean() > 30  # not a black studio background
     assert {"distance_scale", "blur_sigma", "noise", "clutter"} <= set(cam.meta["conditions"][0])
     assert all(0.7 <= c["distance_scale"] <= 1.3 for c in cam.meta["conditions"])
+    # the depth channel: metres, the object nearer than the wall behind it, a few pixels with no reading
+    assert cam.depth.shape == cam.masks.shape and cam.depth.dtype == np.float32
+    share_none = float((cam.depth == 0).mean())
+    assert 0.01 < share_none < 0.06
+    from visgrasp_lite.realtime.snapshot import object_distance
+
+    checked = 0
+    for i, c in enumerate(cam.meta["conditions"]):
+        if cam.masks[i].sum() < 40:  # a coin a few pixels across in this tiny frame
+            continue
+        checked += 1
+        d = object_distance(cam.depth[i], cam.masks[i])
+        nominal = TurntableConfig(1, 4, 32).camera_distance_cm / 100 * c["distance_scale"]
+        assert d is not None and 0.8 * nominal < d < 1.1 * nominal  # the object's front, not the axis
+        assert abs(c["depth_bias"]) <= synthetic.DEPTH_SENSOR["bias"]
+    assert checked >= 8

@@ -172,6 +172,12 @@ class RealtimeConfig:
     real_view_step: int = 1  # trained on a real turntable set (COIL-100, ALOI): every n-th 5-degree view
     refine_iters: int = 2  # GrabCut rounds refining the snapshot's mask in the system's test pipeline (0: none);
     #                        the training frames keep the edge pipeline's masks (realtime.system.system_pipeline)
+    depth_rescale: bool = True  # the system's pipeline sizes each snapshot by the object's distance read from the
+    #                             webcam's depth channel (beyond the thesis: its 5.4.2 proposes it)
+    jitter_scale: tuple[float, float] = (0.96, 1.04)  # the randomised frames' apparent size (log-uniform range):
+    #                                                   with depth_rescale, what is left of the distance is the depth
+    #                                                   reading's error (the sensor's +-3 % calibration and the object's
+    #                                                   own depth); without it, set the distance's own, (0.6, 1.6)
 
 
 @dataclass(frozen=True)
@@ -311,6 +317,9 @@ THESIS_SETTINGS: dict[str, ThesisSetting] = {
     "realtime.real_view_step": ThesisSetting(1, "3.4.1", "every ALOI view"),
     "realtime.refine_iters": ThesisSetting(0, "3.4.6, Fig 3.11", "the thesis's pipeline ends at erosion and noise "
                                                                  "filtering; no colour refinement of the mask"),
+    "realtime.depth_rescale": ThesisSetting(False, "3.4.6, 5.4.2", "an RGB webcam; 5.4.2 proposes rescaling the image "
+                                                                  "by the depth-measured distance"),
+    "realtime.jitter_scale": ThesisSetting("none", "3.4.6", "no randomised frames"),
     "realtime.ablation_copies": ThesisSetting(NOT_STATED, "-", "no ablation in the thesis"),
     "realtime.ablation_view_step": ThesisSetting(NOT_STATED, "-", "no ablation in the thesis"),
     "scenes.width": ThesisSetting(640, "4.4.1", "Cornell"),

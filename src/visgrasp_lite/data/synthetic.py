@@ -136,14 +136,33 @@ def _object_table(library) -> list[dict[str, Any]]:
 
 # ----------------------------------------------------------------------------- webcam
 
+DEPTH_SENSOR = {"relative_noise": 0.01, "dropout": 0.03, "bias": 0.03}
+"""The webcam's depth channel, like a consumer RGB-D camera's: each pixel off by Gaussian noise of
+1 % of its depth, 3 % of pixels with no reading (0), and the whole frame's depths off by one
+calibration factor drawn uniformly within +-3 %."""
+
+
+def _depth_reading(depth_cm: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, float]:
+    """A rendered z-depth (cm) as the webcam's depth channel reads it (metres, 0 = no reading,
+    :data:`DEPTH_SENSOR`), and the frame's calibration error."""
+    s = DEPTH_SENSOR
+    bias = float(rng.uniform(-s["bias"], s["bias"]))
+    z = depth_cm / 100.0 * (1 + bias) * (1 + rng.normal(0.0, s["relative_noise"], depth_cm.shape))
+    z[(depth_cm <= 0) | (rng.uniform(size=depth_cm.shape) < s["dropout"])] = 0.0
+    return z.astype(np.float32), bias
+
+
 def generate_webcam(cfg: WebcamConfig, turntable: TurntableConfig, seed: int,
                     progress: bool = True) -> GraspDataset:
     """The library objects as a webcam on the hand would see them: a table and a wall behind,
-    sometimes clutter, other light, distance off by up to 30 %, blur and sensor noise."""
+    sometimes clutter, other light, distance off by up to 30 %, blur and sensor noise; with a
+    depth channel (metres) as an RGB-D camera would read it (:data:`DEPTH_SENSOR`; the thesis's
+    webcam had none: its 5.4.2 and 6.2 name depth for the hand's distance as future work)."""
     library = draw_library(cfg.objects_per_family, seed)
     clutter_pool = draw_library(max(cfg.objects_per_family, 1), seed + 7919)
     n = len(library) * cfg.views_per_object
     images = np.zeros((n, cfg.height, cfg.width, 3), np.uint8)
+    depth = np.zeros((n, cfg.height, cfg.width), np.float32)
     masks = np.zeros((n, cfg.height, cfg.width), bool)
     labels, oids, views, ids, fams, conds = [], [], [], [], [], []
     k = 0
@@ -177,17 +196,19 @@ def generate_webcam(cfg: WebcamConfig, turntable: TurntableConfig, seed: int,
             noise = float(rng.uniform(0.005, 0.03))
             img = img + rng.normal(0.0, noise, img.shape)
             images[k] = _to_uint8(img)
+            depth[k], depth_bias = _depth_reading(out["depth"], np.random.default_rng([seed, _STREAM["webcam"], oid, v, 1]))
             masks[k] = out["mask"]
             labels.append(GRIPS4.index(grip_of(obj))); oids.append(oid); views.append(angle)
             fams.append(obj.family); ids.append(f"cam{oid:05d}_{v:02d}")
             conds.append({"distance_scale": round(scale, 3), "blur_sigma": round(sigma, 3),
-                          "noise": round(noise, 4), "clutter": n_clutter})
+                          "noise": round(noise, 4), "clutter": n_clutter, "depth_bias": round(depth_bias, 4)})
             k += 1
     return GraspDataset(
         name="synthetic-webcam", images=images, labels=np.array(labels, int), classes=GRIPS4,
         object_ids=np.array(oids, int), view_angles=np.array(views, float), image_ids=np.array(ids),
-        families=np.array(fams, dtype=object), masks=masks,
-        meta={"objects": _object_table(library), "conditions": conds, "generator_version": GENERATOR_VERSION})
+        families=np.array(fams, dtype=object), depth=depth, masks=masks,
+        meta={"objects": _object_table(library), "conditions": conds, "generator_version": GENERATOR_VERSION,
+              "depth_sensor": DEPTH_SENSOR})
 
 
 # ----------------------------------------------------------------------------- grasp scenes
@@ -390,7 +411,7 @@ def webcam(cfg: WebcamConfig, turntable_cfg: TurntableConfig, seed: int, cache: 
            progress: bool = True) -> GraspDataset:
     """The webcam variants of a config (cached)."""
     build = lambda: generate_webcam(cfg, turntable_cfg, seed, progress)  # noqa: E731
-    params = {"webcam": asdict(cfg), "turntable": asdict(turntable_cfg)}
+    params = {"webcam": asdict(cfg), "turntable": asdict(turntable_cfg), "depth_sensor": DEPTH_SENSOR}
     return cached("webcam", params, seed, build) if cache else build()
 
 

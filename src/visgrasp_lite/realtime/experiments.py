@@ -49,7 +49,7 @@ def evaluate(setup: RealtimeSetup) -> tuple[dict[str, Any], list[dict[str, Any]]
     classes = tuple(wc.classes)
     rows, t_pre, t_cls = [], [], []
     with opencv_one_thread():  # the same snapshots on every run
-        results = [(o, i, setup.classify(wc.images[i])) for o in setup.objects for i in setup.frames[o]]
+        results = [(o, i, setup.classify(*setup.view(i))) for o in setup.objects for i in setup.frames[o]]
     for o, i, (p, t, _) in results:
         t_pre.append(t["preprocess"])
         t_cls.append(t["classify"])
@@ -131,7 +131,11 @@ def ceilings(setup: RealtimeSetup, config: Config) -> dict[str, float]:
 
     def accuracy(objects: list[int]) -> float:
         idx = np.concatenate([setup.frames[o] for o in objects])
-        X = setup.prep(np.stack([setup.pipeline.cut_out(wc.images[i], wc.masks[i]) for i in idx]))
+        cuts = []
+        for i in idx:
+            frame, depth = setup.view(i)
+            cuts.append(setup.pipeline.cut_out(frame, wc.masks[i], depth))
+        X = setup.prep(np.stack(cuts))
         return float(100 * (predict_proba(setup.model, X).argmax(1) == wc.labels[idx]).mean())
 
     novel = [o for o in setup.objects if o in setup.novel]
@@ -139,6 +143,31 @@ def ceilings(setup: RealtimeSetup, config: Config) -> dict[str, float]:
     nov = np.flatnonzero(np.isin(tt.object_ids, novel))
     clean = float(100 * (predict_proba(setup.model, setup.prep(tt.images[nov])).argmax(1) == tt.labels[nov]).mean())
     return {"true_mask": accuracy(setup.objects), "true_mask_novel": accuracy(novel), "novel_turntable_views": clean}
+
+
+def distance_table(setup: RealtimeSetup) -> dict[str, Any]:
+    """How well the depth channel gives the hand's distance: per test frame, the scale the
+    pipeline applied against the true one (the webcam's distance factor in the generator's
+    conditions: a frame taken from 1.3 times the nominal distance needs a 1.3 times smaller
+    window), as the median and 90th percentile of the absolute error (%); and the true factors'
+    range."""
+    wc = setup.webcam
+    conds = wc.meta.get("conditions")
+    idx = np.concatenate([setup.frames[o] for o in setup.objects])
+    if not conds or wc.depth is None:
+        return {}
+    err, true = [], []
+    with opencv_one_thread():
+        for i in idx:
+            snap = setup.pipeline(*setup.view(i))
+            if snap.found and snap.distance is not None:
+                s_true = float(conds[i]["distance_scale"])
+                err.append(100 * abs(setup.pipeline.scale / snap.scale / s_true - 1))
+                true.append(s_true)
+    if not err:
+        return {}
+    return {"frames": len(err), "median_error_pct": float(np.median(err)), "p90_error_pct": float(np.percentile(err, 90)),
+            "true_factor_range": [float(min(true)), float(max(true))], "reference_depth_m": setup.pipeline.reference_depth}
 
 
 def webcam_box_size(setup: RealtimeSetup) -> float:
@@ -209,6 +238,11 @@ def realtime(ctx: Context, augment: str | None = None, grips: int | None = None,
         m0, _ = evaluate(dataclasses.replace(setup, pipeline=dataclasses.replace(setup.pipeline, refine_iters=0)))
         metrics["unrefined"] = {k: m0[k] for k in ("accuracy", "accuracy_seen", "accuracy_novel", "per_grip",
                                                    "no_object_found")}
+    if setup.pipeline.reference_depth > 0:  # the same network, the snapshot at the nominal distance's scale
+        m0, _ = evaluate(dataclasses.replace(setup, pipeline=dataclasses.replace(setup.pipeline, reference_depth=0.0)))
+        metrics["without_depth"] = {k: m0[k] for k in ("accuracy", "accuracy_seen", "accuracy_novel", "per_grip",
+                                                       "no_object_found")}
+        metrics["distance"] = distance_table(setup)
     if library is None:  # the pipeline's own errors (the same whatever the network) and the test as first run
         metrics["segmentation"] = segmentation_table(setup)
         metrics["before"] = before(cfg, grips)

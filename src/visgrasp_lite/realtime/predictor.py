@@ -73,13 +73,20 @@ class RealtimeGripModel:
         interp = cv2.INTER_AREA if w > W else cv2.INTER_LINEAR
         return cv2.resize(image, (W, H), interpolation=interp), w / W, h / H
 
-    def predict(self, image: np.ndarray) -> dict[str, Any]:
+    def predict(self, image: np.ndarray, depth: np.ndarray | None = None) -> dict[str, Any]:
         """One RGB image (H, W, 3) uint8 through the pipeline and the network: ``found`` (and
         ``reason`` when not), ``box`` (x, y, w, h in the image's pixels), ``probabilities`` per
         grip, ``grip``, and the same collapsed to three grips (``probabilities3``, ``grip3``).
-        Where no object is found every grip is given alike and ``grip`` is None."""
+        Where no object is found every grip is given alike and ``grip`` is None.  ``depth``
+        (H, W) metres from the webcam's depth channel sizes the snapshot when the pipeline
+        rescales by distance; a photo from another camera is classified without it, since the
+        reference distance holds only for the webcam's field of view."""
         fr, fx, fy = self.frame(image)
-        snap = self.pipeline(fr)
+        if depth is not None:
+            if np.shape(depth) != image.shape[:2]:
+                raise ValueError(f"the depth channel is {np.shape(depth)}, the image {image.shape[:2]}: they must match")
+            depth = cv2.resize(np.asarray(depth, np.float32), self.frame_size, interpolation=cv2.INTER_NEAREST)
+        snap = self.pipeline(fr, depth)
         p = (predict_proba(self.model, self.prep(snap.image))[0] if snap.found
              else np.full(len(self.classes), 1 / len(self.classes)))
         p3 = collapse_to_three(p, self.classes)

@@ -223,6 +223,45 @@ def refinement_sentence(rec: ResultRecord) -> str:
             f"{m['accuracy_novel']:.1f} %), at {m['latency_ms']['preprocess']:.1f} ms for the whole pipeline per frame.")
 
 
+def depth_frame(rec: ResultRecord) -> pd.DataFrame | None:
+    """Per grip, the same network's accuracy with the snapshot at the nominal distance's scale
+    and sized by the depth channel's distance; None when the run did not use depth."""
+    nd = rec.metrics.get("without_depth")
+    if nd is None:
+        return None
+    m = rec.metrics
+    return pd.DataFrame({"nominal scale (%)": {**nd["per_grip"], "all": nd["accuracy"], "novel": nd["accuracy_novel"]},
+                         "sized by distance (%)": {**m["per_grip"], "all": m["accuracy"], "novel": m["accuracy_novel"]}}
+                        ).rename(index=lambda g: SHORT.get(g, g)).round(1)
+
+
+def depth_sentence(rec: ResultRecord) -> str:
+    """How well the depth channel gave the hand's distance and what sizing by it bought, from
+    this run's numbers."""
+    nd, dist = rec.metrics.get("without_depth"), rec.metrics.get("distance") or {}
+    if nd is None:
+        return ("This run did not size the snapshots by distance (`realtime.depth_rescale` is off, or the webcam "
+                "frames have no depth channel).")
+    m = rec.metrics
+    lo, hi = dist.get("true_factor_range", [float("nan")] * 2)
+    read = (f"The depth channel gave the hand's distance within {dist['median_error_pct']:.1f} % (median over "
+            f"{dist['frames']} frames; 90 % of them within {dist['p90_error_pct']:.1f} %), where the true distance "
+            f"ranged from {lo:.2f} to {hi:.2f} times the training images'. " if dist else "")
+    return (read + f"The same network scores {nd['accuracy']:.1f} % with every snapshot cut at the nominal distance's "
+            f"scale and {m['accuracy']:.1f} % with each sized by its distance ({m['accuracy'] - nd['accuracy']:+.1f} "
+            f"points; novel objects {nd['accuracy_novel']:.1f} -> {m['accuracy_novel']:.1f} %). This network was "
+            f"trained for the depth camera (apparent-size jitter of only "
+            f"{_jitter(rec)}), so the nominal-scale column is not what an RGB-only system trained for the distance's "
+            f"whole range would get (the *before* row above is RGB-only; the ablation's networks below use the depth "
+            f"as this one does). The thesis's webcam had no depth channel: every number of this test that uses it is "
+            f"beside the thesis's, not like for like.")
+
+
+def _jitter(rec: ResultRecord) -> str:
+    j = rec.metrics.get("training", {}).get("jitter_scale")
+    return f"{j[0]:.2f} to {j[1]:.2f} times" if j else "a few per cent"
+
+
 def spread_table(rec: ResultRecord) -> pd.DataFrame:
     """The test for every network trained (seeds of initialisation and shuffling, same data)."""
     sd = rec.metrics["seeds"]

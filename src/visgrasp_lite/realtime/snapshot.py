@@ -18,7 +18,11 @@ textured tables do not defeat it:
   by its hull;
 * optionally (``refine_iters`` > 0; the real-time system's test pipeline, see
   :func:`refine_mask`), the kept blob's mask is refined by GrabCut inside its box, since
-  dilation and erosion leave a thin object's mask a blob around its edges.
+  dilation and erosion leave a thin object's mask a blob around its edges;
+* optionally (``reference_depth`` > 0, a frame with a depth channel: beyond the thesis, whose
+  5.4.2 proposes it), the object's distance read from the depth under its mask sets the
+  window's size, so that an object keeps the apparent size of the training images however
+  far the hand is (:func:`object_distance`).
 
 An empty frame gives ``found = False`` and no image.  :meth:`SnapshotPipeline.first_version`
 is the pipeline before these choices, kept for the chapter's before / after table.
@@ -43,6 +47,8 @@ class SnapshotResult:
     bbox: tuple[int, int, int, int] | None = None  # x, y, w, h of the kept blob
     image: np.ndarray | None = None  # the masked object on black, recentred, (out_size, out_size, 3)
     reason: str = ""
+    distance: float | None = None  # the object's distance (m) read from the depth channel, when used
+    scale: float | None = None  # frame pixels per output pixel the window was cut with
 
 
 @dataclass(frozen=True)
@@ -72,6 +78,8 @@ class SnapshotPipeline:
     refine_pad: int = 8  # frame pixels around the blob's box that GrabCut may take as object or background
     refine_max_side: int = 64  # GrabCut runs on the window shrunk to this longest side (0: full size), so a
     #                            large object costs no more than a small one
+    reference_depth: float = 0.0  # metres: the training images' object distance; with a depth channel the
+    #                               window is scaled by reference_depth / the object's distance (0: never)
 
     @classmethod
     def first_version(cls, like: "SnapshotPipeline") -> "SnapshotPipeline":
@@ -80,11 +88,14 @@ class SnapshotPipeline:
         the present one changed (it lost most thin objects)."""
         return dataclasses.replace(like, edge_threshold=0.18, strong_threshold=None, blur_sigma=1.5,
                                    min_area_fraction=0.002, select="largest", open_outline=0.0, lines_first=False,
-                                   refine_iters=0)
+                                   refine_iters=0, reference_depth=0.0)
 
-    def __call__(self, frame: np.ndarray) -> SnapshotResult:
+    def __call__(self, frame: np.ndarray, depth: np.ndarray | None = None) -> SnapshotResult:
+        """The snapshot of ``frame`` (H, W, 3); ``depth`` (H, W) metres, 0 where there is no
+        reading, is used only when ``reference_depth`` is set."""
         if frame is None or frame.ndim != 3 or frame.shape[2] != 3:
             raise ValueError(f"expected an RGB frame (H, W, 3), got {None if frame is None else frame.shape}")
+        _check_depth(frame, depth)
         st: dict[str, np.ndarray] = {"original": frame}
         grey = cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY)
         st["grey"] = grey
@@ -138,9 +149,18 @@ class SnapshotPipeline:
             x, y, w, h = mask_box(mask)
         masked = frame * mask[..., None]
         st["masked"] = masked
-        out = self._recentre(masked, (x, y, w, h))
+        distance, scale = self.window_scale(mask, depth)
+        out = self._recentre(masked, (x, y, w, h), scale)
         st["recentred"] = out
-        return SnapshotResult(True, st, mask, (x, y, w, h), out)
+        return SnapshotResult(True, st, mask, (x, y, w, h), out, distance=distance, scale=scale)
+
+    def window_scale(self, mask: np.ndarray, depth: np.ndarray | None) -> tuple[float | None, float]:
+        """The object's distance (None when not used or not readable) and the frame pixels per
+        output pixel: ``scale``, times ``reference_depth`` / the distance when both are known."""
+        if self.reference_depth <= 0 or depth is None:
+            return None, self.scale
+        d = object_distance(depth, mask)
+        return (None, self.scale) if d is None else (d, self.scale * self.reference_depth / d)
 
     def _choose(self, blobs: list[int], lab: np.ndarray, stats: np.ndarray) -> int:
         """The kept blob.  ``largest``: the largest that does not touch the frame's edge (or the
@@ -169,19 +189,20 @@ class SnapshotPipeline:
 
         return min(pool, key=lambda i: (round(distance(i)), -stats[i, cv2.CC_STAT_AREA], *place(i)))
 
-    def cut_out(self, frame: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    def cut_out(self, frame: np.ndarray, mask: np.ndarray, depth: np.ndarray | None = None) -> np.ndarray:
         """The network's image of an object whose mask is known: the mask applied and the object
         moved to the lower centre, as the pipeline's last stages do (an empty mask: black)."""
+        _check_depth(frame, depth)
         box = mask_box(mask)
         if box is None:
             return np.zeros((self.out_size, self.out_size, 3), frame.dtype)
-        return self._recentre(frame * mask[..., None], box)
+        return self._recentre(frame * mask[..., None], box, self.window_scale(mask > 0, depth)[1])
 
-    def _recentre(self, masked: np.ndarray, bbox: tuple[int, int, int, int]) -> np.ndarray:
-        """Cut a window of ``out_size * scale`` frame pixels that puts the object's bottom centre
-        at the lower centre, and resize it to ``out_size``."""
+    def _recentre(self, masked: np.ndarray, bbox: tuple[int, int, int, int], scale: float | None = None) -> np.ndarray:
+        """Cut a window of ``out_size * scale`` frame pixels (default: the ``scale`` field) that
+        puts the object's bottom centre at the lower centre, and resize it to ``out_size``."""
         x, y, w, h = bbox
-        win = int(round(self.out_size * self.scale))
+        win = max(1, int(round(self.out_size * (self.scale if scale is None else scale))))
         cx, bottom = x + w / 2, y + h
         x0 = int(round(cx - win / 2))
         y0 = int(round(bottom - self.base_row * win))
@@ -191,6 +212,21 @@ class SnapshotPipeline:
         if sx1 > sx0 and sy1 > sy0:
             canvas[sy0 - y0:sy1 - y0, sx0 - x0:sx1 - x0] = masked[sy0:sy1, sx0:sx1]
         return cv2.resize(canvas, (self.out_size, self.out_size), interpolation=cv2.INTER_AREA)
+
+
+def object_distance(depth: np.ndarray, mask: np.ndarray, min_readings: int = 10) -> float | None:
+    """The object's distance (m): the median depth reading under its mask, readings of 0 (none)
+    left out; None when fewer than ``min_readings`` pixels have one.  The median, so that the
+    sensor's per-pixel noise and a mask that spills onto the table move it little."""
+    z = depth[mask > 0]
+    z = z[np.isfinite(z) & (z > 0)]
+    return float(np.median(z)) if len(z) >= min_readings else None
+
+
+def _check_depth(frame: np.ndarray, depth: np.ndarray | None) -> None:
+    if depth is not None and np.shape(depth) != frame.shape[:2]:
+        raise ValueError(f"the depth channel is {np.shape(depth)}, the frame {frame.shape[:2]}: they must match "
+                         f"pixel for pixel (rows, columns)")
 
 
 def mask_box(mask: np.ndarray) -> tuple[int, int, int, int] | None:

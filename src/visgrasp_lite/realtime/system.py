@@ -31,7 +31,7 @@ from ..paths import cache_dir
 from ..timing import Stopwatch
 from ..training import TrainSettings, fit_classifier, probabilities
 from .augment import DomainRandomiser, mask_box, training_inputs
-from .snapshot import SnapshotPipeline
+from .snapshot import SnapshotPipeline, object_distance
 
 N_OBJECTS, N_NOVEL = 24, 16
 
@@ -46,13 +46,27 @@ def pipeline_for(config: Config) -> SnapshotPipeline:
     return SnapshotPipeline(out_size=tt.image_size, scale=web_px_per_rad / tt_px_per_rad, base_row=base_row)
 
 
-def system_pipeline(config: Config) -> SnapshotPipeline:
+def system_pipeline(config: Config, reference_depth: float = 0.0) -> SnapshotPipeline:
     """The pipeline the system classifies camera frames with: :func:`pipeline_for`'s, its mask
-    refined by GrabCut (``realtime.refine_iters`` rounds, :func:`~.snapshot.refine_mask`).  The
-    training frames keep the unrefined masks: on two generated worlds, refining at test time
-    only scored higher than refining both (measured while building it; the chapter measures
-    what the refinement buys on the test)."""
-    return dataclasses.replace(pipeline_for(config), refine_iters=int(config.realtime.refine_iters))
+    refined by GrabCut (``realtime.refine_iters`` rounds, :func:`~.snapshot.refine_mask`), and,
+    with ``realtime.depth_rescale``, each snapshot sized by the object's distance over
+    ``reference_depth`` (m, :func:`training_distance`).  The training frames keep the unrefined
+    masks: on two generated worlds, refining at test time only scored higher than refining both
+    (measured while building it; the chapter measures what the refinement buys on the test)."""
+    ref = float(reference_depth) if config.realtime.depth_rescale else 0.0
+    return dataclasses.replace(pipeline_for(config), refine_iters=int(config.realtime.refine_iters), reference_depth=ref)
+
+
+def training_distance(tt: GraspDataset, train: np.ndarray) -> float:
+    """The median distance (m) of the objects in the training images ``train``, each read from
+    its own depth and mask as the pipeline reads a frame's (:func:`~.snapshot.object_distance`):
+    the distance at which the network learnt the objects' apparent sizes; 0 when the set has no
+    depth."""
+    if tt.depth is None or tt.masks is None or not len(train):
+        return 0.0
+    d = [object_distance(tt.depth[i], tt.masks[i]) for i in train]
+    d = [v for v in d if v is not None]
+    return float(np.median(d)) if d else 0.0
 
 
 @dataclass
@@ -69,13 +83,19 @@ class RealtimeSetup:
     train_objects: set[int] = field(default_factory=set)  # objects whose turntable views trained the network
     training: dict[str, Any] = field(default_factory=dict)  # what the network was trained on
 
-    def classify(self, frame: np.ndarray) -> tuple[np.ndarray | None, dict[str, float], Any]:
+    def view(self, i: int) -> tuple[np.ndarray, np.ndarray | None]:
+        """Webcam frame ``i`` and its depth channel (None when the webcam set has none)."""
+        wc = self.webcam
+        return wc.images[i], None if wc.depth is None else wc.depth[i]
+
+    def classify(self, frame: np.ndarray, depth: np.ndarray | None = None) -> tuple[np.ndarray | None, dict[str, float], Any]:
         """Grip probabilities of one frame (None when no object is found), its timings in ms
         (``preprocess``: the snapshot pipeline and the network's preprocessing; ``classify``:
-        the network), and the snapshot."""
+        the network), and the snapshot; ``depth``: the frame's depth channel (m), used when the
+        pipeline rescales by distance."""
         sw = Stopwatch()
         with sw("preprocess"):
-            snap = self.pipeline(frame)
+            snap = self.pipeline(frame, depth)
             x = torch.from_numpy(self.prep(snap.image)) if snap.found else None
         if x is None:
             return None, {"preprocess": sw.ms["preprocess"], "classify": 0.0}, snap
@@ -119,7 +139,8 @@ def randomiser_for(config: Config, augmentations: tuple[str, ...] | None = None)
     """Domain randomisation making frames of the webcam's size from the turntable images."""
     pipe = pipeline_for(config)
     names = config.realtime.augmentations if augmentations is None else augmentations
-    return DomainRandomiser((config.webcam.height, config.webcam.width), zoom=pipe.scale, augmentations=names)
+    return DomainRandomiser((config.webcam.height, config.webcam.width), zoom=pipe.scale, augmentations=names,
+                            scale_range=tuple(float(v) for v in config.realtime.jitter_scale))
 
 
 def clutter_pool(tt: GraspDataset, webcam: GraspDataset) -> np.ndarray:
@@ -309,7 +330,11 @@ def prepare_realtime(config: Config, progress: bool = True, augmentations: tuple
     model, reused = train_network(config, X, y, len(tt.classes), train_seed, epochs, progress)
     info.update(epochs=epochs, train_seed=train_seed, network_from_cache=reused)
     frames = {o: np.flatnonzero(webcam.object_ids == o) for o in objects}
-    return RealtimeSetup(model, prep, system_pipeline(config), webcam, objects, novel, frames,
+    reference = training_distance(tt, train if len(train) else np.arange(len(tt)))  # real-only: the frames were
+    #                                                        shrunk to the synthetic library's apparent size
+    info.update(reference_depth_m=reference if config.realtime.depth_rescale else None,
+                jitter_scale=list(config.realtime.jitter_scale))
+    return RealtimeSetup(model, prep, system_pipeline(config, reference), webcam, objects, novel, frames,
                          {int(o) for o in np.unique(tt.object_ids[train])}, info)
 
 

@@ -21,7 +21,9 @@ def coverage(config) -> list:
         ThesisItem("Fig 3.11", "3.4.6", "reproduced", "05_realtime",
                    "every stage of the snapshot pipeline, OpenCV, with thin-object segmentation (before / after table)"
                    + (", and the mask refined by GrabCut in its box (beyond the thesis; mask IoU and accuracy with and "
-                      "without)" if r.refine_iters > 0 else "")),
+                      "without)" if r.refine_iters > 0 else "")
+                   + (", and the snapshot sized by the object's distance from the webcam's depth channel (beyond the "
+                      "thesis, which proposes it in 5.4.2; accuracy with and without)" if r.depth_rescale else "")),
         ThesisItem("Fig 3.14", "3.5.2", "simulated", "05_realtime",
                    f"24 objects x {w.views_per_object} synthetic webcam frames ({w.width}x{w.height}), 16 novel; the "
                    f"network also trained on {r.copies} domain-randomised frame(s) per turntable image, "

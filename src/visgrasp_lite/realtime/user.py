@@ -57,15 +57,21 @@ class SimulatedUser:
 FEEDBACK = {1: ("camera", "emg"), 2: ("camera", "emg"), 3: ("emg",), 4: ("emg",), 5: (), 6: ()}
 
 
-def misaim(frame: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """The object half out of view: the frame shifted by half its width or height."""
+def misaim(frame: np.ndarray, rng: np.random.Generator,
+           depth: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+    """The object half out of view: the frame (and its depth channel, when given) shifted by
+    half its width or height."""
     h, w = frame.shape[:2]
     dx, dy = int(rng.choice([-1, 1]) * w * rng.uniform(0.35, 0.5)), int(rng.uniform(-0.3, 0.1) * h)
-    out = np.zeros_like(frame)
     xs, xd = (slice(0, w - dx), slice(dx, w)) if dx >= 0 else (slice(-dx, w), slice(0, w + dx))
     ys, yd = (slice(0, h - dy), slice(dy, h)) if dy >= 0 else (slice(-dy, h), slice(0, h + dy))
-    out[yd, xd] = frame[ys, xs]
-    return out
+
+    def shifted(a: np.ndarray) -> np.ndarray:
+        out = np.zeros_like(a)
+        out[yd, xd] = a[ys, xs]
+        return out
+
+    return shifted(frame), None if depth is None else shifted(depth)
 
 
 def _first(events: list[tuple[float, str]], name: str) -> float | None:
@@ -89,11 +95,11 @@ def simulate_trial(setup: RealtimeSetup, obj: int, block: int, user: SimulatedUs
         return float(mean * np.exp(rng.normal(0, 0.3)))
 
     def classify() -> np.ndarray:
-        frame = wc.images[rng.choice(setup.frames[obj])]
+        frame, depth = setup.view(rng.choice(setup.frames[obj]))
         bad = bool(rng.uniform() < p_aim)
         if bad:
-            frame = misaim(frame, rng)
-        p, _, _ = setup.classify(frame)
+            frame, depth = misaim(frame, rng, depth)
+        p, _, _ = setup.classify(frame, depth)
         p = uniform_if_missing(p, len(wc.classes))
         taken.append({"probs": p, "grip": int(np.argmax(p)), "misaimed": bad})
         return p
