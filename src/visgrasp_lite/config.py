@@ -174,10 +174,11 @@ class RealtimeConfig:
     #                        the training frames keep the edge pipeline's masks (realtime.system.system_pipeline)
     depth_rescale: bool = True  # the system's pipeline sizes each snapshot by the object's distance read from the
     #                             webcam's depth channel (beyond the thesis: its 5.4.2 proposes it)
-    jitter_scale: tuple[float, float] = (0.96, 1.04)  # the randomised frames' apparent size (log-uniform range):
+    jitter_scale: tuple[float, float] = (0.92, 1.08)  # the randomised frames' apparent size (log-uniform range):
     #                                                   with depth_rescale, what is left of the distance is the depth
     #                                                   reading's error (the sensor's +-3 % calibration and the object's
-    #                                                   own depth); without it, set the distance's own, (0.6, 1.6)
+    #                                                   own depth), with a margin; without it, the distance's own range,
+    #                                                   (0.6, 1.6)
 
 
 @dataclass(frozen=True)
