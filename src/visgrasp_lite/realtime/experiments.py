@@ -78,6 +78,21 @@ def evaluate(setup: RealtimeSetup) -> tuple[dict[str, Any], list[dict[str, Any]]
     return metrics, rows
 
 
+SUMMARY = ("accuracy", "accuracy_seen", "accuracy_novel", "per_grip", "no_object_found")
+
+
+def summary(metrics: dict[str, Any]) -> dict[str, Any]:
+    """The headline numbers of an :func:`evaluate` result (:data:`SUMMARY`)."""
+    return {k: metrics[k] for k in SUMMARY}
+
+
+def with_pipeline(setup: RealtimeSetup, **changes: Any) -> dict[str, Any]:
+    """The same network's :func:`summary` with the snapshot pipeline's settings ``changes``
+    (e.g. ``refine_iters=0``): what one stage of the pipeline buys on the test."""
+    m, _ = evaluate(dataclasses.replace(setup, pipeline=dataclasses.replace(setup.pipeline, **changes)))
+    return summary(m)
+
+
 def segmentation_table(setup: RealtimeSetup) -> dict[str, Any]:
     """Per grip, the share (%) of test frames where the pipeline's box overlaps the object's own
     (intersection over union at least 0.5), for the pipeline as first built (one edge threshold,
@@ -184,7 +199,7 @@ def before(config: Config, grips: int | None) -> dict[str, Any]:
     only (the cnn section's epochs, no randomised frames) and the first pipeline."""
     setup = prepare_realtime(config, False, copies=0, grips=grips, epochs=config.cnn.epochs)
     m, _ = evaluate(dataclasses.replace(setup, pipeline=SnapshotPipeline.first_version(setup.pipeline)))
-    return {k: m[k] for k in ("accuracy", "accuracy_seen", "accuracy_novel", "per_grip", "no_object_found")}
+    return summary(m)
 
 
 def photos_for(ctx: Context) -> Any:
@@ -235,13 +250,9 @@ def realtime(ctx: Context, augment: str | None = None, grips: int | None = None,
     metrics, rows = evaluate(setup)
     metrics["ceilings"] = ceilings(setup, cfg)
     if setup.pipeline.refine_iters > 0:  # the same network on the edge pipeline's masks: what refining buys
-        m0, _ = evaluate(dataclasses.replace(setup, pipeline=dataclasses.replace(setup.pipeline, refine_iters=0)))
-        metrics["unrefined"] = {k: m0[k] for k in ("accuracy", "accuracy_seen", "accuracy_novel", "per_grip",
-                                                   "no_object_found")}
+        metrics["unrefined"] = with_pipeline(setup, refine_iters=0)
     if setup.pipeline.reference_depth > 0:  # the same network, the snapshot at the nominal distance's scale
-        m0, _ = evaluate(dataclasses.replace(setup, pipeline=dataclasses.replace(setup.pipeline, reference_depth=0.0)))
-        metrics["without_depth"] = {k: m0[k] for k in ("accuracy", "accuracy_seen", "accuracy_novel", "per_grip",
-                                                       "no_object_found")}
+        metrics["without_depth"] = with_pipeline(setup, reference_depth=0.0)
         metrics["distance"] = distance_table(setup)
     if library is None:  # the pipeline's own errors (the same whatever the network) and the test as first run
         metrics["segmentation"] = segmentation_table(setup)
@@ -300,7 +311,7 @@ def realtime_ablation(ctx: Context, variants: tuple[str, ...] | None = None) -> 
         setup = prepare_realtime(cfg, False, augmentations=parse_augmentations(v), copies=cfg.realtime.ablation_copies,
                                  view_step=cfg.realtime.ablation_view_step)
         m, _ = evaluate(setup)
-        rows[v] = {k: m[k] for k in ("accuracy", "accuracy_seen", "accuracy_novel", "per_grip", "no_object_found")}
+        rows[v] = summary(m)
         rows[v]["augmentations"] = list(parse_augmentations(v))
         rows[v]["pipeline_found_share"] = setup.training.get("pipeline_found_share")
     webcam = load_dataset("synthetic-webcam", cfg, progress=False)

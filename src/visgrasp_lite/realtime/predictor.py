@@ -25,7 +25,7 @@ from ..grip.preprocess import Preprocess
 from ..models.cnn import GripCNN
 from ..results import _json_default
 from ..training import predict_proba
-from .snapshot import SnapshotPipeline
+from .snapshot import SnapshotPipeline, check_depth
 
 MODEL_FORMAT = "visgrasp-lite real-time grip model 1"
 
@@ -83,8 +83,7 @@ class RealtimeGripModel:
         reference distance holds only for the webcam's field of view."""
         fr, fx, fy = self.frame(image)
         if depth is not None:
-            if np.shape(depth) != image.shape[:2]:
-                raise ValueError(f"the depth channel is {np.shape(depth)}, the image {image.shape[:2]}: they must match")
+            check_depth(image, depth)
             depth = cv2.resize(np.asarray(depth, np.float32), self.frame_size, interpolation=cv2.INTER_NEAREST)
         snap = self.pipeline(fr, depth)
         p = (predict_proba(self.model, self.prep(snap.image))[0] if snap.found

@@ -95,7 +95,7 @@ class SnapshotPipeline:
         reading, is used only when ``reference_depth`` is set."""
         if frame is None or frame.ndim != 3 or frame.shape[2] != 3:
             raise ValueError(f"expected an RGB frame (H, W, 3), got {None if frame is None else frame.shape}")
-        _check_depth(frame, depth)
+        check_depth(frame, depth)
         st: dict[str, np.ndarray] = {"original": frame}
         grey = cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY)
         st["grey"] = grey
@@ -192,7 +192,7 @@ class SnapshotPipeline:
     def cut_out(self, frame: np.ndarray, mask: np.ndarray, depth: np.ndarray | None = None) -> np.ndarray:
         """The network's image of an object whose mask is known: the mask applied and the object
         moved to the lower centre, as the pipeline's last stages do (an empty mask: black)."""
-        _check_depth(frame, depth)
+        check_depth(frame, depth)
         box = mask_box(mask)
         if box is None:
             return np.zeros((self.out_size, self.out_size, 3), frame.dtype)
@@ -223,7 +223,9 @@ def object_distance(depth: np.ndarray, mask: np.ndarray, min_readings: int = 10)
     return float(np.median(z)) if len(z) >= min_readings else None
 
 
-def _check_depth(frame: np.ndarray, depth: np.ndarray | None) -> None:
+def check_depth(frame: np.ndarray, depth: np.ndarray | None) -> None:
+    """A ``ValueError`` naming both shapes unless ``depth`` is None or matches ``frame``'s rows
+    and columns."""
     if depth is not None and np.shape(depth) != frame.shape[:2]:
         raise ValueError(f"the depth channel is {np.shape(depth)}, the frame {frame.shape[:2]}: they must match "
                          f"pixel for pixel (rows, columns)")
