@@ -230,7 +230,7 @@ def _thin_object_frame() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def test_refine_mask_recovers_a_thin_object_and_falls_back_when_it_cannot():
-    from visgrasp_lite.realtime.experiments import mask_iou
+    from visgrasp_lite.realtime.snapshot import mask_iou
     from visgrasp_lite.realtime.snapshot import refine_mask
 
     frame, truth, rough = _thin_object_frame()
@@ -252,7 +252,7 @@ def test_pipeline_refines_the_kept_mask_only_when_asked():
     plain = SnapshotPipeline(out_size=64)(frame)
     refined = SnapshotPipeline(out_size=64, refine_iters=2)(frame)
     assert plain.found and refined.found and "refined" not in plain.stages and "refined" in refined.stages
-    from visgrasp_lite.realtime.experiments import mask_iou
+    from visgrasp_lite.realtime.snapshot import mask_iou
 
     assert mask_iou(refined.mask, truth) > mask_iou(plain.mask, truth)
     x, y, w, h = refined.bbox  # the box is the refined mask's
@@ -312,6 +312,62 @@ def test_depth_rescale_keeps_an_object_s_apparent_size_at_any_distance():
     with pytest.raises(ValueError, match="depth channel"):
         pipe(near, d_near[:, :100])
     assert SnapshotPipeline.first_version(pipe).reference_depth == 0.0
+
+
+def _table_scene(noise: float = 0.0, flat: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """A depth frame (m) of a table seen from above at a slant (a plane: linear in inverse depth),
+    a wall across its top rows, nearer than the table behind it, and a box standing on the table
+    (its face at its foot's depth, so up to 20 cm nearer than the table behind its top; ``flat``:
+    a card lying on the table, at the table's depth); and the box's true mask."""
+    h, w = 120, 160
+    v, u = np.mgrid[0:h, 0:w]
+    table = 1.0 / (0.8 + 0.003 * (v - h / 2) + 0.0002 * (u - w / 2))
+    depth = table.copy()
+    depth[v < 25] = table[25, 80] - 0.05  # the wall
+    box = (v >= 55) & (v < 90) & (u >= 70) & (u < 95)
+    if not flat:
+        depth[box] = table[89, 82] - 0.01
+    rng = np.random.default_rng(0)
+    depth = depth * (1 + rng.normal(0, noise, depth.shape))
+    depth[rng.uniform(size=depth.shape) < 0.03] = 0.0  # no reading
+    return depth.astype(np.float32), box
+
+
+def test_table_plane_is_fitted_through_the_wall_and_objects():
+    from visgrasp_lite.realtime.snapshot import table_plane
+
+    depth, box = _table_scene(noise=0.01)
+    a, b, c = table_plane(depth)
+    assert (a, b, c) == pytest.approx((0.0002, 0.003, 0.8 - 0.003 * 60 - 0.0002 * 80), rel=0.05, abs=2e-3)
+    with pytest.raises(ValueError, match="too few"):
+        table_plane(np.zeros_like(depth))
+
+
+def test_depth_mask_gives_the_whole_object_from_part_of_it():
+    """The edges gave only the box's top (say a cup's rim): the depth gives all of it, and
+    neither the wall behind nor the table; a flat object gives None (the caller keeps its mask)."""
+    from visgrasp_lite.realtime.snapshot import mask_iou
+    from visgrasp_lite.realtime.snapshot import depth_mask
+
+    depth, box = _table_scene(noise=0.01)
+    rough = np.zeros_like(box)
+    rough[55:65, 70:95] = True
+    got = depth_mask(depth, rough, margin=0.02)
+    assert got is not None and mask_iou(got, box) > 0.85 and mask_iou(rough, box) < 0.35
+    assert not got[:25].any()  # the wall is nearer than the table's plane, but further than the object
+    card, cbox = _table_scene(noise=0.01, flat=True)
+    assert depth_mask(card, cbox, margin=0.02) is None
+    assert depth_mask(np.zeros_like(depth), rough) is None  # no reading under the mask
+    with pytest.raises(ValueError, match="depth channel"):
+        depth_mask(depth[:, :100], rough)
+
+
+def test_pipeline_reads_the_mask_from_depth_only_when_asked():
+    frame, depth = _disc_frame(20, 1.0)
+    plain = SnapshotPipeline(out_size=64)
+    deep = SnapshotPipeline(out_size=64, depth_margin=0.02)
+    assert "depth mask" not in plain(frame, depth).stages and "depth mask" not in deep(frame).stages
+    assert SnapshotPipeline.first_version(deep).depth_margin == 0.0
 
 
 def test_misaim_shifts_the_depth_channel_with_the_frame():

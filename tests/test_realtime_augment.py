@@ -143,27 +143,41 @@ def test_realtime_record_has_the_new_tables(smoke):
     m = rec.metrics
     seg = m["segmentation"]
     assert set(seg) == {"before", "after", "mask_iou"} and set(seg["after"]) == set(m["classes"]) | {"all"}
-    for kind in ("edges", "refined"):  # the system's pipeline refines its masks (realtime.refine_iters > 0)
-        iou = seg["mask_iou"][kind]
+    # the system's pipeline refines its masks by GrabCut and reads them from depth (realtime.refine_iters,
+    # realtime.depth_segment_m > 0): the edges', the edges + GrabCut's and its own
+    assert set(seg["mask_iou"]) == {"edges", "grabcut", "refined"}
+    for iou in seg["mask_iou"].values():
         assert set(iou) == set(m["classes"]) | {"all"} and all(np.isnan(v) or 0 <= v <= 1 for v in iou.values())
-    assert 0 <= m["unrefined"]["accuracy"] <= 100 and set(m["unrefined"]["per_grip"]) == set(m["classes"])
+    for key in ("unrefined", "without_depth", "without_depth_mask"):
+        assert 0 <= m[key]["accuracy"] <= 100 and set(m[key]["per_grip"]) == set(m["classes"])
     from visgrasp_lite.realtime import report
 
     table = report.refinement_frame(rec)
-    assert table.loc["all", "accuracy, refined (%)"] == round(m["accuracy"], 2)
-    assert f"{m['unrefined']['accuracy']:.1f} %" in report.refinement_sentence(rec)
+    assert list(table.columns) == [f"{k}, {n}{u}" for k, u in (("mask IoU", ""), ("accuracy", " (%)"))
+                                   for n in ("edges", "edges + GrabCut", "depth + GrabCut")]
+    assert table.loc["all", "accuracy, depth + GrabCut (%)"] == round(m["accuracy"], 2)
+    assert table.loc["all", "accuracy, edges (%)"] == round(m["unrefined"]["accuracy"], 2)
+    assert table.loc["all", "mask IoU, edges + GrabCut"] == round(seg["mask_iou"]["grabcut"]["all"], 2)
+    sentence = report.refinement_sentence(rec)
+    assert f"{m['unrefined']['accuracy']:.1f} % (edges;" in sentence
+    assert f"{m['without_depth_mask']['accuracy']:.1f} % (edges + GrabCut;" in sentence
     # the system sizes its snapshots by the depth channel's distance (realtime.depth_rescale)
     assert out.artifacts["setup"].pipeline.reference_depth == pytest.approx(m["training"]["reference_depth_m"])
+    assert out.artifacts["setup"].pipeline.depth_margin == rec.config["realtime"]["depth_segment_m"] > 0
     assert 0.5 < m["training"]["reference_depth_m"] < 2.5  # metres: the turntable camera's distance
     dist = m["distance"]
     # most frames' distance within a few per cent (the tail: frames whose kept blob is another object)
     assert dist["frames"] > 0.8 * m["frames"] and 0 <= dist["median_error_pct"] < 8
     assert dist["median_error_pct"] <= dist["p90_error_pct"]
-    assert set(m["without_depth"]["per_grip"]) == set(m["classes"])
     sized = report.depth_frame(rec)
-    assert sized.loc["all", "sized by distance (%)"] == round(m["accuracy"], 1)
-    assert sized.loc["all", "nominal scale (%)"] == round(m["without_depth"]["accuracy"], 1)
-    assert f"{m['without_depth']['accuracy']:.1f} %" in report.depth_sentence(rec)
+    assert list(sized.columns) == ["no depth (%)", "sized by distance (%)", "sized, mask from depth (%)"]
+    assert sized.loc["all", "sized, mask from depth (%)"] == round(m["accuracy"], 1)
+    assert sized.loc["all", "sized by distance (%)"] == round(m["without_depth_mask"]["accuracy"], 1)
+    assert sized.loc["all", "no depth (%)"] == round(m["without_depth"]["accuracy"], 1)
+    sentence = report.depth_sentence(rec)
+    for key in ("without_depth", "without_depth_mask"):
+        assert f"{m[key]['accuracy']:.1f} %" in sentence
+    assert f"{m['accuracy']:.1f} % with the mask read from the depth" in sentence
     assert m["training"]["augmentations"] and m["training"]["copies"] >= 1
     assert m["training"]["randomised_frames"] == m["training"]["copies"] * m["training"]["clean_images"]
     sd = m["seeds"]

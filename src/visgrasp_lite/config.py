@@ -174,6 +174,10 @@ class RealtimeConfig:
     #                        the training frames keep the edge pipeline's masks (realtime.system.system_pipeline)
     depth_rescale: bool = True  # the system's pipeline sizes each snapshot by the object's distance read from the
     #                             webcam's depth channel (beyond the thesis: its 5.4.2 proposes it)
+    depth_segment_m: float = 0.02  # the system's pipeline reads the object's mask from the depth channel: the pixels
+    #                                nearer than the table's plane by over this (m; 0: never; beyond the thesis).
+    #                                2 cm is about six standard deviations of a 5 x 5 median of readings at 1.25 m;
+    #                                tried on the fast test against 3 and 4 cm (realtime.snapshot.depth_mask)
     jitter_scale: tuple[float, float] = (0.92, 1.08)  # the randomised frames' apparent size (log-uniform range):
     #                                                   with depth_rescale, what is left of the distance is the depth
     #                                                   reading's error (the sensor's +-3 % calibration and the object's
@@ -320,6 +324,7 @@ THESIS_SETTINGS: dict[str, ThesisSetting] = {
                                                                  "filtering; no colour refinement of the mask"),
     "realtime.depth_rescale": ThesisSetting(False, "3.4.6, 5.4.2", "an RGB webcam; 5.4.2 proposes rescaling the image "
                                                                   "by the depth-measured distance"),
+    "realtime.depth_segment_m": ThesisSetting(0.0, "3.4.6, Fig 3.11", "an RGB webcam: the mask from edges only"),
     "realtime.jitter_scale": ThesisSetting("none", "3.4.6", "no randomised frames"),
     "realtime.ablation_copies": ThesisSetting(NOT_STATED, "-", "no ablation in the thesis"),
     "realtime.ablation_view_step": ThesisSetting(NOT_STATED, "-", "no ablation in the thesis"),

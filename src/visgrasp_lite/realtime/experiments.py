@@ -22,7 +22,7 @@ from . import thesis
 from .augment import AUGMENTATIONS, box_found, mask_box, parse_augmentations
 from .controller import shortest_trigger
 from .emg import Calibration, EMGSimulator
-from .snapshot import SnapshotPipeline
+from .snapshot import SnapshotPipeline, mask_iou
 from .photos import photo_test
 from .predictor import RealtimeGripModel
 from .system import RealtimeSetup, held_out_accuracy, prepare_realtime, real_library
@@ -98,27 +98,30 @@ def segmentation_table(setup: RealtimeSetup) -> dict[str, Any]:
     (intersection over union at least 0.5), for the pipeline as first built (one edge threshold,
     the largest blob) and as it is now; and, when the system refines its masks, ``mask_iou``:
     the mean IoU of the snapshot's mask with the object's own over the frames whose box is
-    found, for the edge pipeline's mask (``edges``) and the refined one (``refined``)."""
+    found, for the edge pipeline's mask (``edges``), the system's (``refined``) and, when the
+    system reads masks from the depth channel, the edge mask refined by GrabCut without it
+    (``grabcut``).  Every frame goes through with its depth channel."""
     wc = setup.webcam
     pipes = {"before": SnapshotPipeline.first_version(setup.pipeline), "after": setup.pipeline}
-    if setup.pipeline.refine_iters > 0:
-        pipes["edges"] = dataclasses.replace(setup.pipeline, refine_iters=0)
+    if setup.pipeline.refine_iters > 0 or setup.pipeline.depth_margin > 0:
+        pipes["edges"] = dataclasses.replace(setup.pipeline, refine_iters=0, depth_margin=0.0)
+    if setup.pipeline.refine_iters > 0 and setup.pipeline.depth_margin > 0:
+        pipes["grabcut"] = dataclasses.replace(setup.pipeline, depth_margin=0.0)
     idx = np.concatenate([setup.frames[o] for o in setup.objects])
     labels = wc.labels[idx]
     out: dict[str, Any] = {}
     ious: dict[str, np.ndarray] = {}
     for name, pipe in pipes.items():
         with opencv_one_thread():
-            snaps = [pipe(wc.images[i]) for i in idx]
+            snaps = [pipe(*setup.view(i)) for i in idx]
         hits = np.array([box_found(snap, wc.masks[i]) for snap, i in zip(snaps, idx)])
-        if name != "edges":
+        if name in ("before", "after"):
             out[name] = _per_grip(100 * hits.astype(float), labels, wc.classes)
         if "edges" in pipes and name != "before":
             ious["refined" if name == "after" else name] = np.array(
                 [mask_iou(snap.mask, wc.masks[i]) if hit else np.nan for snap, i, hit in zip(snaps, idx, hits)])
     if ious:
-        out["mask_iou"] = {name: _per_grip(v, labels, wc.classes) for name, v in (("edges", ious["edges"]),
-                                                                                   ("refined", ious["refined"]))}
+        out["mask_iou"] = {name: _per_grip(v, labels, wc.classes) for name, v in ious.items()}
     return out
 
 
@@ -129,12 +132,6 @@ def _per_grip(values: np.ndarray, labels: np.ndarray, classes: Any) -> dict[str,
         return float(v.mean()) if len(v) else float("nan")
 
     return {**{g: mean(values[labels == k]) for k, g in enumerate(classes)}, "all": mean(values)}
-
-
-def mask_iou(a: np.ndarray, b: np.ndarray) -> float:
-    """Intersection over union of two boolean masks (0 when both are empty)."""
-    union = np.logical_or(a, b).sum()
-    return float(np.logical_and(a, b).sum() / union) if union else 0.0
 
 
 def ceilings(setup: RealtimeSetup, config: Config) -> dict[str, float]:
@@ -249,10 +246,14 @@ def realtime(ctx: Context, augment: str | None = None, grips: int | None = None,
     photos = photos_for(ctx)
     metrics, rows = evaluate(setup)
     metrics["ceilings"] = ceilings(setup, cfg)
-    if setup.pipeline.refine_iters > 0:  # the same network on the edge pipeline's masks: what refining buys
-        metrics["unrefined"] = with_pipeline(setup, refine_iters=0)
-    if setup.pipeline.reference_depth > 0:  # the same network, the snapshot at the nominal distance's scale
-        metrics["without_depth"] = with_pipeline(setup, reference_depth=0.0)
+    pipe = setup.pipeline
+    if pipe.refine_iters > 0 or pipe.depth_margin > 0:  # the same network on the edge pipeline's masks
+        metrics["unrefined"] = with_pipeline(setup, refine_iters=0, depth_margin=0.0)
+    if pipe.reference_depth > 0 or pipe.depth_margin > 0:  # ... and on the pipeline without the depth channel
+        metrics["without_depth"] = with_pipeline(setup, reference_depth=0.0, depth_margin=0.0)
+    if pipe.depth_margin > 0:  # ... and with the depth's distance but the mask from the edges and GrabCut
+        metrics["without_depth_mask"] = with_pipeline(setup, depth_margin=0.0)
+    if pipe.reference_depth > 0:
         metrics["distance"] = distance_table(setup)
     if library is None:  # the pipeline's own errors (the same whatever the network) and the test as first run
         metrics["segmentation"] = segmentation_table(setup)

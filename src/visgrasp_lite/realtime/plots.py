@@ -137,3 +137,40 @@ def photo_montage(images: np.ndarray, rows: list[dict[str, Any]], n: int = 24, c
         fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     return fig
+
+
+def depth_mask_figure(setup: Any, n: int = 4):
+    """The ``n`` test frames whose mask from the edges and GrabCut alone (the system's pipeline
+    without the depth channel's mask) overlaps the object's own least, one row each: the frame,
+    that mask, the mask read from the depth channel, the system's final mask (GrabCut after the
+    depth) and the object's true mask, with each mask's IoU."""
+    import dataclasses
+
+    from ..plots import montage
+    from ..timing import opencv_one_thread
+    from .snapshot import mask_iou
+
+    wc, pipe = setup.webcam, setup.pipeline
+    rgb_only = dataclasses.replace(pipe, depth_margin=0.0)
+    idx = np.concatenate([setup.frames[o] for o in setup.objects])
+    with opencv_one_thread():
+        rough = {int(i): rgb_only(*setup.view(i)) for i in idx}
+        scores = {i: mask_iou(s.mask, wc.masks[i]) if s.found else 0.0 for i, s in rough.items()}
+        worst = sorted(scores, key=lambda i: (scores[i], i))[:n]
+        final = {i: pipe(*setup.view(i)) for i in worst}
+    imgs, titles = [], []
+    empty = np.zeros(wc.masks.shape[1:], bool)
+    for i in worst:
+        r, f = rough[i], final[i]
+        depth = f.stages.get("depth mask")
+        masks = [("edges + GrabCut", r.mask if r.found else empty),
+                 ("depth mask", empty if depth is None else depth > 0), ("final", f.mask if f.found else empty)]
+        imgs.append(wc.images[i])
+        titles.append(f"{wc.families[i]} ({SHORT[wc.classes[wc.labels[i]]]})")
+        for name, m in masks:
+            imgs.append(m)
+            titles.append(f"{name}: IoU {mask_iou(m, wc.masks[i]):.2f}" + (" (none)" if name == "depth mask"
+                                                                            and depth is None else ""))
+        imgs.append(wc.masks[i])
+        titles.append("true mask")
+    return montage(imgs, ncols=5, titles=titles, size=2.2, cmap="gray")

@@ -79,7 +79,7 @@ class RealtimeGripModel:
         grip, ``grip``, and the same collapsed to three grips (``probabilities3``, ``grip3``).
         Where no object is found every grip is given alike and ``grip`` is None.  ``depth``
         (H, W) metres from the webcam's depth channel sizes the snapshot when the pipeline
-        rescales by distance; a photo from another camera is classified without it, since the
+        rescales by distance, and gives the object's mask when it reads masks from depth; a photo from another camera is classified without it, since the
         reference distance holds only for the webcam's field of view."""
         fr, fx, fy = self.frame(image)
         if depth is not None:

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pandas as pd
 
@@ -193,65 +195,105 @@ def segmentation_frame(rec: ResultRecord) -> pd.DataFrame:
         index=lambda g: SHORT.get(g, g)).round(1)
 
 
+def _masks(rec: ResultRecord) -> dict[str, tuple[dict[str, float], dict[str, Any]]] | None:
+    """The test's masks, in the order the pipeline builds them, each with its mean IoU per grip
+    and the same network's results on it: the edge pipeline's, the edges refined by GrabCut
+    (when the system also reads masks from depth) and the system's own; None when the system's
+    pipeline has no stage after the edges."""
+    m = rec.metrics
+    iou, un = m.get("segmentation", {}).get("mask_iou"), m.get("unrefined")
+    if iou is None or un is None:
+        return None
+    rt = rec.config.get("realtime", {})
+    grabcut, depth = rt.get("refine_iters", 0) > 0, "without_depth_mask" in m
+    out = {"edges": (iou["edges"], un)}
+    if depth and grabcut and "grabcut" in iou:
+        out["edges + GrabCut"] = (iou["grabcut"], m["without_depth_mask"])
+    out[("depth" if depth else "edges") + (" + GrabCut" if grabcut else "")] = (iou["refined"], m)
+    return out
+
+
 def refinement_frame(rec: ResultRecord) -> pd.DataFrame | None:
     """Per grip, the snapshot mask's mean IoU with the object's own (frames whose box is found)
-    from the edges alone and refined by GrabCut, and the same network's accuracy with each;
-    None when the run did not refine."""
-    seg, un = rec.metrics.get("segmentation", {}), rec.metrics.get("unrefined")
-    if "mask_iou" not in seg or un is None:
+    for each of the pipeline's masks (:func:`_masks`: from the edges alone, refined by GrabCut,
+    read from the depth channel) and the same network's accuracy with each; None when the run
+    did not refine."""
+    masks = _masks(rec)
+    if masks is None:
         return None
-    m = rec.metrics
-    acc_edges = {**un["per_grip"], "all": un["accuracy"]}
-    acc_refined = {**m["per_grip"], "all": m["accuracy"]}
-    return pd.DataFrame({"mask IoU, edges": seg["mask_iou"]["edges"], "mask IoU, refined": seg["mask_iou"]["refined"],
-                         "accuracy, edges (%)": acc_edges, "accuracy, refined (%)": acc_refined}).rename(
-        index=lambda g: SHORT.get(g, g)).round(2)
+    cols = {f"mask IoU, {name}": iou for name, (iou, _) in masks.items()}
+    cols.update({f"accuracy, {name} (%)": {**r["per_grip"], "all": r["accuracy"]} for name, (_, r) in masks.items()})
+    return pd.DataFrame(cols).rename(index=lambda g: SHORT.get(g, g)).round(2)
 
 
 def refinement_sentence(rec: ResultRecord) -> str:
-    """What the GrabCut refinement bought on this run's test, from its own numbers."""
-    un = rec.metrics.get("unrefined")
-    if un is None:
-        return "This run did not refine the snapshot's mask (`realtime.refine_iters` is 0)."
-    m, iou = rec.metrics, rec.metrics["segmentation"]["mask_iou"]
-    worst = min((g for g in iou["edges"] if g != "all"), key=iou["edges"].get)
-    return (f"Refining the mask raised its overlap with the object's own from {iou['edges']['all']:.2f} to "
-            f"{iou['refined']['all']:.2f} (IoU, all test frames whose box is found), and for {SHORT.get(worst, worst)} "
-            f"objects, the worst segmented, from {iou['edges'][worst]:.2f} to {iou['refined'][worst]:.2f}. The same "
-            f"network scores {un['accuracy']:.1f} % on the edge pipeline's masks and {m['accuracy']:.1f} % on the "
-            f"refined ones ({m['accuracy'] - un['accuracy']:+.1f} points; novel objects {un['accuracy_novel']:.1f} -> "
-            f"{m['accuracy_novel']:.1f} %), at {m['latency_ms']['preprocess']:.1f} ms for the whole pipeline per frame.")
+    """What the stages after the edges (GrabCut, the depth channel's mask) bought on this run's
+    test, from its own numbers."""
+    masks = _masks(rec)
+    if masks is None:
+        return "This run did not refine the snapshot's mask (`realtime.refine_iters` and `realtime.depth_segment_m` are 0)."
+    m = rec.metrics
+    names = list(masks)
+    edges, final = masks["edges"][0], masks[names[-1]][0]
+    worst = min((g for g in edges if g != "all"), key=edges.get)
+    ious = ", ".join(f"{masks[n][0]['all']:.2f} ({n})" for n in names)
+    accs = ", ".join(f"{masks[n][1]['accuracy']:.1f} % ({n}; novel objects {masks[n][1]['accuracy_novel']:.1f} %)"
+                     for n in names)
+    return (f"The mask's overlap with the object's own (IoU, all test frames whose box is found): {ious}; for "
+            f"{SHORT.get(worst, worst)} objects, the worst segmented by the edges, from {edges[worst]:.2f} to "
+            f"{final[worst]:.2f}. The same network scores {accs}: the system's masks ({names[-1]}) "
+            f"{m['accuracy'] - masks['edges'][1]['accuracy']:+.1f} points against the edges', at "
+            f"{m['latency_ms']['preprocess']:.1f} ms for the whole pipeline per frame.")
 
 
 def depth_frame(rec: ResultRecord) -> pd.DataFrame | None:
-    """Per grip, the same network's accuracy with the snapshot at the nominal distance's scale
-    and sized by the depth channel's distance; None when the run did not use depth."""
+    """Per grip, the same network's accuracy without the depth channel (the snapshot at the
+    nominal distance's scale, the mask from the edges), with each snapshot sized by the depth's
+    distance, and, when the system also reads the mask from depth, with both; None when the run
+    did not use depth."""
     nd = rec.metrics.get("without_depth")
     if nd is None:
         return None
     m = rec.metrics
-    return pd.DataFrame({"nominal scale (%)": {**nd["per_grip"], "all": nd["accuracy"], "novel": nd["accuracy_novel"]},
-                         "sized by distance (%)": {**m["per_grip"], "all": m["accuracy"], "novel": m["accuracy_novel"]}}
-                        ).rename(index=lambda g: SHORT.get(g, g)).round(1)
+
+    def col(r: dict[str, Any]) -> dict[str, float]:
+        return {**r["per_grip"], "all": r["accuracy"], "novel": r["accuracy_novel"]}
+
+    cols = {"no depth (%)": col(nd)}
+    if rec.config.get("realtime", {}).get("depth_rescale", True) and "distance" in m:
+        cols["sized by distance (%)"] = col(m.get("without_depth_mask", m))
+    if "without_depth_mask" in m:
+        cols["sized, mask from depth (%)" if "distance" in m else "mask from depth (%)"] = col(m)
+    return pd.DataFrame(cols).rename(index=lambda g: SHORT.get(g, g)).round(1)
 
 
 def depth_sentence(rec: ResultRecord) -> str:
-    """How well the depth channel gave the hand's distance and what sizing by it bought, from
-    this run's numbers."""
+    """How well the depth channel gave the hand's distance and what sizing by it and reading the
+    mask from it bought, from this run's numbers."""
     nd, dist = rec.metrics.get("without_depth"), rec.metrics.get("distance") or {}
     if nd is None:
-        return ("This run did not size the snapshots by distance (`realtime.depth_rescale` is off, or the webcam "
-                "frames have no depth channel).")
+        return ("This run did not use the depth channel (`realtime.depth_rescale` and `realtime.depth_segment_m` are "
+                "off, or the webcam frames have none).")
     m = rec.metrics
     lo, hi = dist.get("true_factor_range", [float("nan")] * 2)
     read = (f"The depth channel gave the hand's distance within {dist['median_error_pct']:.1f} % (median over "
             f"{dist['frames']} frames; 90 % of them within {dist['p90_error_pct']:.1f} %), where the true distance "
             f"ranged from {lo:.2f} to {hi:.2f} times the training images'. " if dist else "")
-    return (read + f"The same network scores {nd['accuracy']:.1f} % with every snapshot cut at the nominal distance's "
-            f"scale and {m['accuracy']:.1f} % with each sized by its distance ({m['accuracy'] - nd['accuracy']:+.1f} "
-            f"points; novel objects {nd['accuracy_novel']:.1f} -> {m['accuracy_novel']:.1f} %). This network was "
-            f"trained for the depth camera (apparent-size jitter of only "
-            f"{_jitter(rec)}), so the nominal-scale column is not what an RGB-only system trained for the distance's "
+    steps = []
+    if dist:
+        sized = m.get("without_depth_mask", m)
+        steps.append(f"{sized['accuracy']:.1f} % with each snapshot sized by its distance "
+                     f"({sized['accuracy'] - nd['accuracy']:+.1f} points; novel objects {nd['accuracy_novel']:.1f} -> "
+                     f"{sized['accuracy_novel']:.1f} %)")
+    if "without_depth_mask" in m:
+        base = m["without_depth_mask"] if dist else nd
+        steps.append(f"{m['accuracy']:.1f} % with the mask read from the depth as well "
+                     f"({m['accuracy'] - base['accuracy']:+.1f} points; novel objects {base['accuracy_novel']:.1f} -> "
+                     f"{m['accuracy_novel']:.1f} %)")
+    return (read + f"The same network scores {nd['accuracy']:.1f} % without the depth channel (every snapshot cut at "
+            f"the nominal distance's scale, the mask from the edges and GrabCut), " + ", and ".join(steps) + ". This "
+            f"network was trained for the depth camera (apparent-size jitter of only "
+            f"{_jitter(rec)}), so the no-depth column is not what an RGB-only system trained for the distance's "
             f"whole range would get (the *before* row above is RGB-only; the ablation's networks below use the depth "
             f"as this one does). The thesis's webcam had no depth channel: every number of this test that uses it is "
             f"beside the thesis's, not like for like.")

@@ -19,6 +19,11 @@ textured tables do not defeat it:
 * optionally (``refine_iters`` > 0; the real-time system's test pipeline, see
   :func:`refine_mask`), the kept blob's mask is refined by GrabCut inside its box, since
   dilation and erosion leave a thin object's mask a blob around its edges;
+* optionally (``depth_margin`` > 0, a frame with a depth channel: beyond the thesis), the
+  object's pixels are read from the depth instead (:func:`depth_mask`: those nearer than the
+  table's plane, near the kept blob), since an object standing on the table stands out of it
+  in depth whatever its colours (a flat card or coin, within the sensor's noise of the table,
+  keeps its edge mask); GrabCut then refines whichever mask it is;
 * optionally (``reference_depth`` > 0, a frame with a depth channel: beyond the thesis, whose
   5.4.2 proposes it), the object's distance read from the depth under its mask sets the
   window's size, so that an object keeps the apparent size of the training images however
@@ -80,6 +85,9 @@ class SnapshotPipeline:
     #                            large object costs no more than a small one
     reference_depth: float = 0.0  # metres: the training images' object distance; with a depth channel the
     #                               window is scaled by reference_depth / the object's distance (0: never)
+    depth_margin: float = 0.0  # metres: with a depth channel, the object's mask is the pixels nearer than the
+    #                            table's plane by more than this, near the kept blob (0: never; see depth_mask)
+    depth_band: float = 0.25  # metres: ... and within this of the kept blob's distance (the wall behind drops out)
 
     @classmethod
     def first_version(cls, like: "SnapshotPipeline") -> "SnapshotPipeline":
@@ -88,7 +96,7 @@ class SnapshotPipeline:
         the present one changed (it lost most thin objects)."""
         return dataclasses.replace(like, edge_threshold=0.18, strong_threshold=None, blur_sigma=1.5,
                                    min_area_fraction=0.002, select="largest", open_outline=0.0, lines_first=False,
-                                   refine_iters=0, reference_depth=0.0)
+                                   refine_iters=0, reference_depth=0.0, depth_margin=0.0)
 
     def __call__(self, frame: np.ndarray, depth: np.ndarray | None = None) -> SnapshotResult:
         """The snapshot of ``frame`` (H, W, 3); ``depth`` (H, W) metres, 0 where there is no
@@ -113,9 +121,11 @@ class SnapshotPipeline:
                 return SnapshotResult(False, st, reason="no object found: only lines across the frame")
         weak = (mag > self.edge_threshold * peak).astype(np.uint8)
         if self.strong_threshold is not None:  # hysteresis: weak edge chains that reach a strong edge
-            _, lab_e = cv2.connectedComponents(weak, connectivity=8)
-            strong = np.unique(lab_e[mag > self.strong_threshold * peak])
-            weak = np.isin(lab_e, strong[strong > 0]).astype(np.uint8)
+            n_e, lab_e = cv2.connectedComponents(weak, connectivity=8)
+            keep_e = np.zeros(n_e, np.uint8)  # a look-up table: 1 for the chains with a strong edge
+            keep_e[lab_e[mag > self.strong_threshold * peak]] = 1
+            keep_e[0] = 0
+            weak = keep_e[lab_e]
         edges = weak * 255
         long_rows = (edges > 0).mean(axis=1) > self.line_fraction
         long_cols = (edges > 0).mean(axis=0) > self.line_fraction
@@ -143,11 +153,17 @@ class SnapshotPipeline:
                 st["hull filled"] = hull * 255
         st["eroded"] = (mask * 255).astype(np.uint8)
         x, y, w, h = (int(v) for v in stats[keep, :4])
+        if self.depth_margin > 0 and depth is not None:
+            from_depth = depth_mask(depth, mask, self.depth_margin, self.depth_band)
+            if from_depth is not None:
+                mask = from_depth
+                st["depth mask"] = (mask * 255).astype(np.uint8)
+                x, y, w, h = mask_box(mask)
         if self.refine_iters > 0:
             mask = refine_mask(frame, mask, (x, y, w, h), self.refine_iters, self.refine_pad, self.refine_max_side)
             st["refined"] = (mask * 255).astype(np.uint8)
             x, y, w, h = mask_box(mask)
-        masked = frame * mask[..., None]
+        masked = apply_mask(frame, mask)
         st["masked"] = masked
         distance, scale = self.window_scale(mask, depth)
         out = self._recentre(masked, (x, y, w, h), scale)
@@ -196,7 +212,7 @@ class SnapshotPipeline:
         box = mask_box(mask)
         if box is None:
             return np.zeros((self.out_size, self.out_size, 3), frame.dtype)
-        return self._recentre(frame * mask[..., None], box, self.window_scale(mask > 0, depth)[1])
+        return self._recentre(apply_mask(frame, mask), box, self.window_scale(mask > 0, depth)[1])
 
     def _recentre(self, masked: np.ndarray, bbox: tuple[int, int, int, int], scale: float | None = None) -> np.ndarray:
         """Cut a window of ``out_size * scale`` frame pixels (default: the ``scale`` field) that
@@ -223,6 +239,83 @@ def object_distance(depth: np.ndarray, mask: np.ndarray, min_readings: int = 10)
     return float(np.median(z)) if len(z) >= min_readings else None
 
 
+def table_plane(depth: np.ndarray, exclude: np.ndarray | None = None, step: int = 5, iters: int = 3) -> np.ndarray:
+    """The table's plane in a depth frame (H, W metres, 0 = no reading) as the coefficients
+    (a, b, c) of 1 / z = a u + b v + c over pixel columns u and rows v (a plane seen through a
+    pinhole camera is linear in inverse depth).  Fitted by least squares to every ``step``-th
+    pixel of the frame's lower half (the table in front of the hand: the wall is higher up) outside
+    ``exclude`` (the object's surroundings), then ``iters`` times more on those within four
+    robust standard deviations (1.4826 MAD) of the last fit, so that other objects drop out."""
+    H, W = depth.shape
+    top = (H + 1) // 2
+    top += (-top) % step  # rows top, top + step, ...: on the frame's step grid
+    z = depth[top::step, ::step].astype(np.float64)
+    valid = z > 0
+    if exclude is not None:
+        valid &= ~exclude[top::step, ::step]
+    vv, uu = np.nonzero(valid)
+    u, v = uu * float(step) - W / 2, vv * float(step) + top - H / 2  # centred: a well-conditioned system
+    inv = 1.0 / z[valid]
+    ok = np.ones(len(inv), bool)
+    coef = np.zeros(3)
+    for it in range(iters + 1):
+        n = int(ok.sum())
+        if n < 3:
+            raise ValueError(f"{n} depth readings to fit the table's plane to: too few")
+        A = np.stack([u[ok], v[ok], np.ones(n)], 1)
+        try:
+            coef = np.linalg.solve(A.T @ A, A.T @ inv[ok])
+        except np.linalg.LinAlgError:  # the readings on one line: no plane through them
+            raise ValueError(f"{n} depth readings on one line: no table plane fits them") from None
+        if it == iters:
+            break
+        res = np.abs(inv - (coef[0] * u + coef[1] * v + coef[2]))
+        mad = float(np.median(res[ok])) + 1e-12
+        ok = res < 4 * 1.4826 * mad
+    a, b, c = coef
+    return np.array([a, b, c - a * W / 2 - b * H / 2])
+
+
+def depth_mask(depth: np.ndarray, rough: np.ndarray, margin: float = 0.02, band: float = 0.25, pad: float = 1.0,
+               min_share: float = 0.3) -> np.ndarray | None:
+    """The object's mask read from the depth channel (H, W metres, 0 = no reading): within the
+    rough mask's box grown on every side by ``pad`` times its longer side, the pixels (depth median-filtered 5 x 5) nearer
+    than the table's plane (:func:`table_plane`, fitted outside that window) by over ``margin``
+    metres and within ``band`` of the rough mask's distance (the wall behind is further), the
+    connected parts that touch the rough mask, holes filled.  None when there is no such part, or
+    when it is under ``min_share`` of the rough mask (a flat object: a card within the sensor's
+    noise of the table): the caller keeps the rough mask then."""
+    check_depth(rough, depth)
+    box = mask_box(rough)
+    d0 = object_distance(depth, rough)
+    if box is None or d0 is None:
+        return None
+    H, W = depth.shape
+    x, y, w, h = box
+    p = int(pad * max(w, h)) + 4  # the rough mask may be a part of the object only (a cup's rim)
+    x0, y0, x1, y1 = max(0, x - p), max(0, y - p), min(W, x + w + p), min(H, y + h + p)
+    window = np.zeros((H, W), bool)
+    window[y0:y1, x0:x1] = True
+    try:
+        a, b, c = table_plane(depth, window)
+    except ValueError:
+        return None
+    z = cv2.medianBlur(np.ascontiguousarray(depth[y0:y1, x0:x1], np.float32), 5)
+    uu, vv = np.arange(x0, x1)[None, :], np.arange(y0, y1)[:, None]
+    table = 1.0 / np.maximum(a * uu + b * vv + c, 1e-6)  # the table's depth behind each pixel
+    near = (z > 0) & (table - z > margin) & (np.abs(z - d0) < band)
+    near = cv2.morphologyEx(near.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+    n, lab = cv2.connectedComponents(near, connectivity=8)
+    touch = np.zeros(n, np.uint8)  # a look-up table: 255 for the parts that touch the rough mask
+    touch[lab[rough[y0:y1, x0:x1]]] = 255
+    touch[0] = 0
+    if not touch.any():
+        return None
+    out = np.zeros((H, W), bool)
+    out[y0:y1, x0:x1] = _fill_holes(touch[lab]) > 0
+    return out if out.sum() >= min_share * rough.sum() else None
+
+
 def check_depth(frame: np.ndarray, depth: np.ndarray | None) -> None:
     """A ``ValueError`` naming both shapes unless ``depth`` is None or matches ``frame``'s rows
     and columns."""
@@ -231,12 +324,24 @@ def check_depth(frame: np.ndarray, depth: np.ndarray | None) -> None:
                          f"pixel for pixel (rows, columns)")
 
 
+def mask_iou(a: np.ndarray, b: np.ndarray) -> float:
+    """Intersection over union of two boolean masks (0 when both are empty)."""
+    union = np.logical_or(a, b).sum()
+    return float(np.logical_and(a, b).sum() / union) if union else 0.0
+
+
+def apply_mask(frame: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """``frame`` (H, W, C) with the pixels off ``mask`` (H, W) black: ``frame * mask[..., None]``,
+    by OpenCV in a tenth of NumPy's time."""
+    m = np.ascontiguousarray(np.asarray(mask) != 0).view(np.uint8)
+    f = np.ascontiguousarray(frame)
+    return cv2.bitwise_and(f, f, mask=m)
+
+
 def mask_box(mask: np.ndarray) -> tuple[int, int, int, int] | None:
     """The (x, y, w, h) box of a mask's set pixels, or None when it is empty."""
-    ys, xs = np.nonzero(mask)
-    if not len(xs):
-        return None
-    return int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1)
+    x, y, w, h = cv2.boundingRect((np.asarray(mask) != 0).view(np.uint8))  # the set pixels' box
+    return None if w == 0 else (int(x), int(y), int(w), int(h))
 
 
 def edge_magnitude(grey: np.ndarray, blur_sigma: float = 1.0) -> np.ndarray:

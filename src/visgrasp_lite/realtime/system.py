@@ -48,13 +48,16 @@ def pipeline_for(config: Config) -> SnapshotPipeline:
 
 def system_pipeline(config: Config, reference_depth: float = 0.0) -> SnapshotPipeline:
     """The pipeline the system classifies camera frames with: :func:`pipeline_for`'s, its mask
-    refined by GrabCut (``realtime.refine_iters`` rounds, :func:`~.snapshot.refine_mask`), and,
+    read from the depth channel where it can be (``realtime.depth_segment_m``,
+    :func:`~.snapshot.depth_mask`), refined by GrabCut (``realtime.refine_iters`` rounds,
+    :func:`~.snapshot.refine_mask`), and,
     with ``realtime.depth_rescale``, each snapshot sized by the object's distance over
     ``reference_depth`` (m, :func:`training_distance`).  The training frames keep the unrefined
     masks: on two generated worlds, refining at test time only scored higher than refining both
     (measured while building it; the chapter measures what the refinement buys on the test)."""
     ref = float(reference_depth) if config.realtime.depth_rescale else 0.0
-    return dataclasses.replace(pipeline_for(config), refine_iters=int(config.realtime.refine_iters), reference_depth=ref)
+    return dataclasses.replace(pipeline_for(config), refine_iters=int(config.realtime.refine_iters), reference_depth=ref,
+                               depth_margin=float(config.realtime.depth_segment_m))
 
 
 def training_distance(tt: GraspDataset, train: np.ndarray) -> float:
