@@ -140,10 +140,11 @@ def photo_montage(images: np.ndarray, rows: list[dict[str, Any]], n: int = 24, c
 
 
 def depth_mask_figure(setup: Any, n: int = 4):
-    """The ``n`` test frames whose mask from the edges and GrabCut alone (the system's pipeline
-    without the depth channel's mask) overlaps the object's own least, one row each: the frame,
-    that mask, the mask read from the depth channel, the system's final mask (GrabCut after the
-    depth) and the object's true mask, with each mask's IoU."""
+    """The ``n`` test frames where reading the mask from the depth channel changed the mask's
+    overlap with the object's own the most (either way), one row each: the frame, the mask from
+    the edges and GrabCut alone (the system's pipeline without the depth channel's mask), the
+    mask read from the depth, the system's final mask (GrabCut after the depth) and the object's
+    true mask, with each mask's IoU."""
     import dataclasses
 
     from ..plots import montage
@@ -152,12 +153,16 @@ def depth_mask_figure(setup: Any, n: int = 4):
 
     wc, pipe = setup.webcam, setup.pipeline
     rgb_only = dataclasses.replace(pipe, depth_margin=0.0)
-    idx = np.concatenate([setup.frames[o] for o in setup.objects])
+    idx = [int(i) for i in np.concatenate([setup.frames[o] for o in setup.objects])]
+
+    def iou(snap: Any, i: int) -> float:
+        return mask_iou(snap.mask, wc.masks[i]) if snap.found else 0.0
+
     with opencv_one_thread():
-        rough = {int(i): rgb_only(*setup.view(i)) for i in idx}
-        scores = {i: mask_iou(s.mask, wc.masks[i]) if s.found else 0.0 for i, s in rough.items()}
-        worst = sorted(scores, key=lambda i: (scores[i], i))[:n]
-        final = {i: pipe(*setup.view(i)) for i in worst}
+        rough = {i: rgb_only(*setup.view(i)) for i in idx}
+        final = {i: pipe(*setup.view(i)) for i in idx}
+    change = {i: iou(final[i], i) - iou(rough[i], i) for i in idx}
+    worst = sorted(idx, key=lambda i: (-abs(change[i]), i))[:n]
     imgs, titles = [], []
     empty = np.zeros(wc.masks.shape[1:], bool)
     for i in worst:

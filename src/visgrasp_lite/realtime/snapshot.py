@@ -279,10 +279,10 @@ def table_plane(depth: np.ndarray, exclude: np.ndarray | None = None, step: int 
 def depth_mask(depth: np.ndarray, rough: np.ndarray, margin: float = 0.02, band: float = 0.25, pad: float = 1.0,
                min_share: float = 0.3) -> np.ndarray | None:
     """The object's mask read from the depth channel (H, W metres, 0 = no reading): within the
-    rough mask's box grown on every side by ``pad`` times its longer side, the pixels (depth median-filtered 5 x 5) nearer
-    than the table's plane (:func:`table_plane`, fitted outside that window) by over ``margin``
-    metres and within ``band`` of the rough mask's distance (the wall behind is further), the
-    connected parts that touch the rough mask, holes filled.  None when there is no such part, or
+    rough mask's box grown on every side by ``pad`` times its longer side, the pixels (the depth
+    median-filtered 5 x 5) nearer than the table's plane (:func:`table_plane`, fitted outside
+    that window) by over ``margin`` metres and within ``band`` of the rough mask's distance (the
+    wall behind is further), the connected parts that touch the rough mask, holes filled.  None when there is no such part, or
     when it is under ``min_share`` of the rough mask (a flat object: a card within the sensor's
     noise of the table): the caller keeps the rough mask then."""
     check_depth(rough, depth)

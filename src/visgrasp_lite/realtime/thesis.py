@@ -23,7 +23,9 @@ def coverage(config) -> list:
                    + (", and the mask refined by GrabCut in its box (beyond the thesis; mask IoU and accuracy with and "
                       "without)" if r.refine_iters > 0 else "")
                    + (", and the snapshot sized by the object's distance from the webcam's depth channel (beyond the "
-                      "thesis, which proposes it in 5.4.2; accuracy with and without)" if r.depth_rescale else "")),
+                      "thesis, which proposes it in 5.4.2; accuracy with and without)" if r.depth_rescale else "")
+                   + (", and the object's mask read from the depth channel where it stands out of the table's plane "
+                      "(beyond the thesis; mask IoU and accuracy with and without)" if r.depth_segment_m > 0 else "")),
         ThesisItem("Fig 3.14", "3.5.2", "simulated", "05_realtime",
                    f"24 objects x {w.views_per_object} synthetic webcam frames ({w.width}x{w.height}), 16 novel; the "
                    f"network also trained on {r.copies} domain-randomised frame(s) per turntable image, "
