@@ -1,7 +1,8 @@
 """Snapshot to grip on one CPU thread: the snapshot pipeline of Fig 3.11 on a webcam frame
 (grey, Sobel edges by hysteresis, dilation, hole filling, erosion, the kept blob, its mask
-refined by GrabCut in its box when ``realtime.refine_iters`` > 0, the object's distance from the
-depth channel when ``realtime.depth_rescale``, the crop)
+read from the depth channel when ``realtime.depth_segment_m`` > 0, refined by GrabCut in its box
+when ``realtime.refine_iters`` > 0, the object's distance from the depth channel when
+``realtime.depth_rescale``, the crop)
 plus the network's preprocessing, then the two-layer CNN, with the package's own
 ``RealtimeSetup.classify`` (the function the real-time test and the simulated user call).
 The goal is under 20 ms in all; the thesis measured about 110 ms and 40 ms on a 2014 laptop.
