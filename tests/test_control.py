@@ -314,47 +314,50 @@ def test_depth_rescale_keeps_an_object_s_apparent_size_at_any_distance():
     assert SnapshotPipeline.first_version(pipe).reference_depth == 0.0
 
 
-def _table_scene(noise: float = 0.0, flat: bool = False) -> tuple[np.ndarray, np.ndarray]:
+def _table_scene(noise: float = 0.0, flat: bool = False, rows: tuple[int, int] = (55, 90)) -> tuple[np.ndarray, np.ndarray]:
     """A depth frame (m) of a table seen from above at a slant (a plane: linear in inverse depth),
     a wall across its top rows, nearer than the table behind it, and a box standing on the table
-    (its face at its foot's depth, so up to 20 cm nearer than the table behind its top; ``flat``:
+    in ``rows`` (its face at its foot's depth, so nearer than the table behind its top; ``flat``:
     a card lying on the table, at the table's depth); and the box's true mask."""
     h, w = 120, 160
     v, u = np.mgrid[0:h, 0:w]
     table = 1.0 / (0.8 + 0.003 * (v - h / 2) + 0.0002 * (u - w / 2))
     depth = table.copy()
     depth[v < 25] = table[25, 80] - 0.05  # the wall
-    box = (v >= 55) & (v < 90) & (u >= 70) & (u < 95)
+    box = (v >= rows[0]) & (v < rows[1]) & (u >= 70) & (u < 95)
     if not flat:
-        depth[box] = table[89, 82] - 0.01
+        depth[box] = table[rows[1] - 1, 82] - 0.01
     rng = np.random.default_rng(0)
     depth = depth * (1 + rng.normal(0, noise, depth.shape))
     depth[rng.uniform(size=depth.shape) < 0.03] = 0.0  # no reading
     return depth.astype(np.float32), box
 
 
-def test_table_plane_is_fitted_through_the_wall_and_objects():
+def test_table_plane_is_fitted_through_an_object_on_the_table():
     from visgrasp_lite.realtime.snapshot import table_plane
 
-    depth, box = _table_scene(noise=0.01)
+    depth, box = _table_scene(noise=0.01)  # the box's lower part is in the fitted half, not excluded
     a, b, c = table_plane(depth)
-    assert (a, b, c) == pytest.approx((0.0002, 0.003, 0.8 - 0.003 * 60 - 0.0002 * 80), rel=0.05, abs=2e-3)
+    assert a == pytest.approx(0.0002, abs=2e-5) and b == pytest.approx(0.003, abs=5e-5)
+    assert c == pytest.approx(0.8 - 0.003 * 60 - 0.0002 * 80, abs=5e-3)
+    a2, b2, c2 = table_plane(depth, exclude=box.astype(np.uint8))  # any mask type
+    assert (a2, b2, c2) == pytest.approx((a, b, c), abs=1e-3)
     with pytest.raises(ValueError, match="too few"):
         table_plane(np.zeros_like(depth))
 
 
 def test_depth_mask_gives_the_whole_object_from_part_of_it():
-    """The edges gave only the box's top (say a cup's rim): the depth gives all of it, and
-    neither the wall behind nor the table; a flat object gives None (the caller keeps its mask)."""
-    from visgrasp_lite.realtime.snapshot import mask_iou
-    from visgrasp_lite.realtime.snapshot import depth_mask
+    """The edges gave only the box's top (say a cup's rim): the depth gives all of it, and not
+    the table; a flat object gives None (the caller keeps its mask)."""
+    from visgrasp_lite.realtime.snapshot import depth_mask, mask_iou
 
     depth, box = _table_scene(noise=0.01)
     rough = np.zeros_like(box)
     rough[55:65, 70:95] = True
     got = depth_mask(depth, rough, margin=0.02)
     assert got is not None and mask_iou(got, box) > 0.85 and mask_iou(rough, box) < 0.35
-    assert not got[:25].any()  # the wall is nearer than the table's plane, but further than the object
+    as_bytes = depth_mask(depth, rough.astype(np.uint8) * 255, margin=0.02)  # any mask type
+    assert as_bytes is not None and np.array_equal(as_bytes, got)
     card, cbox = _table_scene(noise=0.01, flat=True)
     assert depth_mask(card, cbox, margin=0.02) is None
     assert depth_mask(np.zeros_like(depth), rough) is None  # no reading under the mask
@@ -362,12 +365,55 @@ def test_depth_mask_gives_the_whole_object_from_part_of_it():
         depth_mask(depth[:, :100], rough)
 
 
+def test_depth_mask_leaves_out_the_wall_behind_by_the_band():
+    """A box whose top stands against the wall in the image: the wall is nearer than the table's
+    plane too, and touches the box; only the band round the box's distance keeps it out."""
+    from visgrasp_lite.realtime.snapshot import depth_mask, mask_iou
+
+    depth, box = _table_scene(noise=0.005, rows=(15, 50))
+    rough = np.zeros_like(box)
+    rough[30:50, 70:95] = True
+    wall = np.zeros_like(box)
+    wall[:25] = True
+    wall &= ~box
+    narrow = depth_mask(depth, rough, margin=0.02, band=0.05)
+    wide = depth_mask(depth, rough, margin=0.02, band=1.0)
+    # (the 5 x 5 median filter may blur the box's outline into a pixel or two of the wall)
+    assert narrow is not None and mask_iou(narrow, box) > 0.8 and (narrow & wall).sum() < 0.05 * box.sum()
+    assert wide is not None and (wide & wall).sum() > box.sum()  # the wall taken for part of the object
+
+
 def test_pipeline_reads_the_mask_from_depth_only_when_asked():
+    from visgrasp_lite.realtime.snapshot import mask_iou
+
     frame, depth = _disc_frame(20, 1.0)
+    truth = depth == 1.0
+    truth |= (frame[..., 0] == 230)  # the disc, where the depth has no reading too
     plain = SnapshotPipeline(out_size=64)
     deep = SnapshotPipeline(out_size=64, depth_margin=0.02)
+    got = deep(frame, depth)
+    assert "depth mask" in got.stages and np.array_equal(got.stages["depth mask"] > 0, got.mask)
+    assert mask_iou(got.mask, truth) > 0.9
     assert "depth mask" not in plain(frame, depth).stages and "depth mask" not in deep(frame).stages
     assert SnapshotPipeline.first_version(deep).depth_margin == 0.0
+
+
+def test_mask_helpers_match_numpy():
+    """``mask_box`` and ``apply_mask`` (OpenCV, for speed) give NumPy's results for any mask type."""
+    from visgrasp_lite.realtime.snapshot import apply_mask, mask_box
+
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        m = np.zeros((int(rng.integers(1, 40)), int(rng.integers(1, 40))), bool)
+        for _ in range(int(rng.integers(0, 4))):
+            m[rng.integers(0, m.shape[0]), rng.integers(0, m.shape[1])] = True
+        ys, xs = np.nonzero(m)
+        want = None if not len(xs) else (xs.min(), ys.min(), xs.max() - xs.min() + 1, ys.max() - ys.min() + 1)
+        assert mask_box(m) == want and mask_box(m.astype(np.float32) * 0.5) == want
+    frame = rng.integers(0, 256, (30, 40, 3)).astype(np.uint8)
+    m = rng.uniform(size=(30, 40)) > 0.5
+    for f in (frame, frame.astype(np.float32), frame[:, ::-1]):
+        assert np.array_equal(apply_mask(f, m), f * m[..., None]) and apply_mask(f, m).dtype == f.dtype
 
 
 def test_misaim_shifts_the_depth_channel_with_the_frame():

@@ -97,8 +97,8 @@ def segmentation_table(setup: RealtimeSetup) -> dict[str, Any]:
     """Per grip, the share (%) of test frames where the pipeline's box overlaps the object's own
     (intersection over union at least 0.5), for the pipeline as first built (one edge threshold,
     the largest blob) and as it is now; and, when the system refines its masks, ``mask_iou``:
-    the mean IoU of the snapshot's mask with the object's own over the frames whose box is
-    found, for the edge pipeline's mask (``edges``), the system's (``refined``) and, when the
+    the mean IoU of the snapshot's mask with the object's own over the frames whose box every
+    one of these pipelines found, for the edge pipeline's mask (``edges``), the system's (``refined``) and, when the
     system reads masks from the depth channel, the edge mask refined by GrabCut without it
     (``grabcut``).  Every frame goes through with its depth channel."""
     wc = setup.webcam
@@ -111,6 +111,7 @@ def segmentation_table(setup: RealtimeSetup) -> dict[str, Any]:
     labels = wc.labels[idx]
     out: dict[str, Any] = {}
     ious: dict[str, np.ndarray] = {}
+    found: dict[str, np.ndarray] = {}
     for name, pipe in pipes.items():
         with opencv_one_thread():
             snaps = [pipe(*setup.view(i)) for i in idx]
@@ -118,10 +119,13 @@ def segmentation_table(setup: RealtimeSetup) -> dict[str, Any]:
         if name in ("before", "after"):
             out[name] = _per_grip(100 * hits.astype(float), labels, wc.classes)
         if "edges" in pipes and name != "before":
-            ious["refined" if name == "after" else name] = np.array(
-                [mask_iou(snap.mask, wc.masks[i]) if hit else np.nan for snap, i, hit in zip(snaps, idx, hits)])
-    if ious:
-        out["mask_iou"] = {name: _per_grip(v, labels, wc.classes) for name, v in ious.items()}
+            key = "refined" if name == "after" else name
+            found[key] = hits
+            ious[key] = np.array([mask_iou(snap.mask, wc.masks[i]) if hit else np.nan
+                                  for snap, i, hit in zip(snaps, idx, hits)])
+    if ious:  # over the frames whose box every one of these pipelines found: the same frames in each column
+        common = np.logical_and.reduce(list(found.values()))
+        out["mask_iou"] = {name: _per_grip(np.where(common, v, np.nan), labels, wc.classes) for name, v in ious.items()}
     return out
 
 
@@ -246,14 +250,15 @@ def realtime(ctx: Context, augment: str | None = None, grips: int | None = None,
     photos = photos_for(ctx)
     metrics, rows = evaluate(setup)
     metrics["ceilings"] = ceilings(setup, cfg)
-    pipe = setup.pipeline
-    if pipe.refine_iters > 0 or pipe.depth_margin > 0:  # the same network on the edge pipeline's masks
+    pipe, has_depth = setup.pipeline, setup.webcam.depth is not None
+    uses_mask, uses_size = has_depth and pipe.depth_margin > 0, has_depth and pipe.reference_depth > 0
+    if pipe.refine_iters > 0 or uses_mask:  # the same network on the edge pipeline's masks
         metrics["unrefined"] = with_pipeline(setup, refine_iters=0, depth_margin=0.0)
-    if pipe.reference_depth > 0 or pipe.depth_margin > 0:  # ... and on the pipeline without the depth channel
+    if uses_mask or uses_size:  # ... and on the pipeline without the depth channel
         metrics["without_depth"] = with_pipeline(setup, reference_depth=0.0, depth_margin=0.0)
-    if pipe.depth_margin > 0:  # ... and with the depth's distance but the mask from the edges and GrabCut
+    if uses_mask:  # ... and with the depth's distance (when used) but the mask from the edges (and GrabCut)
         metrics["without_depth_mask"] = with_pipeline(setup, depth_margin=0.0)
-    if pipe.reference_depth > 0:
+    if uses_size:
         metrics["distance"] = distance_table(setup)
     if library is None:  # the pipeline's own errors (the same whatever the network) and the test as first run
         metrics["segmentation"] = segmentation_table(setup)

@@ -152,6 +152,9 @@ def depth_mask_figure(setup: Any, n: int = 4):
     from .snapshot import mask_iou
 
     wc, pipe = setup.webcam, setup.pipeline
+    if pipe.depth_margin <= 0 or wc.depth is None:
+        raise ValueError("this system's pipeline does not read masks from depth (realtime.depth_segment_m is 0, or the "
+                         "webcam frames have no depth channel): there is nothing to compare")
     rgb_only = dataclasses.replace(pipe, depth_margin=0.0)
     idx = [int(i) for i in np.concatenate([setup.frames[o] for o in setup.objects])]
 
@@ -168,7 +171,7 @@ def depth_mask_figure(setup: Any, n: int = 4):
     for i in worst:
         r, f = rough[i], final[i]
         depth = f.stages.get("depth mask")
-        masks = [("edges + GrabCut", r.mask if r.found else empty),
+        masks = [("edges + GrabCut" if pipe.refine_iters > 0 else "edges", r.mask if r.found else empty),
                  ("depth mask", empty if depth is None else depth > 0), ("final", f.mask if f.found else empty)]
         imgs.append(wc.images[i])
         titles.append(f"{wc.families[i]} ({SHORT[wc.classes[wc.labels[i]]]})")

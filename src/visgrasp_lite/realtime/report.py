@@ -204,13 +204,23 @@ def _masks(rec: ResultRecord) -> dict[str, tuple[dict[str, float], dict[str, Any
     iou, un = m.get("segmentation", {}).get("mask_iou"), m.get("unrefined")
     if iou is None or un is None:
         return None
-    rt = rec.config.get("realtime", {})
-    grabcut, depth = rt.get("refine_iters", 0) > 0, "without_depth_mask" in m
+    depth = "without_depth_mask" in m
+    grabcut = _grabcut(rec)
     out = {"edges": (iou["edges"], un)}
     if depth and grabcut and "grabcut" in iou:
         out["edges + GrabCut"] = (iou["grabcut"], m["without_depth_mask"])
     out[("depth" if depth else "edges") + (" + GrabCut" if grabcut else "")] = (iou["refined"], m)
     return out
+
+
+def _grabcut(rec: ResultRecord) -> bool:
+    """Whether the run's system pipeline refined its masks by GrabCut (a record without the
+    setting that has an unrefined row without a depth mask did: nothing else comes after the
+    edges then)."""
+    rt = rec.config.get("realtime", {})
+    if "refine_iters" in rt:
+        return rt["refine_iters"] > 0
+    return "without_depth_mask" not in rec.metrics
 
 
 def refinement_frame(rec: ResultRecord) -> pd.DataFrame | None:
@@ -231,7 +241,8 @@ def refinement_sentence(rec: ResultRecord) -> str:
     test, from its own numbers."""
     masks = _masks(rec)
     if masks is None:
-        return "This run did not refine the snapshot's mask (`realtime.refine_iters` and `realtime.depth_segment_m` are 0)."
+        return ("This run did not record the masks of its stages (its system pipeline has no stage after the edges: "
+                "`realtime.refine_iters` and `realtime.depth_segment_m` are 0; or its network was trained on a real set).")
     m = rec.metrics
     names = list(masks)
     edges, final = masks["edges"][0], masks[names[-1]][0]
@@ -259,11 +270,12 @@ def depth_frame(rec: ResultRecord) -> pd.DataFrame | None:
     def col(r: dict[str, Any]) -> dict[str, float]:
         return {**r["per_grip"], "all": r["accuracy"], "novel": r["accuracy_novel"]}
 
+    sized = bool(m.get("distance"))
     cols = {"no depth (%)": col(nd)}
-    if rec.config.get("realtime", {}).get("depth_rescale", True) and "distance" in m:
+    if sized:
         cols["sized by distance (%)"] = col(m.get("without_depth_mask", m))
     if "without_depth_mask" in m:
-        cols["sized, mask from depth (%)" if "distance" in m else "mask from depth (%)"] = col(m)
+        cols["sized, mask from depth (%)" if sized else "mask from depth (%)"] = col(m)
     return pd.DataFrame(cols).rename(index=lambda g: SHORT.get(g, g)).round(1)
 
 
@@ -290,8 +302,11 @@ def depth_sentence(rec: ResultRecord) -> str:
         steps.append(f"{m['accuracy']:.1f} % with the mask read from the depth as well "
                      f"({m['accuracy'] - base['accuracy']:+.1f} points; novel objects {base['accuracy_novel']:.1f} -> "
                      f"{m['accuracy_novel']:.1f} %)")
+    if not steps:
+        steps.append(f"{m['accuracy']:.1f} % with it")
+    edges = "the edges and GrabCut" if _grabcut(rec) else "the edges"
     return (read + f"The same network scores {nd['accuracy']:.1f} % without the depth channel (every snapshot cut at "
-            f"the nominal distance's scale, the mask from the edges and GrabCut), " + ", and ".join(steps) + ". This "
+            f"the nominal distance's scale, the mask from {edges}), " + ", and ".join(steps) + ". This "
             f"network was trained for the depth camera (apparent-size jitter of only "
             f"{_jitter(rec)}), so the no-depth column is not what an RGB-only system trained for the distance's "
             f"whole range would get (the *before* row above is RGB-only; the ablation's networks below use the depth "

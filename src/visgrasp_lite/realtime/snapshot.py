@@ -16,14 +16,14 @@ textured tables do not defeat it:
   among those that do not touch the frame's edge (a table edge or horizon crosses it);
 * an outline the edges did not close (the blob fills under half its convex hull) is filled
   by its hull;
-* optionally (``refine_iters`` > 0; the real-time system's test pipeline, see
-  :func:`refine_mask`), the kept blob's mask is refined by GrabCut inside its box, since
-  dilation and erosion leave a thin object's mask a blob around its edges;
 * optionally (``depth_margin`` > 0, a frame with a depth channel: beyond the thesis), the
-  object's pixels are read from the depth instead (:func:`depth_mask`: those nearer than the
-  table's plane, near the kept blob), since an object standing on the table stands out of it
-  in depth whatever its colours (a flat card or coin, within the sensor's noise of the table,
-  keeps its edge mask); GrabCut then refines whichever mask it is;
+  object's pixels are read from the depth instead of the kept blob's (:func:`depth_mask`: those
+  nearer than the table's plane, near the kept blob), since an object standing on the table
+  stands out of it in depth whatever its colours (a flat card or coin, within the sensor's
+  noise of the table, keeps the blob's mask);
+* optionally (``refine_iters`` > 0; the real-time system's test pipeline, see
+  :func:`refine_mask`), that mask (the blob's or the depth's) is refined by GrabCut inside its
+  box, since dilation and erosion leave a thin object's mask a blob around its edges;
 * optionally (``reference_depth`` > 0, a frame with a depth channel: beyond the thesis, whose
   5.4.2 proposes it), the object's distance read from the depth under its mask sets the
   window's size, so that an object keeps the apparent size of the training images however
@@ -100,7 +100,8 @@ class SnapshotPipeline:
 
     def __call__(self, frame: np.ndarray, depth: np.ndarray | None = None) -> SnapshotResult:
         """The snapshot of ``frame`` (H, W, 3); ``depth`` (H, W) metres, 0 where there is no
-        reading, is used only when ``reference_depth`` is set."""
+        reading, is used only when ``depth_margin`` (the mask) or ``reference_depth`` (the
+        window's size) is set."""
         if frame is None or frame.ndim != 3 or frame.shape[2] != 3:
             raise ValueError(f"expected an RGB frame (H, W, 3), got {None if frame is None else frame.shape}")
         check_depth(frame, depth)
@@ -252,7 +253,7 @@ def table_plane(depth: np.ndarray, exclude: np.ndarray | None = None, step: int 
     z = depth[top::step, ::step].astype(np.float64)
     valid = z > 0
     if exclude is not None:
-        valid &= ~exclude[top::step, ::step]
+        valid &= ~(np.asarray(exclude)[top::step, ::step] > 0)
     vv, uu = np.nonzero(valid)
     u, v = uu * float(step) - W / 2, vv * float(step) + top - H / 2  # centred: a well-conditioned system
     inv = 1.0 / z[valid]
@@ -286,6 +287,7 @@ def depth_mask(depth: np.ndarray, rough: np.ndarray, margin: float = 0.02, band:
     when it is under ``min_share`` of the rough mask (a flat object: a card within the sensor's
     noise of the table): the caller keeps the rough mask then."""
     check_depth(rough, depth)
+    rough = np.asarray(rough) > 0
     box = mask_box(rough)
     d0 = object_distance(depth, rough)
     if box is None or d0 is None:

@@ -95,7 +95,7 @@ class RealtimeSetup:
         """Grip probabilities of one frame (None when no object is found), its timings in ms
         (``preprocess``: the snapshot pipeline and the network's preprocessing; ``classify``:
         the network), and the snapshot; ``depth``: the frame's depth channel (m), used when the
-        pipeline rescales by distance."""
+        pipeline reads the mask from it or rescales by distance."""
         sw = Stopwatch()
         with sw("preprocess"):
             snap = self.pipeline(frame, depth)
