@@ -165,10 +165,10 @@ def depth_mask_figure(setup: Any, n: int = 4):
         rough = {i: rgb_only(*setup.view(i)) for i in idx}
         final = {i: pipe(*setup.view(i)) for i in idx}
     change = {i: iou(final[i], i) - iou(rough[i], i) for i in idx}
-    worst = sorted(idx, key=lambda i: (-abs(change[i]), i))[:n]
+    shown = sorted(idx, key=lambda i: (-abs(change[i]), i))[:n]
     imgs, titles = [], []
     empty = np.zeros(wc.masks.shape[1:], bool)
-    for i in worst:
+    for i in shown:
         r, f = rough[i], final[i]
         depth = f.stages.get("depth mask")
         masks = [("edges + GrabCut" if pipe.refine_iters > 0 else "edges", r.mask if r.found else empty),

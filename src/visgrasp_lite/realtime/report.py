@@ -224,8 +224,8 @@ def _grabcut(rec: ResultRecord) -> bool:
 
 
 def refinement_frame(rec: ResultRecord) -> pd.DataFrame | None:
-    """Per grip, the snapshot mask's mean IoU with the object's own (frames whose box is found)
-    for each of the pipeline's masks (:func:`_masks`: from the edges alone, refined by GrabCut,
+    """Per grip, the snapshot mask's mean IoU with the object's own (over the frames whose box
+    every one of these pipelines found) for each of the pipeline's masks (:func:`_masks`: from the edges alone, refined by GrabCut,
     read from the depth channel) and the same network's accuracy with each; None when the run
     did not refine."""
     masks = _masks(rec)
@@ -250,7 +250,8 @@ def refinement_sentence(rec: ResultRecord) -> str:
     ious = ", ".join(f"{masks[n][0]['all']:.2f} ({n})" for n in names)
     accs = ", ".join(f"{masks[n][1]['accuracy']:.1f} % ({n}; novel objects {masks[n][1]['accuracy_novel']:.1f} %)"
                      for n in names)
-    return (f"The mask's overlap with the object's own (IoU, all test frames whose box is found): {ious}; for "
+    return (f"The mask's overlap with the object's own (IoU, over the test frames whose box every one of these "
+            f"pipelines found): {ious}; for "
             f"{SHORT.get(worst, worst)} objects, the worst segmented by the edges, from {edges[worst]:.2f} to "
             f"{final[worst]:.2f}. The same network scores {accs}: the system's masks ({names[-1]}) "
             f"{m['accuracy'] - masks['edges'][1]['accuracy']:+.1f} points against the edges', at "
