@@ -4,7 +4,8 @@ import pytest
 
 from visgrasp_lite.realtime.controller import (Controller, ControllerConfig, drive, fires, new_loop,
                                                shortest_trigger)
-from visgrasp_lite.realtime.emg import Calibration, EMGSimulator, activation_profile, control_signal
+from visgrasp_lite.realtime.emg import (Calibration, EMGSimulator, activation_profile, bandpass, control_signal,
+                                        preprocess_emg)
 from visgrasp_lite.realtime.hand import PRESHAPES, digit_flexion
 from visgrasp_lite.realtime.snapshot import SnapshotPipeline
 from visgrasp_lite.data.labels import GRIPS5
@@ -140,6 +141,18 @@ def test_emg_of_a_longer_signal_starts_with_the_shorter_one():
     act = activation_profile([("flexor", 0.5, 1.5, 1.0), ("extensor", 2.0, 2.5, 0.7)], 3.0)
     short, long = emg.simulate(act[:, :4000]), emg.simulate(act)
     assert np.array_equal(short, long[:, :4000])
+
+
+def test_band_pass_designed_once_is_scipys_design():
+    from scipy import signal
+
+    sos = bandpass(20, 450, 2000)
+    assert np.array_equal(sos, signal.butter(4, [20, 450], btype="bandpass", fs=2000.0, output="sos"))
+    sos[:] = 0  # a caller's copy: the next caller still gets the design
+    assert np.array_equal(bandpass(20, 450, 2000), signal.butter(4, [20, 450], btype="bandpass", fs=2000, output="sos"))
+    raw = EMGSimulator(seed=2).simulate(activation_profile([("flexor", 0.2, 0.8, 1.0)], 1.0))
+    direct = np.abs(signal.sosfilt(signal.butter(4, [20, 450], btype="bandpass", fs=2000.0, output="sos"), raw, axis=-1))
+    assert np.array_equal(preprocess_emg(raw), direct)
 
 
 def test_emg_processing_and_calibration():

@@ -9,6 +9,7 @@ rectified, a 500 ms rectangular window every 100 ms, normalised by the comfortab
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,6 +23,18 @@ CHANNELS = ("flexor", "extensor")
 # (measured on 2 million samples: 0.523), a constant, so that the
 # amplitude of a sample does not depend on how long the simulated signal is
 NOISE_STD = 0.523
+
+
+@functools.lru_cache(maxsize=8)
+def _butter_bandpass(low: float, high: float, fs: float) -> np.ndarray:
+    return signal.butter(4, [low, high], btype="bandpass", fs=fs, output="sos")
+
+
+def bandpass(low: float, high: float, fs: float) -> np.ndarray:
+    """The 4th-order Butterworth band-pass ``low``-``high`` Hz at ``fs`` as second-order
+    sections: designed once per process (the simulated user filters thousands of signals with
+    the same two designs), a fresh copy for every caller."""
+    return _butter_bandpass(float(low), float(high), float(fs)).copy()
 
 
 @dataclass
@@ -48,7 +61,7 @@ class EMGSimulator:
         a = np.clip(np.asarray(activation, float), 0, None)
         if a.ndim != 2 or a.shape[0] != 2:
             raise ValueError(f"activation must be (2, n) for flexor and extensor, got {a.shape}")
-        sos = signal.butter(4, [30, 300], btype="bandpass", fs=self.fs, output="sos")
+        sos = bandpass(30.0, 300.0, float(self.fs))
         white = np.stack([np.random.default_rng([self.seed, k]).normal(size=a.shape[1]) for k in range(2)])
         noise = signal.sosfilt(sos, white, axis=1) / NOISE_STD
         effort = np.cumsum(a, axis=1) / self.fs
@@ -76,8 +89,7 @@ def activation_profile(events: list[tuple[str, float, float, float]], duration: 
 
 def preprocess_emg(emg: np.ndarray, fs: float = FS) -> np.ndarray:
     """Band-pass 20-450 Hz (4th-order Butterworth, causal as in real time) and rectify."""
-    sos = signal.butter(4, [20, 450], btype="bandpass", fs=fs, output="sos")
-    return np.abs(signal.sosfilt(sos, np.asarray(emg, float), axis=-1))
+    return np.abs(signal.sosfilt(bandpass(20.0, 450.0, float(fs)), np.asarray(emg, float), axis=-1))
 
 
 def control_signal(emg: np.ndarray, alpha: np.ndarray | float = 1.0, fs: float = FS,
