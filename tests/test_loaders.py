@@ -43,6 +43,23 @@ def test_coil_loader_reports_missing_and_downsized(coil_dir):
     assert len(grips) == 100
 
 
+def test_coil_views_thinned_before_reading_are_the_subset_of_all(coil_dir, monkeypatch):
+    import visgrasp_lite.data.turntable_sets as ts
+
+    full = load_coil100(coil_dir, size=32, progress=False)
+    reads = []
+    real = ts.read_rgb
+    monkeypatch.setattr(ts, "read_rgb", lambda path, modes: reads.append(path.name) or real(path, modes))
+    thin = load_coil100(coil_dir, size=32, progress=False, view_step=12)  # every 60 degrees
+    keep = np.flatnonzero(np.round(full.view_angles) % 60 == 0)
+    assert len(thin) == len(keep) == 17  # 3 objects x 6 views, object 2's 60-degree view missing
+    assert len(reads) == len(keep)  # the other files were never decoded
+    assert thin.fingerprint() == full.subset(keep).fingerprint()
+    assert thin.meta["report"]["view_step"] == 12
+    with pytest.raises(ValueError, match="view_step"):
+        load_coil100(coil_dir, size=32, progress=False, view_step=0)
+
+
 def test_coil_missing_labels(coil_dir, tmp_path):
     labels = tmp_path / "labels.csv"
     labels.write_text("object,grasp\n1,pinch\n2,tripod\n")

@@ -58,11 +58,17 @@ def read_grip_csv(path: str | os.PathLike | None = None) -> dict[int, str]:
 
 def _assemble(name: str, root: Path, files: list[tuple[Path, int, int]], size: int | None,
               grips: dict[int, str] | None, on_missing_label: str, progress: bool,
-              report: dict) -> GraspDataset:
-    """Read (path, object, angle) files into a dataset; resize to ``size`` if given."""
+              report: dict, view_step: int = 1) -> GraspDataset:
+    """Read (path, object, angle) files into a dataset; resize to ``size`` if given; with
+    ``view_step`` > 1 only the views at multiples of ``5 * view_step`` degrees are read."""
     if on_missing_label not in ("error", "skip"):
         raise ValueError("on_missing_label must be 'error' or 'skip'")
+    if int(view_step) < 1:
+        raise ValueError(f"view_step must be 1 or more, got {view_step}")
     files = sorted(files, key=lambda f: (f[1], f[2]))
+    if view_step > 1:  # left out before decoding: reading the files is most of a load's time
+        files = [f for f in files if f[2] % (5 * int(view_step)) == 0]
+        report["view_step"] = int(view_step)
     if grips is not None:
         unlabelled = sorted({o for _, o, _ in files if o not in grips})
         if unlabelled and on_missing_label == "error":
@@ -129,14 +135,16 @@ def scan_coil100(root: str | os.PathLike) -> tuple[list[tuple[Path, int, int]], 
 
 
 def load_coil100(root: str | os.PathLike, size: int = 128, labels: str | os.PathLike | None = None,
-                 on_missing_label: str = "error", progress: bool = True) -> GraspDataset:
-    """COIL-100 from ``root`` with grip labels (default: the shipped CSV).
+                 on_missing_label: str = "error", progress: bool = True, view_step: int = 1) -> GraspDataset:
+    """COIL-100 from ``root`` with grip labels (default: the shipped CSV); ``view_step``: read
+    only every n-th 5-degree view.
 
     Missing views are tolerated and reported in ``meta['report']['missing_views']``; images of
     another size (a downsized copy) are resized to ``size`` and listed in ``resized_objects``."""
     root = Path(root)
     files, report = scan_coil100(root)
-    return _assemble("coil100", root, files, size, read_grip_csv(labels), on_missing_label, progress, report)
+    return _assemble("coil100", root, files, size, read_grip_csv(labels), on_missing_label, progress, report,
+                     view_step)
 
 
 def _aloi_root(root: Path) -> tuple[Path, str]:
@@ -175,14 +183,15 @@ def scan_aloi(root: str | os.PathLike) -> tuple[list[tuple[Path, int, int]], dic
 
 
 def load_aloi(root: str | os.PathLike, labels: str | os.PathLike | None = None, size: int | None = None,
-              on_missing_label: str = "error", progress: bool = True) -> GraspDataset:
+              on_missing_label: str = "error", progress: bool = True, view_step: int = 1) -> GraspDataset:
     """ALOI (full, reduced or grey variants) from ``root``.  ``labels`` is a CSV ``object,grasp``
-    (the thesis's ALOI grip labels are private); without it images are unlabelled (-1)."""
+    (the thesis's ALOI grip labels are private); without it images are unlabelled (-1);
+    ``view_step``: read only every n-th 5-degree view."""
     files, report = scan_aloi(root)
     grips = read_grip_csv(labels) if labels is not None else None
     if grips is None:
         report["note"] = "no grip labels given: usable for object recognition only"
-    return _assemble("aloi", Path(root), files, size, grips, on_missing_label, progress, report)
+    return _assemble("aloi", Path(root), files, size, grips, on_missing_label, progress, report, view_step)
 
 
 def dark_background_masks(images: np.ndarray, threshold: int = 40, name: str = "images") -> np.ndarray:

@@ -38,12 +38,10 @@ def cv_splits(ds: GraspDataset, config: Config) -> tuple[splitting.Splits, split
 def load_grip_data(config: Config, dataset: str, data: Mapping[str, Any], progress: bool = True) -> GraspDataset:
     """A labelled turntable dataset for grip classification; on real sets the profile's
     ``real_view_step`` keeps every n-th view."""
-    ds = load_dataset(dataset, config, data, progress=progress)
+    steps = {} if dataset.startswith("synthetic") else {"view_step": max(1, int(config.cnn.real_view_step))}
+    ds = load_dataset(dataset, config, data, progress=progress, **steps)
     if (ds.labels < 0).any():
         raise ValueError(f"{dataset}: grip labels are needed (pass a labels CSV for ALOI)")
-    step = config.cnn.real_view_step
-    if not dataset.startswith("synthetic") and step > 1:
-        ds = ds.subset(np.flatnonzero(np.round(ds.view_angles) % (5 * step) == 0))
     return ds
 
 

@@ -210,14 +210,12 @@ def real_library(config: Config, name: str, data: Any = None, progress: bool = T
     labels (COIL-100's shipped ones, or the CSV given for ALOI), every
     ``realtime.real_view_step``-th view, and object masks from its dark background (domain
     randomisation cuts the objects out with them)."""
-    ds = load_dataset(name, config, data, progress=progress)
+    step = max(1, int(config.realtime.real_view_step))
+    ds = load_dataset(name, config, data, progress=progress, view_step=step)
     if (ds.labels < 0).any() or tuple(ds.classes) != GRIPS4:
         raise DataError(f"{name}: the real-time network needs a four-grip label for every object "
                         f"({', '.join(GRIPS4)}); {int((ds.labels < 0).sum())} image(s) have none (ALOI ships none and the "
                         f"thesis's are private: set VISGRASP_ALOI_LABELS to a CSV 'object,grasp')")
-    step = max(1, int(config.realtime.real_view_step))
-    if step > 1:
-        ds = ds.subset(np.flatnonzero(np.round(ds.view_angles).astype(int) % (5 * step) == 0))
     return dataclasses.replace(ds, masks=dark_background_masks(ds.images, name=str(ds.meta.get("root", name))))
 
 
