@@ -46,6 +46,11 @@ def test_cache_hit_and_invalidation(tmp_path, monkeypatch):
     monkeypatch.setattr(synthetic, "GENERATOR_VERSION", "test-bump")  # generator change
     synthetic.turntable(cfg, 0, progress=False)
     assert len(list(tmp_path.glob("turntable-*.npz"))) == 3
+    source = synthetic.generator_source()
+    edited = [source[0], source[1], source[2], source[3] + b"\n# the labelling rule edited\n", source[4]]
+    monkeypatch.setattr(synthetic, "generator_source", lambda: edited)  # code change, same version
+    synthetic.turntable(cfg, 0, progress=False)
+    assert len(list(tmp_path.glob("turntable-*.npz"))) == 4  # built anew, not read from the old cache
     assert not list(tmp_path.glob("*.tmp"))
 
 

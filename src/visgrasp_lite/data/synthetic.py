@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 import warnings
 from dataclasses import asdict
 from pathlib import Path
@@ -373,17 +374,27 @@ def _unpack(z) -> GraspDataset:
         rectangles=ragged.get("rectangles"), negatives=ragged.get("negatives"), meta=header["meta"])
 
 
+def generator_source() -> list[bytes]:
+    """The source of the modules that make the synthetic data (this one, the shapes, the
+    renderer, the labelling rule, the dataset type): part of the cache key, so that a cache
+    made by other code is never read back as this code's data."""
+    from . import base, labels, render
+
+    return [Path(m.__file__).read_bytes() for m in (sys.modules[__name__], shapes, render, labels, base)]
+
+
 def cache_key(kind: str, params: dict[str, Any], seed: int) -> str:
-    """The cache key: a hash of the generator kind, its config, the seed and the generator version."""
-    return fingerprint(kind, params, int(seed), GENERATOR_VERSION)
+    """The cache key: a hash of the generator kind, its config, the seed, the generator version
+    and its source (:func:`generator_source`)."""
+    return fingerprint(kind, params, int(seed), GENERATOR_VERSION, *generator_source())
 
 
 def cached(kind: str, params: dict[str, Any], seed: int, build: Callable[[], GraspDataset],
            directory: str | os.PathLike | None = None) -> GraspDataset:
     """Load dataset ``kind`` from the cache, or build it and write it atomically.
 
-    The file name holds :func:`cache_key`, so a change of config, seed or generator version
-    builds anew.  The file is written under a temporary name and renamed, so an interrupted run
+    The file name holds :func:`cache_key`, so a change of config, seed, generator version or
+    generator code builds anew.  The file is written under a temporary name and renamed, so an interrupted run
     never leaves a cache file that loads; a cache file that fails to load is rebuilt."""
     root = Path(directory) if directory else cache_dir()
     path = root / f"{kind}-{cache_key(kind, params, seed)}.npz"
