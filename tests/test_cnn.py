@@ -33,6 +33,40 @@ def test_two_layer_cnn_has_25_maps_after_the_second_convolution():
     assert maps.shape[:2] == (2, 25)
 
 
+def _activation_first(model: GripCNN) -> GripCNN:
+    """The same network with each max pooling moved back after its activation (the textbook order)."""
+    mods = list(model.features)
+    for i in range(len(mods) - 1):
+        if isinstance(mods[i], torch.nn.MaxPool2d) and isinstance(mods[i + 1], (torch.nn.ReLU, torch.nn.Tanh, torch.nn.Sigmoid)):
+            mods[i], mods[i + 1] = mods[i + 1], mods[i]
+    model.features = torch.nn.Sequential(*mods)
+    return model
+
+
+@pytest.mark.parametrize("code", ["21RMN", "22RMN", "11TMN", "22RML"])
+def test_max_pooling_before_the_activation_trains_bit_for_bit_as_after_it(code):
+    """GripCNN pools before a max pooling's activation (faster): outputs, feature maps and the
+    weights after training equal the textbook order's exactly."""
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(96, 1, 36, 48)).astype(np.float32)
+    y = rng.integers(0, 4, 96)
+    nets = []
+    for reorder in (False, True):
+        torch.manual_seed(0)
+        net = GripCNN(code)
+        nets.append(_activation_first(net) if reorder else net)
+    ours, textbook = nets
+    assert [type(m) for m in ours.features] != [type(m) for m in textbook.features]  # the orders differ
+    x = torch.from_numpy(X[:4])
+    assert torch.equal(ours(x), textbook(x))
+    assert torch.equal(ours.feature_maps(x), textbook.feature_maps(x))
+    assert (ours.feature_maps(x) >= 0).all() if code[2] == "R" else True  # after the activation
+    for net in nets:
+        fit_classifier(net, X, y, TrainSettings(epochs=2, batch_size=32, lr=0.05), seed=0)
+    for a, b in zip(ours.state_dict().values(), textbook.state_dict().values()):
+        assert torch.equal(a, b)
+
+
 @pytest.mark.parametrize("bad", ["21RM", "31RMN", "12RMN", "21XMN", "21RQN", "21RMX"])
 def test_bad_codes_are_rejected(bad):
     with pytest.raises(ValueError):

@@ -162,6 +162,30 @@ def test_rescaled_keeps_the_frame_size():
         assert rescaled(img, z, (160, 120)).shape == (120, 160, 3)
 
 
+def test_scale_sweeps_share_snapshots_and_match_one_model_at_a_time(monkeypatch):
+    import dataclasses
+
+    from visgrasp_lite.realtime import photos as photos_mod
+
+    a, b = _tiny_model(0), _tiny_model(1)
+    b.pipeline = dataclasses.replace(b.pipeline, reference_depth=1.3, depth_margin=0.02)  # read only with depth
+    c = _tiny_model(2)
+    c.pipeline = dataclasses.replace(c.pipeline, edge_threshold=c.pipeline.edge_threshold * 2)  # other snapshots
+    assert a.same_snapshots(b, depth=False) and not a.same_snapshots(b) and not a.same_snapshots(c, depth=False)
+    n = 8
+    imgs = np.stack([_frame(seed=k) for k in range(n)])
+    photos = GraspDataset("toy-photos", imgs, np.arange(n) % 3, GRIPS3, np.arange(n), np.zeros(n),
+                          np.array([f"p{k}" for k in range(n)], dtype=object))
+    zooms = (1.0, 1.5)
+    alone = {name: photos_mod.scale_sweep(m, photos, zooms) for name, m in (("a", a), ("b", b), ("c", c))}
+    calls = []
+    real = RealtimeGripModel.snapshot
+    monkeypatch.setattr(RealtimeGripModel, "snapshot", lambda self, *x: calls.append(self) or real(self, *x))
+    together = photos_mod.scale_sweeps({"a": a, "b": b, "c": c}, photos, zooms)
+    assert together == alone
+    assert len(calls) == 2 * n * len(zooms)  # a and b share their snapshots, c has its own
+
+
 @needs_coil
 @needs_cornell
 def test_realtime_trained_on_coil100_and_scored_on_cornell(tmp_path):

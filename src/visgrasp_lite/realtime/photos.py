@@ -106,18 +106,41 @@ def scale_sweep(model: RealtimeGripModel, photos: GraspDataset, zooms: tuple[flo
     """The three-grip accuracy and per-grip recall with every photo framed at each of ``zooms``
     (relative to resizing the whole photo to the webcam frame): whether the objects' apparent
     size is what the network misses."""
+    return scale_sweeps({"": model}, photos, zooms)[""]
+
+
+def scale_sweeps(models: dict[str, RealtimeGripModel], photos: GraspDataset,
+                 zooms: tuple[float, ...]) -> dict[str, dict[float, dict[str, Any]]]:
+    """:func:`scale_sweep` for several models, by name; models that make the same snapshots
+    (:meth:`~.predictor.RealtimeGripModel.same_snapshots` for photos, which have no depth
+    channel) share each photo's snapshot at each zoom, so the pipeline runs once per photo and
+    zoom for all of them."""
     keep = np.flatnonzero(photos.labels >= 0)
     truth = np.array([GRIPS3[int(photos.labels[i])] for i in keep])
-    out: dict[float, dict[str, Any]] = {}
+    groups: list[list[str]] = []
+    for name, m in models.items():
+        g = next((g for g in groups if models[g[0]].same_snapshots(m, depth=False)), None)
+        if g is None:
+            groups.append([name])
+        else:
+            g.append(name)
+    preds: dict[str, dict[float, list[str]]] = {name: {float(z): [] for z in zooms} for name in models}
     with opencv_one_thread():
-        for z in zooms:
-            pred = []
-            for i in keep:
-                img = photos.images[i]
-                base = model.frame_size[0] / img.shape[1]
-                pred.append(model.predict(rescaled(img, base * z, model.frame_size))["grip3"] or NONE)
+        for group in groups:
+            lead = models[group[0]]
+            for z in zooms:
+                for i in keep:
+                    img = photos.images[i]
+                    base = lead.frame_size[0] / img.shape[1]
+                    snap, fx, fy = lead.snapshot(rescaled(img, base * z, lead.frame_size))
+                    for name in group:
+                        preds[name][float(z)].append(models[name].classify(snap, fx, fy)["grip3"] or NONE)
+    out: dict[str, dict[float, dict[str, Any]]] = {}
+    for name, by_zoom in preds.items():
+        out[name] = {}
+        for z, pred in by_zoom.items():
             pred = np.array(pred)
-            out[float(z)] = {"accuracy": float(100 * np.mean(pred == truth)),
-                             "per_grip": {g: float(100 * np.mean(pred[truth == g] == g)) if (truth == g).any()
-                                          else float("nan") for g in GRIPS3}}
+            out[name][z] = {"accuracy": float(100 * np.mean(pred == truth)),
+                            "per_grip": {g: float(100 * np.mean(pred[truth == g] == g)) if (truth == g).any()
+                                         else float("nan") for g in GRIPS3}}
     return out

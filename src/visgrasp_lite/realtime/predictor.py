@@ -28,6 +28,8 @@ from ..training import predict_proba
 from .snapshot import SnapshotPipeline, check_depth
 
 MODEL_FORMAT = "visgrasp-lite real-time grip model 1"
+# the snapshot pipeline's settings it reads only for a frame with a depth channel
+DEPTH_ONLY = {"reference_depth": 0.0, "depth_margin": 0.0, "depth_band": 0.0}
 
 
 def collapse_to_three(p: np.ndarray, classes: tuple[str, ...]) -> np.ndarray:
@@ -81,11 +83,21 @@ class RealtimeGripModel:
         (H, W) metres from the webcam's depth channel sizes the snapshot when the pipeline
         rescales by distance, and gives the object's mask when it reads masks from depth; a photo from another camera is classified without it, since the
         reference distance holds only for the webcam's field of view."""
+        snap, fx, fy = self.snapshot(image, depth)
+        return self.classify(snap, fx, fy)
+
+    def snapshot(self, image: np.ndarray, depth: np.ndarray | None = None) -> tuple[Any, float, float]:
+        """The first half of :meth:`predict`: ``image`` framed and through the snapshot pipeline;
+        the snapshot and the x and y factors from frame pixels back to the image's."""
         fr, fx, fy = self.frame(image)
         if depth is not None:
             check_depth(image, depth)
             depth = cv2.resize(np.asarray(depth, np.float32), self.frame_size, interpolation=cv2.INTER_NEAREST)
-        snap = self.pipeline(fr, depth)
+        return self.pipeline(fr, depth), fx, fy
+
+    def classify(self, snap: Any, fx: float = 1.0, fy: float = 1.0) -> dict[str, Any]:
+        """The second half of :meth:`predict`: a snapshot from :meth:`snapshot` (of this model or of
+        one with the same pipeline, frame size and preprocessing) through the network."""
         p = (predict_proba(self.model, self.prep(snap.image))[0] if snap.found
              else np.full(len(self.classes), 1 / len(self.classes)))
         p3 = collapse_to_three(p, self.classes)
@@ -99,6 +111,15 @@ class RealtimeGripModel:
                 "grip3": GRIPS3[int(np.argmax(p3))] if snap.found else None,
                 "probabilities3": {g: float(v) for g, v in zip(GRIPS3, p3)},
                 "snapshot": snap}
+
+    def same_snapshots(self, other: "RealtimeGripModel", depth: bool = True) -> bool:
+        """Whether ``other`` makes the same snapshot of every image as this model (the same
+        pipeline, frame size and preprocessing), so that one snapshot can serve both; with
+        ``depth`` False, of every image given without a depth channel (the pipeline's depth
+        settings, which it reads only with one, may then differ)."""
+        def pipe(m: "RealtimeGripModel") -> SnapshotPipeline:
+            return m.pipeline if depth else dataclasses.replace(m.pipeline, **DEPTH_ONLY)
+        return pipe(self) == pipe(other) and tuple(self.frame_size) == tuple(other.frame_size) and self.prep == other.prep
 
     def save(self, path: str | os.PathLike) -> Any:
         """One file (and ``PATH.json`` describing it) that :meth:`load` reads back."""
