@@ -247,3 +247,33 @@ def test_a_trained_network_is_reused_from_the_cache(tmp_path, monkeypatch):
         assert (pa == pb).all()
     c, reused_c = train_network(cfg, X, y, 4, train_seed=1, epochs=1, progress=False)
     assert not reused_c
+
+
+def test_snapshot_memo_shares_snapshots_and_gives_what_each_network_gets_alone(monkeypatch):
+    """The networks of one experiment share the test frames' snapshots (SnapshotMemo): each gets
+    what it gets alone, the pipeline runs once per frame, and another webcam set is refused."""
+    import dataclasses
+
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.realtime.experiments import SnapshotMemo, evaluate
+    from visgrasp_lite.realtime.snapshot import SnapshotPipeline
+    from visgrasp_lite.realtime.system import prepare_realtime
+
+    cfg = get_config("smoke", seed=1)
+    a = prepare_realtime(cfg, False, copies=0)
+    b = prepare_realtime(cfg, False, copies=0, train_seed=5)
+    alone = [evaluate(s)[0] for s in (a, b)]
+    calls = []
+    real = SnapshotPipeline.__call__
+    monkeypatch.setattr(SnapshotPipeline, "__call__", lambda self, *x: calls.append(1) or real(self, *x))
+    memo = SnapshotMemo()
+    shared = [evaluate(s, memo)[0] for s in (a, b)]
+    frames = sum(len(v) for v in a.frames.values())
+    assert len(calls) == frames  # the second network's evaluation ran no pipeline
+    for x, y in zip(alone, shared):
+        for k in ("accuracy", "accuracy_seen", "accuracy_novel", "per_grip", "per_object", "no_object_found"):
+            assert x[k] == y[k]
+        assert shared[0]["latency_ms"]["preprocess"] == shared[1]["latency_ms"]["preprocess"] > 0
+    other = dataclasses.replace(a, webcam=dataclasses.replace(a.webcam, images=a.webcam.images[..., ::-1].copy()))
+    with pytest.raises(ValueError, match="another webcam set"):
+        evaluate(other, memo)

@@ -238,7 +238,7 @@ _SIZES: dict[str, dict[str, Any]] = {
         fcrn=FCRNConfig(input_size=64, epochs=1, folds=2, hypotheses=(1, 3), batch_size=8, workers=1,
                         timing_images=2, **_CPU_FCRN),
         fusion=FusionConfig(input_size=32, epochs=1, folds=1, **_CPU_FUSION),
-        realtime=RealtimeConfig(copies=1, ablation_copies=1, real_view_step=12),
+        realtime=RealtimeConfig(copies=1, ablation_copies=1, ablation_view_step=3, real_view_step=12),
     ),
     "fast": dict(
         turntable=TurntableConfig(objects_per_family=8, n_views=24, image_size=128),

@@ -15,7 +15,7 @@ from ..data import load_dataset
 from ..hashing import fingerprint
 from ..paths import locate
 from ..data.labels import with_grips
-from ..timing import opencv_one_thread
+from ..timing import Stopwatch, opencv_one_thread
 from ..training import predict_proba
 from ..registry import Context, Outcome, Param, experiment
 from . import thesis
@@ -42,14 +42,54 @@ def _augment_param() -> Param:
                  f"{', '.join(AUGMENTATIONS)} (default: the config's)")
 
 
-def evaluate(setup: RealtimeSetup) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+class SnapshotMemo:
+    """The test frames' preprocessed snapshots, kept to be shared by the networks of one
+    experiment that classify the same webcam frames through the same pipeline (the ablation's
+    variants, the networks for the spread): the pipeline, which does not depend on the network,
+    then runs once per frame and pipeline.  Each entry keeps the time its snapshot took, so the
+    latencies reported are the pipeline's, never the memo's.  It refuses another webcam set."""
+
+    def __init__(self) -> None:
+        self.webcam: str | None = None
+        self.entries: dict[tuple[SnapshotPipeline, int], tuple[np.ndarray | None, float]] = {}
+
+    def check(self, setup: RealtimeSetup) -> None:
+        """Bind the memo to ``setup``'s webcam frames, or refuse if it holds another set's."""
+        fp = setup.webcam.fingerprint()
+        if self.webcam is None:
+            self.webcam = fp
+        elif fp != self.webcam:
+            raise ValueError("this SnapshotMemo holds the snapshots of another webcam set")
+
+    def inputs(self, setup: RealtimeSetup, i: int) -> tuple[np.ndarray | None, float]:
+        """Frame ``i``'s network input through ``setup``'s pipeline (None when no object is
+        found) and the ms the pipeline and the preprocessing took for it."""
+        key = (setup.pipeline, int(i))
+        if key not in self.entries:
+            sw = Stopwatch()
+            with sw("preprocess"):
+                snap = setup.pipeline(*setup.view(i))
+                x = setup.prep(snap.image) if snap.found else None
+            self.entries[key] = (x, sw.ms["preprocess"])
+        return self.entries[key]
+
+
+def evaluate(setup: RealtimeSetup, memo: SnapshotMemo | None = None) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """Every test frame through the snapshot pipeline and the network: accuracy overall, on seen
-    and novel objects and per grip, per-object predictions, latencies; and the rows."""
+    and novel objects and per grip, per-object predictions, latencies; and the rows.  ``memo``
+    shares the snapshots with other networks' evaluations on the same frames."""
     wc = setup.webcam
     classes = tuple(wc.classes)
     rows, t_pre, t_cls = [], [], []
+    memo = SnapshotMemo() if memo is None else memo
+    memo.check(setup)
+    results = []
     with opencv_one_thread():  # the same snapshots on every run
-        results = [(o, i, setup.classify(*setup.view(i))) for o in setup.objects for i in setup.frames[o]]
+        for o in setup.objects:
+            for i in setup.frames[o]:
+                x, pre_ms = memo.inputs(setup, i)
+                p, ms = setup.network(x)
+                results.append((o, i, (p, {"preprocess": pre_ms, **ms}, None)))
     for o, i, (p, t, _) in results:
         t_pre.append(t["preprocess"])
         t_cls.append(t["classify"])
@@ -248,7 +288,8 @@ def realtime(ctx: Context, augment: str | None = None, grips: int | None = None,
         raise ValueError("mix=true mixes a real training set with the synthetic one: give --dataset coil100 or aloi")
     setup = prepare_realtime(cfg, ctx.progress, augmentations=names, grips=grips, library=library, mix=mix)
     photos = photos_for(ctx)
-    metrics, rows = evaluate(setup)
+    memo = SnapshotMemo()  # the networks for the spread classify the same snapshots
+    metrics, rows = evaluate(setup, memo)
     metrics["ceilings"] = ceilings(setup, cfg)
     pipe, has_depth = setup.pipeline, setup.webcam.depth is not None
     uses_mask, uses_size = has_depth and pipe.depth_margin > 0, has_depth and pipe.reference_depth > 0
@@ -277,7 +318,7 @@ def realtime(ctx: Context, augment: str | None = None, grips: int | None = None,
     for s in tqdm(range(1, n_seeds), desc="networks for the spread", disable=not ctx.progress, leave=False):
         other = prepare_realtime(cfg, False, augmentations=names, grips=grips, train_seed=cfg.seed + s,
                                  library=library, mix=mix)
-        m, _ = evaluate(other)
+        m, _ = evaluate(other, memo)
         runs.append({k: m[k] for k in keys})
         if photos is not None:
             pm, _ = photo_test(RealtimeGripModel.from_setup(other), photos)
@@ -313,10 +354,11 @@ def realtime_ablation(ctx: Context, variants: tuple[str, ...] | None = None) -> 
     same frames."""
     cfg = ctx.config
     rows: dict[str, Any] = {}
+    memo = SnapshotMemo()  # every variant's network classifies the same snapshots
     for v in tqdm(variants or ABLATION, desc="ablation variants", disable=not ctx.progress, leave=False):
         setup = prepare_realtime(cfg, False, augmentations=parse_augmentations(v), copies=cfg.realtime.ablation_copies,
                                  view_step=cfg.realtime.ablation_view_step)
-        m, _ = evaluate(setup)
+        m, _ = evaluate(setup, memo)
         rows[v] = summary(m)
         rows[v]["augmentations"] = list(parse_augmentations(v))
         rows[v]["pipeline_found_share"] = setup.training.get("pipeline_found_share")

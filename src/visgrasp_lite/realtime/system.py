@@ -99,12 +99,19 @@ class RealtimeSetup:
         sw = Stopwatch()
         with sw("preprocess"):
             snap = self.pipeline(frame, depth)
-            x = torch.from_numpy(self.prep(snap.image)) if snap.found else None
+            x = self.prep(snap.image) if snap.found else None
+        p, ms = self.network(x)
+        return p, {"preprocess": sw.ms["preprocess"], **ms}, snap
+
+    def network(self, x: np.ndarray | None) -> tuple[np.ndarray | None, dict[str, float]]:
+        """The second half of :meth:`classify`: the network's grip probabilities for a
+        preprocessed snapshot (None when no object was found) and its time in ms."""
         if x is None:
-            return None, {"preprocess": sw.ms["preprocess"], "classify": 0.0}, snap
+            return None, {"classify": 0.0}
+        sw = Stopwatch()
         with sw("classify"), torch.no_grad():
-            p = probabilities(to_device(self.model).eval()(to_device(x))).cpu()[0].numpy()
-        return p, dict(sw.ms), snap
+            p = probabilities(to_device(self.model).eval()(to_device(torch.from_numpy(x)))).cpu()[0].numpy()
+        return p, dict(sw.ms)
 
 
 def uniform_if_missing(p: np.ndarray | None, n_classes: int) -> np.ndarray:
