@@ -291,3 +291,56 @@ def test_box_on_object_and_snapshot_framing():
     ys, xs = np.nonzero(out[..., 0])
     assert out.shape == (64, 64, 3) and abs((ys.max() + 1) - 48) <= 1 and abs(len(np.unique(ys)) - 30) <= 1
     assert abs(xs.mean() - 31.5) <= 1 and abs(len(np.unique(xs)) - 20) <= 1
+
+
+def _coloured_photos(n_objects=9, views=3, seed=0) -> tuple[GraspDataset, list[dict]]:
+    """Photos of objects whose grip follows their colour (learnable from looks), with boxes."""
+    rng = np.random.default_rng(seed)
+    colours = [(200, 30, 30), (30, 30, 200), (30, 200, 30)]
+    imgs, labels, objs, rows = [], [], [], []
+    for o in range(n_objects):
+        g = o % 3
+        for v in range(views):
+            img = np.full((120, 160, 3), 235, np.uint8)
+            x, y = int(rng.integers(5, 100)), int(rng.integers(5, 70))
+            img[y:y + 40, x:x + 50] = np.clip(np.array(colours[g]) + rng.integers(-20, 20, 3), 0, 255)
+            imgs.append(img); labels.append(g); objs.append(o)
+            rows.append({"image": f"p{len(rows)}", "box": [float(x), float(y), 50.0, 40.0]})
+    n = len(imgs)
+    ds = GraspDataset("toy-photos", np.stack(imgs), np.array(labels), GRIPS3, np.array(objs), np.zeros(n),
+                      np.array([r["image"] for r in rows], dtype=object))
+    return ds, rows
+
+
+def test_box_crops_are_square_around_the_box_and_padded_at_the_border():
+    from visgrasp_lite.realtime.photos import box_crops
+
+    ds, rows = _coloured_photos(3, 1)
+    rows = rows + [{"image": "p0", "box": [150.0, 110.0, 20.0, 10.0]}, {"image": "p1", "box": None}]
+    crops, idx = box_crops(ds, rows, margin=0.25)
+    assert len(crops) == 4 and list(idx) == [0, 1, 2, 0]  # the photo without a box is left out
+    assert all(c.shape[0] == c.shape[1] for c in crops)
+    assert crops[0].shape[:2] == (75, 75)  # 50 px side and a quarter of it on each side
+    centre = crops[0][30:45, 30:45].reshape(-1, 3).mean(0)
+    assert centre[0] > 150 and centre[2] < 80  # the red object is in the middle
+    assert crops[3].shape[:2] == (30, 30)  # past the corner: padded with the photo's edge, not cut short
+
+
+def test_in_domain_reference_learns_labels_that_follow_the_looks_leaving_objects_out():
+    from visgrasp_lite.realtime.photos import in_domain_reference
+
+    ds, rows = _coloured_photos()
+    ref = in_domain_reference(ds, rows, sizes=(48, 64), Cs=(0.1, 1.0))
+    assert ref["objects"] == 9 and ref["photos"] == 27 and set(ref["settings"]) == {"48/0.1", "48/1", "64/0.1", "64/1"}
+    assert ref["min_accuracy"] <= ref["best_accuracy"] == ref["settings"][ref["best"]]["accuracy"]
+    assert ref["majority"] == pytest.approx(100 / 3)
+    assert ref["best_accuracy"] >= 90  # colour decides the grip: learnt from the other objects
+    # labels that follow the object, not its looks (each colour has every grip once): a new
+    # object's grip cannot be learnt from the others
+    by_object = np.array([0, 1, 2, 1, 2, 0, 2, 0, 1])
+    arbitrary = GraspDataset(ds.name, ds.images, by_object[ds.object_ids], ds.classes, ds.object_ids, ds.view_angles,
+                             ds.image_ids)
+    assert in_domain_reference(arbitrary, rows, sizes=(64,), Cs=(0.1,))["best_accuracy"] < 50
+    few = GraspDataset(ds.name, ds.images[:6], ds.labels[:6], ds.classes, ds.object_ids[:6], ds.view_angles[:6],
+                       ds.image_ids[:6])
+    assert "skipped" in in_domain_reference(few, rows[:6], sizes=(64,))

@@ -169,6 +169,8 @@ class RealtimeConfig:
     ablation_copies: int = 1  # randomised frames per image in the ablation's networks (one per variant)
     ablation_view_step: int = 1  # the ablation's networks see every n-th turntable image
     seeds: int = 1  # networks trained (initialisation and shuffling seeds seed, seed + 1, ...) for the spread
+    photo_reference_sizes: tuple[int, ...] = (96, 224)  # crop sizes (px) of the in-domain reference on photos
+    #                                                     (realtime.photos.in_domain_reference)
     real_view_step: int = 1  # trained on a real turntable set (COIL-100, ALOI): every n-th 5-degree view
     refine_iters: int = 2  # GrabCut rounds refining the snapshot's mask in the system's test pipeline (0: none);
     #                        the training frames keep the edge pipeline's masks (realtime.system.system_pipeline)
@@ -238,7 +240,8 @@ _SIZES: dict[str, dict[str, Any]] = {
         fcrn=FCRNConfig(input_size=64, epochs=1, folds=2, hypotheses=(1, 3), batch_size=8, workers=1,
                         timing_images=2, **_CPU_FCRN),
         fusion=FusionConfig(input_size=32, epochs=1, folds=1, **_CPU_FUSION),
-        realtime=RealtimeConfig(copies=1, ablation_copies=1, ablation_view_step=3, real_view_step=12),
+        realtime=RealtimeConfig(copies=1, ablation_copies=1, ablation_view_step=3, real_view_step=12,
+                                photo_reference_sizes=(96,)),
     ),
     "fast": dict(
         turntable=TurntableConfig(objects_per_family=8, n_views=24, image_size=128),

@@ -144,3 +144,80 @@ def scale_sweeps(models: dict[str, RealtimeGripModel], photos: GraspDataset,
                             "per_grip": {g: float(100 * np.mean(pred[truth == g] == g)) if (truth == g).any()
                                          else float("nan") for g in GRIPS3}}
     return out
+
+
+def box_crops(photos: GraspDataset, rows: list[dict[str, Any]], margin: float = 0.15) -> tuple[list[np.ndarray], np.ndarray]:
+    """The object each photo's snapshot box holds (``rows`` from :func:`photo_test`, boxes in the
+    photo's pixels), cut out with ``margin`` of the box's longest side around it and made square
+    with the photo's own pixels; and the rows' indices in ``photos``.  Photos without a box are
+    left out."""
+    index = {str(i): k for k, i in enumerate(photos.image_ids)}
+    crops, idx = [], []
+    for r in rows:
+        if r["box"] is None:
+            continue
+        k = index[r["image"]]
+        img = photos.images[k]
+        x, y, w, h = r["box"]
+        side = max(w, h) * (1 + 2 * margin)
+        cx, cy = x + w / 2, y + h / 2
+        x0, y0 = int(round(cx - side / 2)), int(round(cy - side / 2))
+        s = max(1, int(round(side)))
+        pad = max(0, -x0, -y0, x0 + s - img.shape[1], y0 + s - img.shape[0])
+        big = np.pad(img, ((pad, pad), (pad, pad), (0, 0)), mode="edge") if pad else img
+        crops.append(big[y0 + pad:y0 + pad + s, x0 + pad:x0 + pad + s])
+        idx.append(k)
+    return crops, np.array(idx, int)
+
+
+def in_domain_reference(photos: GraspDataset, rows: list[dict[str, Any]], sizes: tuple[int, ...] = (224,),
+                        Cs: tuple[float, ...] = (0.01, 0.1, 1.0)) -> dict[str, Any]:
+    """What a learner trained on the same camera's photos of *other* objects gets on these
+    photos: ImageNet features of each snapshot box's crop (the pretrained EfficientNet-Lite0,
+    :func:`box_crops`, resized to each of ``sizes`` pixels) and a logistic regression
+    (scikit-learn, standardised features, inverse regularisation ``C``), scored
+    leave-one-object-out (each photo predicted by a model that never saw its object; photos
+    without an object id are their own group).  One result per size and ``C`` (``"96/0.1"``);
+    the best of them is chosen on these photos, so it is an optimistic reference, not a result.
+    It tells how far the labels can be learnt from the objects' looks on this set at all,
+    beside what the real-time network learnt elsewhere."""
+    import cv2
+    import torch
+    from sklearn.linear_model import LogisticRegression
+    from sklearn.model_selection import LeaveOneGroupOut, cross_val_predict
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+
+    from ..models.pretrained import LiteClassifier, normalize
+
+    crops, idx = box_crops(photos, rows)
+    y = photos.labels[idx]
+    ok = y >= 0
+    crops, idx, y = [c for c, k in zip(crops, ok) if k], idx[ok], y[ok]
+    groups = photos.object_ids[idx].astype(int)
+    lone = groups < 0
+    groups[lone] = -1 - np.flatnonzero(lone)  # no object id: a group of its own
+    if len(np.unique(groups)) < 3 or len(np.unique(y)) < 2:
+        return {"photos": int(len(y)), "objects": int(len(np.unique(groups))), "skipped": "fewer than 3 objects or 2 grips"}
+    out: dict[str, Any] = {"photos": int(len(y)), "objects": int(len(np.unique(groups))), "sizes": [int(v) for v in sizes],
+                           "Cs": [float(c) for c in Cs],
+                           "majority": float(100 * max(np.mean(y == k) for k in range(len(GRIPS3)))), "settings": {}}
+    net = LiteClassifier(len(GRIPS3)).eval()  # its ImageNet trunk; the new head is not used
+    for size in sizes:
+        square = np.stack([cv2.resize(c, (size, size), interpolation=cv2.INTER_AREA if c.shape[0] > size else cv2.INTER_CUBIC)
+                           for c in crops])
+        with torch.no_grad():
+            feats = np.concatenate([net.forward_features(normalize(square[s:s + 16])).numpy()
+                                    for s in range(0, len(square), 16)])
+        for C in Cs:
+            clf = make_pipeline(StandardScaler(), LogisticRegression(C=C, max_iter=5000))
+            pred = cross_val_predict(clf, feats, y, groups=groups, cv=LeaveOneGroupOut())
+            out["settings"][f"{size}/{C:g}"] = {
+                "size": int(size), "C": float(C), "accuracy": float(100 * np.mean(pred == y)),
+                "per_grip": {g: float(100 * np.mean(pred[y == k] == k)) if (y == k).any() else float("nan")
+                             for k, g in enumerate(GRIPS3)},
+                "predicted": {g: int(np.sum(pred == k)) for k, g in enumerate(GRIPS3)}}
+    accs = {k: v["accuracy"] for k, v in out["settings"].items()}
+    best = max(accs, key=accs.get)
+    out.update(best=best, best_accuracy=accs[best], min_accuracy=min(accs.values()))
+    return out

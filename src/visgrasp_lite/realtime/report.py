@@ -493,3 +493,39 @@ def scale_table(sweep: dict[str, dict[float, dict]]) -> pd.DataFrame:
     """Accuracy on the photos per variant (rows) and photo scale (columns), from
     :func:`~visgrasp_lite.realtime.photos.scale_sweep`."""
     return pd.DataFrame({name: {f"x{z:g}": v["accuracy"] for z, v in by.items()} for name, by in sweep.items()}).T.round(1)
+
+
+def in_domain_table(ref: dict[str, Any]) -> pd.DataFrame:
+    """One row per setting (crop size, regularisation) of
+    :func:`~visgrasp_lite.realtime.photos.in_domain_reference`: leave-one-object-out accuracy,
+    per-grip recall and the grips predicted, with the majority class beside."""
+    rows = {f"{v['size']} px, C = {v['C']:g}": {"photos (%)": v["accuracy"],
+                                                **{f"{g} recall (%)": r for g, r in v["per_grip"].items()},
+                                                **{f"predicted {g}": n for g, n in v["predicted"].items()}}
+            for v in ref.get("settings", {}).values()}
+    rows["majority class"] = {"photos (%)": ref.get("majority", np.nan)}
+    return pd.DataFrame(rows).T.infer_objects().round(1)
+
+
+def in_domain_sentence(ref: dict[str, Any], recs: dict[str, ResultRecord], margin: float = PHOTO_MARGIN) -> str:
+    """How far the photos' labels can be learnt from the objects' looks on this set (the
+    in-domain reference's settings against the book's goal), beside the best training variant
+    of the real-time network, from this run's numbers."""
+    if "settings" not in ref:
+        return f"The in-domain reference was not computed: {ref.get('skipped', 'no photos')}."
+    goal = ref["majority"] + margin
+    n = len(ref["settings"])
+    best = best_photo_variant(recs) if recs else None
+    head = (f"Trained on this camera's photos of the other objects ({ref['objects']} objects, {ref['photos']} photos, "
+            f"each photo predicted by a model that never saw its object), ImageNet features and a logistic regression "
+            f"get {fmt(ref['min_accuracy'], '')} to {fmt(ref['best_accuracy'])} over {n} setting(s), against the majority "
+            f"class's {fmt(ref['majority'])} and the goal of {fmt(goal)}: ")
+    if ref["best_accuracy"] >= goal:
+        verdict = (f"the best setting ({ref['best']}, chosen on these photos, so optimistic) reaches the goal: the labels "
+                   f"can be learnt from photos like these, and what the real-time network lacks is such training photos")
+    else:
+        verdict = ("no setting reaches the goal, not even the best one chosen on these photos: on this subset the goal "
+                   "asks more of the objects' looks than a learner that sees photos like the test's gets from them")
+    tail = (f"; the real-time network's best variant ({best}), trained on other images, gets "
+            f"{fmt(recs[best].metrics['photos']['accuracy'])}." if best else ".")
+    return head + verdict + tail
