@@ -44,3 +44,37 @@ def test_the_check_catches_outputs(tmp_path):
 def test_every_chapter_is_in_the_toc(nb):
     toc = (ROOT / "book" / "_toc.yml").read_text()
     assert f"chapters/{nb.stem}" in toc
+
+
+def discarded_markdown(source: str) -> list[int]:
+    """Lines of a code cell where ``markdown(...)`` is called as a bare statement that Jupyter
+    does not display: anywhere but as the cell's last top-level statement (inside an ``if`` or a
+    loop, or before other statements) its Markdown object is thrown away; wrap it in display()."""
+    import ast
+
+    tree = ast.parse(source)
+    last = tree.body[-1] if tree.body else None
+    out = []
+    for node in ast.walk(tree):
+        if (isinstance(node, ast.Expr) and isinstance(node.value, ast.Call)
+                and getattr(node.value.func, "id", None) == "markdown" and node is not last):
+            out.append(node.lineno)
+    return out
+
+
+def test_no_chapter_throws_away_a_computed_sentence():
+    bad = []
+    for p in sorted((ROOT / "chapters").glob("*.ipynb")):
+        for k, c in enumerate(json.loads(p.read_text())["cells"]):
+            if c["cell_type"] == "code":
+                src = "".join(c["source"])
+                lines = discarded_markdown("\n".join(ln for ln in src.splitlines() if not ln.lstrip().startswith(("%", "!"))))
+                bad += [f"{p.name} cell {k} line {n}" for n in lines]
+    assert bad == []
+
+
+def test_the_markdown_check_catches_a_sentence_inside_a_block():
+    assert discarded_markdown("if x:\n    markdown('a')\n") == [2]
+    assert discarded_markdown("markdown('a')\ny = 1\n") == [1]
+    assert discarded_markdown("y = 1\nmarkdown('a')\n") == []
+    assert discarded_markdown("if x:\n    display(markdown('a'))\n") == []
