@@ -526,3 +526,47 @@ def test_sim_to_real_on_the_cornell_subset_reuses_its_pretrained_networks(tmp_pa
     assert {f: os.path.getmtime(f) for f in files.values()} == stamp  # reused, not retrained
     assert rec2.metrics["object"]["M1"]["accuracy_top"] == rec.metrics["object"]["M1"]["accuracy_top"]
     assert rec.metrics["object"]["M1"]["folds"] == 2 and rec.metrics["protocol"]["pretrain"]["images"] > 0
+
+
+def test_a_small_set_trains_for_the_steps_a_large_one_gets():
+    """fold_epochs: the config's epochs, or enough for min_image_steps crop presentations."""
+    from dataclasses import replace
+
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.grasp.detector import fold_epochs
+
+    fast = get_config("fast").fcrn
+    assert fold_epochs(fast, 432) == fast.epochs == 12  # the scenes' folds as they were
+    assert fold_epochs(fast, 60) == 87 and fold_epochs(fast, 59) == 88  # the Cornell subset's
+    assert fold_epochs(fast, 10_000) == 12
+    assert fold_epochs(replace(fast, min_image_steps=0), 60) == 12
+    assert get_config("smoke").fcrn.min_image_steps == get_config("full").fcrn.min_image_steps == 0
+
+
+def test_fold_networks_train_for_the_fold_epochs_and_read_the_dihedral_views_asked(tmp_path, monkeypatch):
+    """Every fold network (FCRN and GG-CNN) trains for fold_epochs of its training crops, the
+    protocol records them and the views; a view count that cannot be is refused."""
+    from dataclasses import replace
+
+    from visgrasp_lite import registry
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.grasp import experiments
+    from visgrasp_lite.registry import ParamError
+
+    seen = []
+
+    class Spy(experiments.GGCNNDetector):
+        def fit(self, data, idx, seed, progress=False):
+            seen.append((self.epochs, self.views))
+            return super().fit(data, idx, seed, progress)
+
+    monkeypatch.setattr(experiments, "GGCNNDetector", Spy)
+    cfg = get_config("smoke")
+    cfg = replace(cfg, fcrn=replace(cfg.fcrn, min_image_steps=100))  # a few epochs of the smoke scenes
+    rec, _ = registry.run("fcrn", config=cfg, progress=False, out=tmp_path, hypotheses=[1], split="image",
+                          folds=1, dihedral=2, workers=1)
+    p = rec.metrics["protocol"]
+    assert p["dihedral"] == 2 and len(p["epochs_trained"]) == 1 and p["epochs_trained"][0] > cfg.fcrn.epochs
+    assert seen == [(p["epochs_trained"][0], 2)]
+    with pytest.raises(ParamError, match="dihedral is a number of views from 1 to 8"):
+        registry.run("fcrn", config=cfg, progress=False, out=tmp_path, dihedral=9)

@@ -121,6 +121,14 @@ def train_settings(cfg: FCRNConfig, steps_per_epoch: int = 0) -> TrainSettings:
                          steps_per_epoch)
 
 
+def fold_epochs(cfg: FCRNConfig, crops: int) -> int:
+    """The epochs a fold network of the fcrn experiment trains for on ``crops`` training crops:
+    the config's, or more where ``min_image_steps`` asks for more crop presentations in all."""
+    if cfg.min_image_steps <= 0:
+        return cfg.epochs
+    return max(cfg.epochs, math.ceil(cfg.min_image_steps / max(1, crops)))
+
+
 def translate_px(cfg: FCRNConfig) -> float:
     """4.4.2's largest translation, 20 px at the thesis's crop scale, in this config's crop pixels."""
     return 20 * cfg.input_size / THESIS_CROP_PX

@@ -16,8 +16,8 @@ from ..registry import Context, Outcome, Param, ParamError, experiment
 from ..timing import median_ms
 from ..training import init_seed, make_optimizer, step
 from . import thesis
-from .detector import (FeatureDecoder, GraspDetector, build_fcrn, caches_features, largest, precompute_features, prepare,
-                       train_settings)
+from .detector import (FeatureDecoder, GraspDetector, build_fcrn, caches_features, fold_epochs, largest,
+                       precompute_features, prepare, train_settings)
 from .evaluation import CellResult, aggregate, evaluate, grasp_splits
 from .geometry import GraspRectangle
 from .loss import meta_loss
@@ -50,6 +50,9 @@ PEER_SPLITS = ("image", "object")  # GG-CNN is scored where Table 4.1's peers ar
                                                     "objects"),
                     Param("epochs", int, None, "override the profile's training epochs (every network of the run: "
                                                "the FCRNs, their pretraining and GG-CNN)"),
+                    Param("dihedral", int, None, "dihedral views (1 to 8) of every crop read in training the run's "
+                                                 "own networks, FCRNs and GG-CNN (default: the profile's; the "
+                                                 "pretraining keeps the profile's)"),
                     Param("batch_size", int, None, "override the profile's batch size (the FCRNs of every M and their "
                                                    "pretraining; GG-CNN keeps its own)"),
                     Param("lr", float, None, "override the profile's (peak) learning rate (the FCRNs and their "
@@ -58,7 +61,7 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
          random_gt: bool = False, skips: bool | None = None, peer: bool = True, pretrain: str | None = None,
          folds: int | None = None, train_on: str = "folds", save_model_to: str | None = None,
          scene_views: int | None = None, epochs: int | None = None, batch_size: int | None = None,
-         lr: float | None = None) -> Outcome:
+         lr: float | None = None, dihedral: int | None = None) -> Outcome:
     """Metrics per split and M: ``accuracy_top``, ``accuracy_lower``, ``accuracy_upper``,
     ``accuracy_mean_hypothesis``, ``accuracy_ceiling``, ``accuracy_top_consistency`` and
     ``ms_per_image``, each the mean over the evaluated folds (with the top accuracy of every
@@ -76,6 +79,10 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
     if pretrain:
         src = load_dataset(pretrain, config, ctx.data, progress=ctx.progress)
         base, pre_info = pretrained_detectors(src, fc, hyps, ctx.config.seed, ctx.progress)
+    if dihedral is not None:
+        if not 1 <= dihedral <= 8:
+            raise ParamError(f"fcrn: dihedral is a number of views from 1 to 8, not {dihedral}")
+        fc = replace(fc, dihedral=dihedral)
     protocol = {**asdict(fc), "map_size": fc.input_size // 2, "random_gt": random_gt, "images": len(ds),
                 "optimiser": f"{fc.optimizer} lr {fc.lr} ({fc.schedule})", "pretrain": pre_info or None,
                 "train_on": train_on, "features_cached": caches_features(fc),
@@ -84,6 +91,8 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
         if not save_model_to:
             raise ParamError("train_on=all trains on every image and scores nothing: give save_model_to=PATH")
         trained = {}
+        fc = replace(fc, epochs=fold_epochs(fc, sum(len(r) > 0 for r in prep.rects)))
+        protocol["epochs_trained"] = [fc.epochs]
         for m in hyps:
             det = GraspDetector(fc, m).fit(prep, np.arange(len(ds)), init_seed(ctx.config.seed, 0, m), ctx.progress,
                                            random_gt=random_gt, init_from=base.get(m))
@@ -107,6 +116,7 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
             if peer and kind in PEER_SPLITS:
                 jobs.append(("ggcnn", fc, (), f.train, f.test, seed, False, None, None))
                 where.append((kind, "GG-CNN", f.index))
+    protocol["epochs_trained"] = sorted({fold_epochs(fc, _with_rects(prep, j[3])) for j in jobs})
     # the FCRNs two folds at a time with one thread each (faster in all on this CPU); GG-CNN, whose
     # full-resolution transposed convolutions run three times slower on one thread, here with all
     nets = [k for k, j in enumerate(jobs) if j[0] == "fcrn"]
@@ -192,6 +202,11 @@ def pretrained_detectors(src, fc, hyps: list[int], seed: int, progress: bool) ->
     return out, {"dataset": src.name, "images": len(src), "data_fingerprint": src.fingerprint(), "models": files}
 
 
+def _with_rects(prep: Any, idx: Any) -> int:
+    """How many of the crops ``idx`` have a rectangle (the ones a network trains on)."""
+    return int(sum(len(prep.rects[i]) > 0 for i in idx))
+
+
 def _fit_and_score(prep: Any, job: tuple, threads: int) -> tuple[Any, dict | None, int]:
     """One fold of the grid (a cell): train the FCRN of each M (or GG-CNN) on the fold's
     training crops of ``prep`` and score it on its test crops, each from ImageNet weights or, with ``init``,
@@ -199,6 +214,7 @@ def _fit_and_score(prep: Any, job: tuple, threads: int) -> tuple[Any, dict | Non
     results ({M: cell} for the FCRN), the weights of the network of M = ``keep`` (or None) and
     the torch threads it ran with."""
     kind, fc, hyps, train, test, seed, random_gt, init, keep, *rest = job
+    fc = replace(fc, epochs=fold_epochs(fc, _with_rects(prep, train)))
     score_train = int(rest[0]) if rest else 0
     if kind == "ggcnn":
         peer = GGCNNDetector(fc.epochs, views=fc.dihedral).fit(prep, train, seed)
