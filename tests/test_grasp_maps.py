@@ -543,15 +543,16 @@ def test_a_small_set_trains_for_the_steps_a_large_one_gets():
     assert get_config("smoke").fcrn.min_image_steps == get_config("full").fcrn.min_image_steps == 0
 
 
-def test_fold_networks_train_for_the_fold_epochs_and_read_the_dihedral_views_asked(tmp_path, monkeypatch):
-    """Every fold network (FCRN and GG-CNN) trains for fold_epochs of its training crops, the
-    protocol records them and the views; a view count that cannot be is refused."""
+def test_fold_networks_of_a_small_set_train_for_the_fold_epochs_in_the_small_set_views(tmp_path, monkeypatch):
+    """Where min_image_steps raises a fold's epochs, every fold network (FCRN and GG-CNN) trains
+    for them and reads small_set_views dihedral views, and the protocol records both; a large
+    set keeps the profile's epochs and views."""
     from dataclasses import replace
 
     from visgrasp_lite import registry
     from visgrasp_lite.config import get_config
     from visgrasp_lite.grasp import experiments
-    from visgrasp_lite.registry import ParamError
+    from visgrasp_lite.grasp.detector import for_set
 
     seen = []
 
@@ -562,11 +563,11 @@ def test_fold_networks_train_for_the_fold_epochs_and_read_the_dihedral_views_ask
 
     monkeypatch.setattr(experiments, "GGCNNDetector", Spy)
     cfg = get_config("smoke")
-    cfg = replace(cfg, fcrn=replace(cfg.fcrn, min_image_steps=100))  # a few epochs of the smoke scenes
+    cfg = replace(cfg, fcrn=replace(cfg.fcrn, min_image_steps=100, small_set_views=2))  # a few epochs of the scenes
     rec, _ = registry.run("fcrn", config=cfg, progress=False, out=tmp_path, hypotheses=[1], split="image",
-                          folds=1, dihedral=2, workers=1)
+                          folds=1, workers=1)
     p = rec.metrics["protocol"]
     assert p["dihedral"] == 2 and len(p["epochs_trained"]) == 1 and p["epochs_trained"][0] > cfg.fcrn.epochs
     assert seen == [(p["epochs_trained"][0], 2)]
-    with pytest.raises(ParamError, match="dihedral is a number of views from 1 to 8"):
-        registry.run("fcrn", config=cfg, progress=False, out=tmp_path, dihedral=9)
+    fast = get_config("fast").fcrn
+    assert for_set(fast, [432, 432]) == fast and for_set(fast, [60, 59]).dihedral == 8

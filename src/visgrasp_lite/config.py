@@ -128,6 +128,8 @@ class FCRNConfig:
     min_image_steps: int = 0  # the fcrn experiment's fold networks (each FCRN and GG-CNN) see at least this many
     #                           training crops in all: epochs = max(epochs, ceil(min_image_steps / crops)), so a
     #                           small set gets the optimiser steps a large one gets (0: the epochs as they are)
+    small_set_views: int = 1  # dihedral views (1 to 8) of every crop read in a run whose folds min_image_steps gives
+    #                           more epochs (a small set), features cached once, as fcrn.dihedral's
     timing_images: int = 10  # test crops each network of Table 4.1 (every FCRN, GG-CNN) is timed on one at a
     #                          time (its ms per image); Table 5.2 times each fusion design on one test crop
 
@@ -254,8 +256,9 @@ _SIZES: dict[str, dict[str, Any]] = {
         classical=ClassicalConfig(n_words=200, sift_step=12),
         transfer=TransferConfig(image_size=96, finetune_folds=1, finetune_epochs=3, view_step=4, batch_size=16,
                                 finetune_woc=False),
-        fcrn=FCRNConfig(input_size=96, epochs=12, folds=2, min_image_steps=12 * 432, **_CPU_FCRN),  # the scenes'
-        #  12 epochs of 432 training crops: the Cornell subset's 60 crops a fold get 87 epochs, the same steps
+        fcrn=FCRNConfig(input_size=96, epochs=12, folds=2, min_image_steps=12 * 432, small_set_views=8,
+                        **_CPU_FCRN),  # the scenes' 12 epochs of 432 training crops: the Cornell subset's 60 crops
+        #                                a fold get 87 epochs, the same steps, each crop in its 8 dihedral views
         fusion=FusionConfig(input_size=64, epochs=6, folds=2, **_CPU_FUSION),
         realtime=RealtimeConfig(copies=3, epochs=10, ablation_copies=1, ablation_view_step=3, seeds=2,
                                 real_view_step=2),
@@ -340,6 +343,7 @@ THESIS_SETTINGS: dict[str, ThesisSetting] = {
     "fcrn.input_size": ThesisSetting(256, "4.4.2", "350-px crop resized to 256, maps 128"),
     "fcrn.epochs": ThesisSetting(50, "4.4.2"),
     "fcrn.min_image_steps": ThesisSetting(0, "4.4.2", "50 epochs of every set"),
+    "fcrn.small_set_views": ThesisSetting(1, "4.4.2", "4.4.2's augmentation for every set, no dihedral views"),
     "fcrn.folds": ThesisSetting(5, "4.4.3", "5 image- and object-wise folds, 2 between-shape"),
     "fcrn.hypotheses": ThesisSetting((1, 5, 10), "Table 4.1"),
     "fcrn.batch_size": ThesisSetting(5, "4.4.2", "for M > 1"),

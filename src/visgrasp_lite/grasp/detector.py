@@ -129,6 +129,15 @@ def fold_epochs(cfg: FCRNConfig, crops: int) -> int:
     return max(cfg.epochs, math.ceil(cfg.min_image_steps / max(1, crops)))
 
 
+def for_set(cfg: FCRNConfig, crops: list[int]) -> FCRNConfig:
+    """The config a run whose folds train on ``crops`` crops each uses: with ``small_set_views``
+    dihedral views (or more, if ``dihedral`` asks) where ``min_image_steps`` raises any fold's
+    epochs, else ``cfg`` as it is."""
+    if any(fold_epochs(cfg, n) > cfg.epochs for n in crops):
+        return replace(cfg, dihedral=max(cfg.dihedral, cfg.small_set_views))
+    return cfg
+
+
 def translate_px(cfg: FCRNConfig) -> float:
     """4.4.2's largest translation, 20 px at the thesis's crop scale, in this config's crop pixels."""
     return 20 * cfg.input_size / THESIS_CROP_PX

@@ -16,7 +16,7 @@ from ..registry import Context, Outcome, Param, ParamError, experiment
 from ..timing import median_ms
 from ..training import init_seed, make_optimizer, step
 from . import thesis
-from .detector import (FeatureDecoder, GraspDetector, build_fcrn, caches_features, fold_epochs, largest,
+from .detector import (FeatureDecoder, GraspDetector, build_fcrn, caches_features, fold_epochs, for_set, largest,
                        precompute_features, prepare, train_settings)
 from .evaluation import CellResult, aggregate, evaluate, grasp_splits
 from .geometry import GraspRectangle
@@ -50,9 +50,7 @@ PEER_SPLITS = ("image", "object")  # GG-CNN is scored where Table 4.1's peers ar
                                                     "objects"),
                     Param("epochs", int, None, "override the profile's training epochs (every network of the run: "
                                                "the FCRNs, their pretraining and GG-CNN)"),
-                    Param("dihedral", int, None, "dihedral views (1 to 8) of every crop read in training the run's "
-                                                 "own networks, FCRNs and GG-CNN (default: the profile's; the "
-                                                 "pretraining keeps the profile's)"),
+
                     Param("batch_size", int, None, "override the profile's batch size (the FCRNs of every M and their "
                                                    "pretraining; GG-CNN keeps its own)"),
                     Param("lr", float, None, "override the profile's (peak) learning rate (the FCRNs and their "
@@ -61,7 +59,7 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
          random_gt: bool = False, skips: bool | None = None, peer: bool = True, pretrain: str | None = None,
          folds: int | None = None, train_on: str = "folds", save_model_to: str | None = None,
          scene_views: int | None = None, epochs: int | None = None, batch_size: int | None = None,
-         lr: float | None = None, dihedral: int | None = None) -> Outcome:
+         lr: float | None = None) -> Outcome:
     """Metrics per split and M: ``accuracy_top``, ``accuracy_lower``, ``accuracy_upper``,
     ``accuracy_mean_hypothesis``, ``accuracy_ceiling``, ``accuracy_top_consistency`` and
     ``ms_per_image``, each the mean over the evaluated folds (with the top accuracy of every
@@ -79,10 +77,6 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
     if pretrain:
         src = load_dataset(pretrain, config, ctx.data, progress=ctx.progress)
         base, pre_info = pretrained_detectors(src, fc, hyps, ctx.config.seed, ctx.progress)
-    if dihedral is not None:
-        if not 1 <= dihedral <= 8:
-            raise ParamError(f"fcrn: dihedral is a number of views from 1 to 8, not {dihedral}")
-        fc = replace(fc, dihedral=dihedral)
     protocol = {**asdict(fc), "map_size": fc.input_size // 2, "random_gt": random_gt, "images": len(ds),
                 "optimiser": f"{fc.optimizer} lr {fc.lr} ({fc.schedule})", "pretrain": pre_info or None,
                 "train_on": train_on, "features_cached": caches_features(fc),
@@ -91,8 +85,10 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
         if not save_model_to:
             raise ParamError("train_on=all trains on every image and scores nothing: give save_model_to=PATH")
         trained = {}
-        fc = replace(fc, epochs=fold_epochs(fc, sum(len(r) > 0 for r in prep.rects)))
-        protocol["epochs_trained"] = [fc.epochs]
+        n = _with_rects(prep, range(len(ds)))
+        fc = for_set(fc, [n])
+        fc = replace(fc, epochs=fold_epochs(fc, n))
+        protocol.update(epochs_trained=[fc.epochs], dihedral=fc.dihedral)
         for m in hyps:
             det = GraspDetector(fc, m).fit(prep, np.arange(len(ds)), init_seed(ctx.config.seed, 0, m), ctx.progress,
                                            random_gt=random_gt, init_from=base.get(m))
@@ -104,10 +100,13 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
     kinds = list(split or (SPLITS if ctx.dataset.startswith("synthetic") else ("image", "object")))
     if folds is not None:
         fc = replace(fc, folds=folds)
+    splits = {kind: list(grasp_splits(ds, kind, fc, ctx.config.seed)) for kind in kinds}
+    fc = for_set(fc, [_with_rects(prep, f.train) for fs in splits.values() for f in fs])
+    protocol["dihedral"] = fc.dihedral
     precompute_features(prep, fc)  # computed once here, sent to every worker with the crops
     jobs, where = [], []
     for kind in kinds:
-        for f in grasp_splits(ds, kind, fc, ctx.config.seed):
+        for f in splits[kind]:
             seed = init_seed(ctx.config.seed, f.index)
             keep = hyps[-1] if (save_model_to and kind == kinds[0] and f.index == 0) else None
             init = {m: d._net().state_dict() for m, d in base.items()} or None
