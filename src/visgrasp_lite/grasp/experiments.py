@@ -50,7 +50,6 @@ PEER_SPLITS = ("image", "object")  # GG-CNN is scored where Table 4.1's peers ar
                                                     "objects"),
                     Param("epochs", int, None, "override the profile's training epochs (every network of the run: "
                                                "the FCRNs, their pretraining and GG-CNN)"),
-
                     Param("batch_size", int, None, "override the profile's batch size (the FCRNs of every M and their "
                                                    "pretraining; GG-CNN keeps its own)"),
                     Param("lr", float, None, "override the profile's (peak) learning rate (the FCRNs and their "
