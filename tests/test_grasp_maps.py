@@ -34,8 +34,25 @@ def test_deformed_or_empty_maps_give_no_rectangle():
     assert CODEC.decode(one_blob) is None  # one plate only
     r = GraspRectangle.from_params(64, 64, 0, 40, 10)
     m = CODEC.encode(r)
-    m[:, 64:] *= 0.1  # one plate nearly gone
-    assert CODEC.decode(m) is None
+    m[:, 64:] *= 0.05  # one plate nearly gone
+    assert CODEC.decode(m) is None and CODEC.read(m) == (None, False)
+
+
+def test_a_map_with_a_faint_second_plate_decodes_but_is_not_clear():
+    r = GraspRectangle.from_params(64, 64, 30, 40, 10)
+    clean = CODEC.encode(r)
+    got, clear = CODEC.read(clean)
+    assert clear and cornell_match(got, [r])
+    faint = clean.copy()
+    faint[:, 64:] *= 0.2  # the network sure of one plate, unsure of the other
+    got, clear = CODEC.read(faint)
+    assert got is not None and not clear and cornell_match(got, [r])
+    assert CODEC.decode(faint) is not None
+    order, _ = rank_hypotheses(np.stack([faint, clean]), decodable=[True, True], clear=[False, True])
+    assert order.tolist() == [1, 0]  # the clear map first, whatever the likelihoods
+    order, _ = rank_hypotheses(np.stack([clean, faint, clean * 0]), decodable=[False, True, False],
+                               clear=[False, False, False])
+    assert order[0] == 1  # a map that decodes before those that do not
 
 
 def test_meta_loss_is_l2_for_one_hypothesis_and_feeds_every_hypothesis():

@@ -171,8 +171,8 @@ def test_fcrn_tables_and_verdicts(smoke):
     recipe, _ = smoke["fcrn-recipe"]
     table = grasp_report.recipe_table(recipe)
     names = list(recipe.metrics["variants"])
-    assert len(table) == len(names) == 7 and table.loc[names[3], "against"] == names[1]
-    assert recipe.metrics["variants"][names[6]]["settings"]["copies"] == 6
+    assert len(table) == len(names) == 8 and table.loc[names[3], "against"] == names[1]
+    assert recipe.metrics["variants"][names[7]]["settings"]["copies"] == 6
     multi = recipe.metrics["variants"][names[1]]["multi"]["hypotheses"]
     assert multi == max(get_config("smoke").fcrn.hypotheses) and f"M = {multi} any right %" in table.columns
     def rows(changes):  # variant names hold dots ("lr 0.002"), so not _with's dotted keys
@@ -200,20 +200,29 @@ def test_fcrn_tables_and_verdicts(smoke):
     assert _holds(grasp_report.recipe_verdicts(multi_top(4, 35.0)), earlier) is True
     assert _holds(grasp_report.recipe_verdicts(multi_top(4, 55.0)), earlier) is False
     aug = "At the profile's epochs, 6 copies of each crop, drawn once (4.4.2's augmentation) help M = "
-    copies = rows({(6, "accuracy_top"): 60.0, (1, "accuracy_top"): 40.0})
+    copies = rows({(7, "accuracy_top"): 60.0, (1, "accuracy_top"): 40.0})
     assert _holds(grasp_report.recipe_verdicts(copies), aug + "1") is True
-    copies = rows({(6, "accuracy_top"): 30.0, (1, "accuracy_top"): 40.0})
+    copies = rows({(7, "accuracy_top"): 30.0, (1, "accuracy_top"): 40.0})
     assert _holds(grasp_report.recipe_verdicts(copies), aug + "1") is False
     old = copy.deepcopy(recipe)  # a record from before the copies' row: no verdict about them
-    del old.metrics["variants"][names[6]]
+    del old.metrics["variants"][names[7]]
     for row in old.metrics["variants"].values():
         del row["settings"]["copies"]
     assert not [v for v in grasp_report.recipe_verdicts(old) if v.claim.startswith(aug[:25])]
-    assert table.loc[names[6], "seconds (train and score)"] >= recipe.metrics["variants"][names[6]]["feature_seconds"] > 0
+    assert table.loc[names[7], "seconds (train and score)"] >= recipe.metrics["variants"][names[7]]["feature_seconds"] > 0
     for value, holds in ((70.0, True), (10.0, False)):
         out = multi_top(1, 40.0)
-        out.metrics["variants"][names[6]]["multi"]["accuracy_top"] = value
+        out.metrics["variants"][names[7]]["multi"]["accuracy_top"] = value
         assert _holds(grasp_report.recipe_verdicts(out), aug + str(multi)) is holds
+    assert recipe.metrics["variants"][names[6]]["settings"]["only_clear_maps"] is True
+    faint = "Reading the maps whose second plate is faint helps M = 1"
+    assert _holds(grasp_report.recipe_verdicts(rows({(1, "accuracy_top"): 50.0, (6, "accuracy_top"): 40.0})), faint) is True
+    assert _holds(grasp_report.recipe_verdicts(rows({(1, "accuracy_top"): 40.0, (6, "accuracy_top"): 50.0})), faint) is False
+    faint_m = f"Reading faint maps, with the clear ones ranked first, helps M = {multi}"
+    for value, holds in ((30.0, True), (70.0, False)):
+        out = multi_top(1, 50.0)
+        out.metrics["variants"][names[6]]["multi"]["accuracy_top"] = value
+        assert _holds(grasp_report.recipe_verdicts(out), faint_m) is holds
     epochs = "The profile's epochs"
     # smoke's one epoch cannot be halved: its epochs row repeats the profile's and gets no verdict
     assert not [v for v in grasp_report.recipe_verdicts(recipe) if v.claim.startswith(epochs)]
@@ -228,7 +237,7 @@ def test_fcrn_tables_and_verdicts(smoke):
     assert _holds(grasp_report.recipe_verdicts(epochs_row(50.0, 40.0)), epochs) is True
     assert _holds(grasp_report.recipe_verdicts(epochs_row(40.0, 50.0)), epochs) is False
     assert table[f"M = {multi} top %"].isna().sum() == 3  # the largest M only where the choice is about it
-    assert list(table["networks"]) == [1, 2, 1, 1, 2, 2, 2]
+    assert list(table["networks"]) == [1, 2, 1, 1, 2, 2, 2, 2]
     old = copy.deepcopy(recipe)  # a record from before the largest M was trained: M = 1 only
     for row in old.metrics["variants"].values():
         row.pop("multi")

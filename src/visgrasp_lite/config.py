@@ -130,6 +130,8 @@ class FCRNConfig:
     #                           small set gets the optimiser steps a large one gets (0: the epochs as they are)
     small_set_views: int = 1  # dihedral views (1 to 8) of every crop read in a run whose folds min_image_steps gives
     #                           more epochs (a small set), features cached once, as fcrn.dihedral's
+    only_clear_maps: bool = False  # True: a map decodes only when clear, its weaker plate at 35 % of the stronger
+    #                                (this book's earlier reading); False: at 10 %, the clear maps ranked first
     timing_images: int = 10  # test crops each network of Table 4.1 (every FCRN, GG-CNN) is timed on one at a
     #                          time (its ms per image); Table 5.2 times each fusion design on one test crop
 
@@ -357,6 +359,8 @@ THESIS_SETTINGS: dict[str, ThesisSetting] = {
     "fcrn.skips": ThesisSetting(False, "4.5.4", "skips are the ablation, 3 % worse"),
     "fcrn.freeze_encoder": ThesisSetting(False, "4.4.2", "all layers trained"),
     "fcrn.fg_weight": ThesisSetting(0.0, "Eq 4.2", "plain L2"),
+    "fcrn.only_clear_maps": ThesisSetting(NOT_STATED, "4.4.4", "a deformed map yields no rectangle; how deformed "
+                                                              "is not said"),
     "fusion.hypotheses": ThesisSetting(5, "5.2.1", "five grasp maps"),
     "fusion.depth_weight": ThesisSetting(0.5, "5.3.3", "loss = 1 x grasp + 0.5 x depth"),
     "fusion.blend_weight": ThesisSetting(0.5, "5.3.3", "A4's w in Eq 5.1"),

@@ -11,6 +11,14 @@ Decoding finds the two plate modes, takes ``w`` as their distance and ``theta`` 
 direction between them, and ``h`` from the extent of the half-maximum contour along the plate
 (for a Gaussian the full width at half maximum is 2.355 sigma).  A map without two clear,
 similar, well-separated modes is "deformed" and yields no rectangle (a miss).
+
+The thesis extracts a rectangle unless the map is deformed "under high uncertainty" and says
+no more.  This codec reads a map as two plates whenever its weaker plate mode reaches
+``second_mode_ratio`` (10 %) of the stronger, and calls the map *clear* when that mode reaches
+``clear_ratio`` (35 %) and the peak ``clear_peak``: :meth:`read` gives both, and the ranking
+puts clear maps before the others (:func:`~visgrasp_lite.grasp.ranking.rank_hypotheses`).
+An M = 1 network trained with L2 on several valid grasps is often sure of one plate and
+unsure of the other; a stricter reading would call those maps deformed.
 """
 
 from __future__ import annotations
@@ -36,8 +44,11 @@ class BeliefMapCodec:
     shape: tuple[int, int] = (64, 64)
     plate_factor: float = 0.25  # sigma along the plate = h / 4: the plate spans about +-2 sigma
     sigma_across: float = 1.5  # px
-    min_peak: float = 0.2  # weaker maps are empty
-    second_mode_ratio: float = 0.35  # the weaker plate must reach this fraction of the stronger
+    min_peak: float = 0.05  # fainter maps are empty
+    second_mode_ratio: float = 0.1  # the weaker plate must reach this fraction of the stronger
+    clear_ratio: float = 0.35  # a clear map's weaker plate reaches this fraction of the stronger ...
+    clear_peak: float = 0.2  # ... and this value
+    only_clear: bool = False  # True: only clear maps decode (this book's earlier, stricter reading)
     min_separation: float = 1.5  # plate modes at least this many sigma_across apart
     scale: float = 1.0  # map pixels per crop pixel
 
@@ -63,6 +74,11 @@ class BeliefMapCodec:
         """The rectangle (in crop pixels) a map encodes, or None for a deformed or empty map."""
         r = self.decode(m)
         return None if r is None else self.to_crop(r)
+
+    def read_crop(self, m: np.ndarray) -> tuple[GraspRectangle | None, bool]:
+        """:meth:`read` with the rectangle in crop pixels."""
+        r, clear = self.read(m)
+        return (None if r is None else self.to_crop(r)), clear
 
     def encode(self, rect: GraspRectangle) -> np.ndarray:
         """Eq 4.1 for a parallel gripper (N = 2 plates), scaled to a peak of 1."""
@@ -118,9 +134,22 @@ class BeliefMapCodec:
 
     def decode(self, m: np.ndarray) -> GraspRectangle | None:
         """The rectangle a map encodes, or None for a deformed or empty map."""
+        return self.read(m)[0]
+
+    def read(self, m: np.ndarray) -> tuple[GraspRectangle | None, bool]:
+        """The rectangle a map encodes (None for a deformed or empty map, and with ``only_clear``
+        for a map that is not clear) and whether the map is clear: its weaker plate mode reaches
+        ``clear_ratio`` of the stronger and ``clear_peak``."""
         md = self.modes(m)
         if md is None:
-            return None
+            return None, False
+        rect = self._rectangle(np.asarray(m, np.float32), md)
+        weak, strong = sorted((md[0][2], md[1][2]))
+        clear = rect is not None and weak >= max(self.clear_peak, self.clear_ratio * strong)
+        return (rect if clear or not self.only_clear else None), clear
+
+    def _rectangle(self, m: np.ndarray, md: list[tuple[float, float, float]]) -> GraspRectangle | None:
+        """The rectangle of a map's two plate modes, or None where the plates disagree."""
         (x1, y1, v1), (x2, y2, v2) = md
         d = np.array([x2 - x1, y2 - y1])
         width = float(np.linalg.norm(d))

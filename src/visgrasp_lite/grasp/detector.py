@@ -208,7 +208,7 @@ class GraspDetector:
 
     def __init__(self, cfg: FCRNConfig, hypotheses: int, model: FCRN | None = None):
         self.cfg, self.hypotheses, self.model = cfg, int(hypotheses), model
-        self.codec = BeliefMapCodec.for_crop(cfg.input_size)
+        self.codec = BeliefMapCodec.for_crop(cfg.input_size, only_clear=cfg.only_clear_maps)
         self.history: dict[str, list[float]] = {}
 
     def _net(self) -> FCRN:
@@ -315,13 +315,14 @@ class GraspDetector:
 
     def rank(self, maps: np.ndarray, sw: Stopwatch | None = None) -> tuple[np.ndarray, list, list[GraspRectangle | None]]:
         """For one image's M maps: the ranking (best first), the mixture fits and the rectangle
-        each map decodes to (crop pixels; None for a deformed map, ranked last).  ``sw`` times
-        the two stages as ``conversion`` and ``ranking``."""
+        each map decodes to (crop pixels; None for a deformed map, ranked last; clear maps
+        first).  ``sw`` times the two stages as ``conversion`` and ``ranking``."""
         sw = sw or Stopwatch()
         with sw("conversion"):
-            decoded = [self.codec.decode_crop(mp) for mp in maps]
+            decoded, clear = zip(*[self.codec.read_crop(mp) for mp in maps])
+        decoded = list(decoded)
         with sw("ranking"):
-            order, fits = rank_hypotheses(maps, [d is not None for d in decoded])
+            order, fits = rank_hypotheses(maps, [d is not None for d in decoded], clear)
         return order, fits, decoded
 
     def predict(self, image: np.ndarray, depth: np.ndarray | None = None) -> list[dict[str, Any]]:

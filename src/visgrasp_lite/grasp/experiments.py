@@ -255,7 +255,9 @@ def recipe_variants(cfg) -> list[tuple[str, Any, int | None, bool]]:
             ("without long skip connections", replace(cfg, skips=False), None, False),
             (f"foreground weight {EARLIER_FG_WEIGHT:g} instead of plain L2", replace(cfg, fg_weight=EARLIER_FG_WEIGHT),
              None, True),
-            (f"{fewer} epochs instead of {cfg.epochs}", replace(cfg, epochs=fewer), None, True)] + (
+            (f"{fewer} epochs instead of {cfg.epochs}", replace(cfg, epochs=fewer), None, True),
+            ("only clear maps decode (weaker plate at 35 %, not 10 %)", replace(cfg, only_clear_maps=True), None,
+             True)] + (
         [(f"4.4.2's augmentation: {thesis.COPIES} copies of each crop, drawn once", replace(cfg, copies=thesis.COPIES),
           None, True)] if caches_features(cfg) and not cfg.copies else [])
 
@@ -325,7 +327,8 @@ def fcrn_recipe(ctx: Context) -> Outcome:
                       "seconds": seconds + own[name], "feature_seconds": own[name], "threads": threads,
                       "train_images": int(len(job[3])),
                       "settings": {k: getattr(vcfg, k) for k in ("epochs", "lr", "schedule", "skips", "fg_weight",
-                                                                  "dihedral", "copies", "decoder_width", "batch_size")}}
+                                                                  "dihedral", "copies", "decoder_width", "batch_size",
+                                                                  "only_clear_maps")}}
     idx = np.array([i for i in fold.train if len(prep.rects[i])])[:8]
     step_ms = {"encoder trained": _step_ms(cfg, prep, idx, False, False, seed),
                "encoder frozen": _step_ms(cfg, prep, idx, True, False, seed),

@@ -66,13 +66,15 @@ def fit_gmm(m: np.ndarray, k: int = 2, iters: int = 30, reg: float = 0.25, floor
     return GMMFit(pis, means, covs, ll)
 
 
-def rank_hypotheses(maps: np.ndarray, decodable: Sequence[bool] | None = None) -> tuple[np.ndarray, list[GMMFit]]:
+def rank_hypotheses(maps: np.ndarray, decodable: Sequence[bool] | None = None,
+                    clear: Sequence[bool] | None = None) -> tuple[np.ndarray, list[GMMFit]]:
     """Order (best first) of M maps (M, H, W) by their two-component fit's likelihood, and the fits.
 
     Each map is first clipped to its values above 10 % of its own peak, so that the fit sees
     the shape of the map, not its floor.  With ``decodable`` (one flag per map: does it decode
     to a rectangle?), maps that do not decode are ranked after those that do, since a deformed
-    map cannot be the prediction."""
+    map cannot be the prediction; with ``clear`` too (:meth:`BeliefMapCodec.read`), the clear
+    maps that decode come first: the likelihood orders the maps within each of the three groups."""
     fits = []
     for m in maps:
         peak = float(np.max(m))
@@ -80,7 +82,9 @@ def rank_hypotheses(maps: np.ndarray, decodable: Sequence[bool] | None = None) -
     scores = np.array([f.log_likelihood for f in fits])
     order = np.argsort(-scores, kind="stable")
     if decodable is not None:
-        order = np.array([h for h in order if decodable[h]] + [h for h in order if not decodable[h]])
+        clear = [True] * len(order) if clear is None else clear
+        group = [0 if decodable[h] and clear[h] else 1 if decodable[h] else 2 for h in range(len(order))]
+        order = np.array(sorted(order, key=lambda h: group[h]), dtype=int)  # (a stable sort)
     return order, fits
 
 

@@ -294,8 +294,8 @@ def _row_changing(v: dict, profile: str, key: str) -> str | None:
 def recipe_verdicts(rec: ResultRecord) -> list[Verdict]:
     """What the recipe's choices buy in this run: more scenes and the schedule each raise the
     accuracy; the skips help; where the record has the largest M: it beats M = 1 with the
-    profile's recipe, not with the foreground weight, and gains from the profile's epochs; the
-    thesis's augmented copies help M = 1 and the largest M; caching the features makes a training step faster."""
+    profile's recipe, not with the foreground weight, and gains from the profile's epochs; reading
+    faint maps helps M = 1 and the largest M; the thesis's augmented copies help both; caching the features makes a training step faster."""
     v = rec.metrics["variants"]
     n = list(v)
     top = {k: v[k]["accuracy_top"] for k in n}
@@ -308,6 +308,10 @@ def recipe_verdicts(rec: ResultRecord) -> list[Verdict]:
            higher("The one-cycle schedule helps", "one-cycle", top[n[1]], "constant", top[n[2]], ours=True),
            higher("Long skip connections help a frozen encoder at this size", "with skips", top[n[1]],
                   "without", top[n[3]], ours=True)]
+    strict = _row_changing(v, n[1], "only_clear_maps")  # (records from before that row: none)
+    if strict:
+        out.append(higher("Reading the maps whose second plate is faint helps M = 1 (this book's reading, not the "
+                          "thesis's)", "faint maps read", top[n[1]], "only clear maps", top[strict], ours=True))
     aug = _row_changing(v, n[1], "copies")  # (records from before that row: none)
     copies = aug and f"{aug.split(': ')[1]} (4.4.2's augmentation)"
     if aug:
@@ -323,6 +327,9 @@ def recipe_verdicts(rec: ResultRecord) -> list[Verdict]:
             out.append(higher(f"With {fg.split(' instead')[0]} (this book's earlier loss), M = {m} hypotheses do not "
                               "beat one", f"M = {m}", _multi(v[fg])["accuracy_top"], "M = 1", top[fg], expect=False,
                               ours=True))
+        if strict and _multi(v[strict]):
+            out.append(higher(f"Reading faint maps, with the clear ones ranked first, helps M = {m}", "faint maps read",
+                              many, "only clear maps", _multi(v[strict])["accuracy_top"], ours=True))
         if aug and _multi(v[aug]):
             out.append(higher(f"At the profile's epochs, {copies} help M = {m}", "with the copies",
                               _multi(v[aug])["accuracy_top"], "without", many, ours=True))
