@@ -91,7 +91,7 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
         for m in hyps:
             det = GraspDetector(fc, m).fit(prep, np.arange(len(ds)), init_seed(ctx.config.seed, 0, m), ctx.progress,
                                            random_gt=random_gt, init_from=base.get(m))
-            trained[f"M{m}"] = {"images": int(sum(len(r) > 0 for r in prep.rects)), "final_loss": det.history["loss"][-1]}
+            trained[f"M{m}"] = {"images": n, "final_loss": det.history["loss"][-1]}
         det.save(save_model_to)
         return Outcome(metrics={"trained": trained, "model": str(save_model_to), "protocol": protocol},
                        data_fingerprint=ds.fingerprint(), artifacts={"dataset": ds, "prepared": prep, "detector": det},
