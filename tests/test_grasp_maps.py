@@ -558,6 +558,12 @@ def test_a_small_set_trains_for_the_steps_a_large_one_gets():
     assert fold_epochs(fast, 10_000) == 12
     assert fold_epochs(replace(fast, min_image_steps=0), 60) == 12
     assert get_config("smoke").fcrn.min_image_steps == get_config("full").fcrn.min_image_steps == 0
+    from visgrasp_lite.grasp.experiments import recipe_variants
+
+    rows = {name: vcfg for name, vcfg, *_ in recipe_variants(fast)}
+    fewer = next(v for name, v in rows.items() if name.startswith("6 epochs"))
+    assert fold_epochs(fewer, 432) == 6  # the recipe's epochs row trains its epochs, not the steps' floor
+    assert all(fold_epochs(v, 432) == 12 for name, v in rows.items() if not name.startswith("6 epochs"))
 
 
 def test_fold_networks_of_a_small_set_train_for_the_fold_epochs_in_the_small_set_views(tmp_path, monkeypatch):

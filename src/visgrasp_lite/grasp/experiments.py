@@ -255,7 +255,8 @@ def recipe_variants(cfg) -> list[tuple[str, Any, int | None, bool]]:
             ("without long skip connections", replace(cfg, skips=False), None, False),
             (f"foreground weight {EARLIER_FG_WEIGHT:g} instead of plain L2", replace(cfg, fg_weight=EARLIER_FG_WEIGHT),
              None, True),
-            (f"{fewer} epochs instead of {cfg.epochs}", replace(cfg, epochs=fewer), None, True),
+            (f"{fewer} epochs instead of {cfg.epochs}",  # (and min_image_steps in proportion: fewer steps)
+             replace(cfg, epochs=fewer, min_image_steps=cfg.min_image_steps * fewer // max(1, cfg.epochs)), None, True),
             ("only clear maps decode (weaker plate at 35 %, not 10 %)", replace(cfg, only_clear_maps=True), None,
              True)] + (
         [(f"4.4.2's augmentation: {thesis.COPIES} copies of each crop, drawn once", replace(cfg, copies=thesis.COPIES),
@@ -325,7 +326,7 @@ def fcrn_recipe(ctx: Context) -> Outcome:
                        "accuracy_upper": many.metrics["accuracy_upper"],
                        "accuracy_top_train": many.metrics["accuracy_top_train"]},
                       "seconds": seconds + own[name], "feature_seconds": own[name], "threads": threads,
-                      "train_images": int(len(job[3])),
+                      "train_images": int(len(job[3])), "epochs_trained": fold_epochs(vcfg, _with_rects(prep, job[3])),
                       "settings": {k: getattr(vcfg, k) for k in ("epochs", "lr", "schedule", "skips", "fg_weight",
                                                                   "dihedral", "copies", "decoder_width", "batch_size",
                                                                   "only_clear_maps")}}

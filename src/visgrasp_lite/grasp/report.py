@@ -275,6 +275,7 @@ def recipe_table(rec: ResultRecord) -> pd.DataFrame:
             row[f"M = {multi} any right %"] = round(mx["accuracy_upper"], 1) if has else None
         row.update({"M = 1 top % on 150 of its training crops": round(x["accuracy_top_train"], 1),
                     "against": ref or "", "training images": x["train_images"],
+                    "epochs trained": x.get("epochs_trained"),  # (records from before: none)
                     "networks": 2 if mx else 1, "seconds (train and score)": round(x["seconds"], 1),
                     "threads": x["threads"]})
         rows[name] = row
