@@ -50,6 +50,9 @@ def test_a_map_with_a_faint_second_plate_decodes_but_is_not_clear():
     assert CODEC.decode(faint) is not None
     order, _ = rank_hypotheses(np.stack([faint, clean]), decodable=[True, True], clear=[False, True])
     assert order.tolist() == [1, 0]  # the clear map first, whatever the likelihoods
+    order, _ = rank_hypotheses(np.stack([faint, clean]), clear=[False, True])
+    assert order.tolist() == [1, 0]  # clear alone groups the maps too
+    assert CODEC.decode_crop(faint) is not None and CODEC.decode_crop(clean * 0) is None
     order, _ = rank_hypotheses(np.stack([clean, faint, clean * 0]), decodable=[False, True, False],
                                clear=[False, False, False])
     assert order[0] == 1  # a map that decodes before those that do not

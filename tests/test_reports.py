@@ -123,6 +123,28 @@ def test_scaling_table_and_verdicts(smoke):
                   "image-wise, M = 1 on") is False
 
 
+def test_scaling_curve_and_the_diminishing_returns_verdict(smoke):
+    """The curve keeps only fast records with the image-wise split, sorted by scenes; the
+    verdict needs three runs and flips when the second step buys more than the first."""
+    import dataclasses
+
+    rec, _ = smoke["fcrn"]
+    base = _with(rec, {"image.M5": rec.metrics["image"]["M3"]})
+
+    def run(n, m1):
+        return dataclasses.replace(_with(base, {"protocol.images": n, "image.M1.accuracy_top": m1}), profile="fast")
+
+    curve = grasp_report.scaling_curve([run(2160, 66.0), None, rec, run(540, 55.0), run(8640, 68.0)])
+    assert curve.index.tolist() == [540, 2160, 8640]  # the smoke record and None left out
+    assert curve["M = 1 top"].tolist() == [55.0, 66.0, 68.0]
+    assert curve["M = 5 any right"].iloc[0] == rec.metrics["image"]["M3"]["accuracy_upper"]
+    v = grasp_report.diminishing_verdict(curve)
+    assert v.holds is True and v.numbers == {"the first step": 11.0, "the second": 2.0}
+    assert grasp_report.diminishing_verdict(
+        grasp_report.scaling_curve([run(540, 55.0), run(2160, 60.0), run(8640, 68.0)])).holds is False
+    assert grasp_report.diminishing_verdict(curve.iloc[:2]) is None
+
+
 def test_fcrn_tables_and_verdicts(smoke):
     rec, _ = smoke["fcrn"]
     t = grasp_report.fcrn_table(rec)

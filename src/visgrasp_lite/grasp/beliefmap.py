@@ -72,8 +72,7 @@ class BeliefMapCodec:
 
     def decode_crop(self, m: np.ndarray) -> GraspRectangle | None:
         """The rectangle (in crop pixels) a map encodes, or None for a deformed or empty map."""
-        r = self.decode(m)
-        return None if r is None else self.to_crop(r)
+        return self.read_crop(m)[0]
 
     def read_crop(self, m: np.ndarray) -> tuple[GraspRectangle | None, bool]:
         """:meth:`read` with the rectangle in crop pixels."""

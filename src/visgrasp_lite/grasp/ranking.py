@@ -81,7 +81,8 @@ def rank_hypotheses(maps: np.ndarray, decodable: Sequence[bool] | None = None,
         fits.append(fit_gmm(m, floor=0.1 * peak) if peak > 0 else fit_gmm(np.zeros_like(m)))
     scores = np.array([f.log_likelihood for f in fits])
     order = np.argsort(-scores, kind="stable")
-    if decodable is not None:
+    if decodable is not None or clear is not None:
+        decodable = [True] * len(order) if decodable is None else decodable
         clear = [True] * len(order) if clear is None else clear
         group = [0 if decodable[h] and clear[h] else 1 if decodable[h] else 2 for h in range(len(order))]
         order = np.array(sorted(order, key=lambda h: group[h]), dtype=int)  # (a stable sort)

@@ -3,6 +3,8 @@ records."""
 
 from __future__ import annotations
 
+from typing import Sequence
+
 import pandas as pd
 
 from ..results import ResultRecord
@@ -95,6 +97,37 @@ def scaling_verdicts(base: ResultRecord, more: ResultRecord, target: float = 75.
                           f"{thesis.T41['image']['M1']} % on Cornell)", b, cm["image"]["M1"]["accuracy_top"],
                           f"{target:g} %", target, margin=-1e-9, ours=True))
     return out
+
+
+def scaling_curve(records: Sequence[ResultRecord | None]) -> pd.DataFrame:
+    """The image-wise top accuracy of M = 1 and M = 5 (with the spread over the folds) and M = 5's
+    any-right against the number of scenes, one row per ``fast`` record that has the image-wise
+    split (this build's grid and the named runs on more scenes; others, and None, are left out),
+    with each run's batch and epochs; sorted by the number of scenes."""
+    rows = []
+    for r in records:
+        if r is None or r.profile != "fast" or "image" not in r.metrics:
+            continue
+        cells, proto = r.metrics["image"], r.metrics["protocol"]
+        rows.append({"scenes": proto["images"], "batch": proto["batch_size"], "epochs": proto["epochs"],
+                     "M = 1 top": cells["M1"]["accuracy_top"], "M = 1 s.d.": cells["M1"]["accuracy_top_std"],
+                     "M = 5 top": cells["M5"]["accuracy_top"], "M = 5 s.d.": cells["M5"]["accuracy_top_std"],
+                     "M = 5 any right": cells["M5"]["accuracy_upper"]})
+    columns = ["scenes", "batch", "epochs", "M = 1 top", "M = 1 s.d.", "M = 5 top", "M = 5 s.d.", "M = 5 any right"]
+    return pd.DataFrame(rows, columns=columns).sort_values("scenes").set_index("scenes")
+
+
+def diminishing_verdict(curve: pd.DataFrame) -> Verdict | None:
+    """Whether the second step of :func:`scaling_curve` (a quadrupling of the scenes, in the
+    book's runs) buys M = 1 fewer points than the first: this book's reading of the curve, not a
+    thesis claim.  None unless the curve has exactly three runs."""
+    if len(curve) != 3:
+        return None
+    gains = curve["M = 1 top"].diff().dropna()
+    n = [int(v) for v in curve.index]
+    return higher(f"Returns diminish: going from {n[1]} to {n[2]} scenes buys M = 1 fewer points than going from "
+                  f"{n[0]} to {n[1]} (this book's reading of the curve)", "the first step", float(gains.iloc[0]),
+                  "the second", float(gains.iloc[1]), unit=" points", ours=True)
 
 
 def table42(rec: ResultRecord) -> pd.DataFrame:

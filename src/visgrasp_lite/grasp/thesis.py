@@ -45,7 +45,8 @@ def coverage(config) -> list:
                                                      "book/records, and in the full profile)")
                    + f", {f.folds} fold(s) of each evaluated with the spread, on synthetic scenes and the Cornell "
                    "subset (real only and sim-to-real); GG-CNN rerun on the same folds; the other peers quoted; "
-                   "a named fast-size run on four times the scenes (book/records) beside the grid"),
+                   "named fast-size runs on four and sixteen times the scenes (book/records) beside the grid, "
+                   "with the accuracy against the number of scenes"),
         ThesisItem("Table 4.2", "4.5.2", "reproduced", "07_fcrn",
                    "the same cells; lower limit read both as all hypotheses right and as the mean over hypotheses"),
         ThesisItem("Fig 4.6", "4.5.1", "reproduced", "07_fcrn", "ranked hypotheses of test images"),
