@@ -65,6 +65,32 @@ def test_an_unreadable_stored_cell_is_computed_again(tmp_path):
         assert store.load(("a", 0)) == (False, None)
 
 
+def test_a_cell_is_stored_when_another_run_clears_the_folder_while_it_is_written(tmp_path, monkeypatch):
+    """Two chapters side by side may run the same experiment: one clears the shared folder when
+    its record is written while the other is writing a cell (a fresh clone's CI hit this)."""
+    import shutil
+
+    from visgrasp_lite import grid
+
+    store = CellStore(tmp_path, {"run": 1})
+    real, removals = grid._write_atomic, []
+
+    def cleared_first(path, data, times=2):
+        if len(removals) < times:  # the other run's clear() lands between the mkdir and the write
+            removals.append(path.name)
+            shutil.rmtree(store.folder)
+        return real(path, data)
+
+    monkeypatch.setattr(grid, "_write_atomic", cleared_first)
+    assert store.save(("a", 0), {"x": 1}) == store.path(("a", 0))
+    assert len(removals) == 2 and store.load(("a", 0)) == (True, {"x": 1})
+    removals.clear()
+    monkeypatch.setattr(grid, "_write_atomic", lambda path, data: cleared_first(path, data, times=99))
+    with pytest.warns(UserWarning, match=r"cell \['b', 1\] not stored"):
+        assert store.save(("b", 1), {"x": 2}) is None
+    assert len(removals) == 3  # three attempts, then the run goes on
+
+
 # ----------------------------------------------------------------------------- engine
 
 

@@ -228,14 +228,30 @@ class CellStore:
             warnings.warn(f"{p}: unreadable stored cell {list(coords)} ({e}); computing it again", stacklevel=2)
             return False, None
 
-    def save(self, coords: Coords, value: Any) -> Path:
+    def save(self, coords: Coords, value: Any, attempts: int = 3) -> Path | None:
+        """Store a finished cell; its path.  Another process running the same experiment (two
+        chapters side by side needing the same record) may clear the folder meanwhile, when its
+        own record is written: the folder is made again and the write tried again, up to
+        ``attempts`` times; after that the cell is only not stored (the run keeps its value:
+        what is lost is resuming from it), with a warning, and None."""
         p = self.path(coords)
-        self.folder.mkdir(parents=True, exist_ok=True)
+        data = dumps_cell(value)
         key_file = self.folder / "key.json"
-        if not key_file.exists():
-            _write_atomic(key_file, json.dumps(self.key, indent=1, sort_keys=True).encode())
-        _write_atomic(p, dumps_cell(value))
-        return p
+        for _ in range(attempts):
+            try:
+                self.folder.mkdir(parents=True, exist_ok=True)
+                if not key_file.exists():
+                    _write_atomic(key_file, json.dumps(self.key, indent=1, sort_keys=True).encode())
+                _write_atomic(p, data)
+                return p
+            except FileNotFoundError:  # the folder went away between the mkdir and the write
+                continue
+        import warnings
+
+        warnings.warn(f"{self.folder}: cell {list(coords)} not stored (the folder was removed {attempts} times while "
+                      "writing it, by another run of the same experiment); the run goes on with its value",
+                      stacklevel=2)
+        return None
 
     def clear(self) -> None:
         """Remove this run's cells (once its record is written they are in the record)."""
