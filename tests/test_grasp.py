@@ -115,3 +115,28 @@ def test_rectangle_files(tmp_path):
     p.write_text("1 2 3\n")
     with pytest.raises(RectangleFileError, match="expected 'x y'"):
         read_cornell_rectangles(p)
+
+
+@st.composite
+def depth_rows(draw):
+    """A small 2-D float array with NaN holes (whole rows of NaN too), float32 or float64."""
+    rows, cols = draw(st.integers(1, 6)), draw(st.integers(1, 9))
+    dtype = draw(st.sampled_from([np.float32, np.float64]))
+    vals = draw(st.lists(st.one_of(st.floats(0.25, 3.0, width=32), st.just(float("nan"))),
+                         min_size=rows * cols, max_size=rows * cols))
+    return np.array(vals, dtype).reshape(rows, cols)
+
+
+@given(depth_rows())
+@settings(max_examples=200, deadline=None)
+def test_row_nanmedian_is_numpys_nanmedian_bit_for_bit(d):
+    import warnings
+
+    from visgrasp_lite.grasp.crop import row_nanmedian
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # numpy warns on an all-NaN row
+        want = np.nanmedian(d, axis=1, keepdims=True)
+    got = row_nanmedian(d)
+    assert got.dtype == want.dtype and got.shape == want.shape
+    assert np.array_equal(got, want, equal_nan=True)
