@@ -597,3 +597,30 @@ def test_fold_networks_of_a_small_set_train_for_the_fold_epochs_in_the_small_set
     assert seen == [(p["epochs_trained"][0], 2)]
     fast = get_config("fast").fcrn
     assert for_set(fast, [432, 432]) == fast and for_set(fast, [60, 59]).dihedral == 8
+
+
+def test_per_family_pools_the_folds_and_scores_the_top_ranked_hypothesis():
+    """Two folds' cells pooled per family: the top-ranked hypothesis (not the first map) decides
+    accuracy_top, any right decides accuracy_upper, a top map decoding to nothing counts as
+    deformed, and the largest ground truth gives the opening and plate; one family gives None."""
+    from visgrasp_lite.grasp.evaluation import CellResult, ImageResult, per_family
+
+    def rect(w, h):
+        return GraspRectangle.from_params(20, 20, 0, w, h).points
+
+    rects = [np.stack([rect(10, 4), rect(30, 6)]), np.stack([rect(8, 2)]), np.stack([rect(12, 4)]), np.zeros((0, 4, 2))]
+    families = np.array(["ring", "ring", "cube", "cube"])
+    r = GraspRectangle.from_params(20, 20, 0, 10, 4)
+    fold0 = CellResult({}, [ImageResult("a", [1, 0], [False, True], [r, r]),  # ranked second map first: right
+                            ImageResult("b", [0, 1], [False, True], [None, r])], np.zeros(0), np.array([0, 1]))
+    fold1 = CellResult({}, [ImageResult("c", [0, 1], [True, False], [r, r]),
+                            ImageResult("d", [0, 1], [False, False], [r, r])], np.zeros(0), np.array([2, 3]))
+    out = per_family([fold0, fold1], families, rects)
+    assert out["ring"]["accuracy_top"] == 50.0 and out["ring"]["accuracy_upper"] == 100.0
+    assert out["ring"]["top_deformed"] == 50.0 and out["ring"]["images"] == 2
+    assert out["ring"]["ground_truths"] == 1.5
+    assert out["ring"]["opening_px"] == pytest.approx((30 + 8) / 2) and out["ring"]["plate_px"] == pytest.approx(4.0)
+    assert out["cube"]["accuracy_top"] == 50.0 and out["cube"]["accuracy_upper"] == 50.0
+    assert out["cube"]["opening_px"] == pytest.approx(12.0)  # the image without a rectangle adds no size
+    assert per_family([fold0], np.array(["ring"] * 4), rects) is None
+    assert per_family([fold0], None, rects) is None

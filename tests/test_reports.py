@@ -268,3 +268,26 @@ def test_fcrn_tables_and_verdicts(smoke):
     ms = recipe.metrics["step_ms"]
     assert _holds(grasp_report.recipe_verdicts(recipe), "Caching") == (
         ms["encoder frozen, features cached"] < ms["encoder frozen"] < ms["encoder trained"])
+
+
+def test_family_table_and_sentence(smoke):
+    """The per-family table sorts the hardest family for M = 1 first and puts each labelled run's
+    columns side by side; the sentence names the lowest and highest families with their numbers;
+    a record without per-family results adds nothing."""
+    rec, _ = smoke["fcrn"]
+    fam = rec.metrics["image"]["M1"]["per_family"]
+    names = sorted(fam)
+    assert len(names) >= 6
+    changes = {f"image.M1.per_family.{f}.accuracy_top": float(10 * k) for k, f in enumerate(names)}
+    changes[f"image.M3.per_family.{names[0]}.accuracy_upper"] = 77.0
+    ranked = _with(rec, changes)
+    t = grasp_report.family_table({"a": ranked, "b": rec})
+    assert t.index[0] == names[0] and t.index[-1] == names[-1]
+    assert {"M = 1 top: a", "M = 3 top: a", "M = 3 any right: a", "M = 1 top: b", "largest GT plate (crop px)"} <= set(t.columns)
+    assert t.loc[names[1], "M = 1 top: a"] == 10.0
+    text = grasp_report.family_sentence(ranked)
+    assert text.startswith(f"Image-wise, M = 1 is least often right on {names[0]} 0.0 %, {names[1]} 10.0 %")
+    assert f"{names[-1]} {10.0 * (len(names) - 1):.1f} %" in text and f"{names[0]} 77.0 %" in text
+    bare = _with(rec, {"image.M1": {k: v for k, v in rec.metrics["image"]["M1"].items() if k != "per_family"}})
+    assert grasp_report.family_table({"bare": bare}).empty
+    assert grasp_report.family_sentence(bare) == ""

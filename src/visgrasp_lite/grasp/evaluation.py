@@ -112,3 +112,35 @@ def aggregate(cells: list[CellResult]) -> dict[str, Any]:
     agg["folds"] = len(cells)
     agg["test_images"] = int(sum(c.metrics["images"] for c in cells))
     return agg
+
+
+def per_family(cells: list[CellResult], families: np.ndarray | None,
+               rects: list[np.ndarray]) -> dict[str, dict[str, float]] | None:
+    """Where the accuracy of one (split, M) is lost: per shape family, pooled over the cells'
+    test images, the top-ranked hypothesis's accuracy (``accuracy_top``), any hypothesis right
+    (``accuracy_upper``), the share whose top map decodes to no rectangle (``top_deformed``),
+    the test images, the mean ground truths per image, and the largest ground truth's median
+    opening and plate in crop pixels (``rects``: the crops' rectangles, as ``Prepared.rects``):
+    the rectangle the M = 1 network is trained on (4.4.2).  None without families, or with one."""
+    if families is None or len(set(families.tolist())) < 2:
+        return None
+    rows: dict[str, list[tuple[bool, bool, bool, int, float, float]]] = {}
+    for cell in cells:
+        for k, i in enumerate(cell.test):
+            res = cell.per_image[k]
+            top = res.order[0]
+            gts = rects[int(i)]
+            big = GraspRectangle.from_corners(gts[int(np.argmax([GraspRectangle.from_corners(r).area for r in gts]))]) \
+                if len(gts) else None
+            rows.setdefault(str(families[int(i)]), []).append(
+                (bool(res.ok[top]), bool(any(res.ok)), res.rects[top] is None, len(gts),
+                 big.width if big else np.nan, big.height if big else np.nan))
+    out = {}
+    for fam, v in sorted(rows.items()):
+        a = np.array(v, float)
+        out[fam] = {"accuracy_top": float(100 * a[:, 0].mean()), "accuracy_upper": float(100 * a[:, 1].mean()),
+                    "top_deformed": float(100 * a[:, 2].mean()), "images": int(len(a)),
+                    "ground_truths": float(a[:, 3].mean()), "opening_px": float(np.nanmedian(a[:, 4])),
+                    "plate_px": float(np.nanmedian(a[:, 5]))}
+    return out
+

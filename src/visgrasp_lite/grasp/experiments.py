@@ -18,7 +18,7 @@ from ..training import init_seed, make_optimizer, step
 from . import thesis
 from .detector import (FeatureDecoder, GraspDetector, build_fcrn, caches_features, fold_epochs, for_set, largest,
                        precompute_features, prepare, train_settings)
-from .evaluation import CellResult, aggregate, evaluate, grasp_splits
+from .evaluation import CellResult, aggregate, evaluate, grasp_splits, per_family
 from .geometry import GraspRectangle
 from .loss import meta_loss
 from .peer import GGCNNDetector, aggregate_peer
@@ -138,7 +138,11 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
             det.save(save_model_to)
     for kind in kinds:
         for m in hyps:
-            metrics[kind][f"M{m}"] = aggregate([c for (k, mm, _), c in sorted(cells.items()) if k == kind and mm == m])
+            those = [c for (k, mm, _), c in sorted(cells.items()) if k == kind and mm == m]
+            metrics[kind][f"M{m}"] = aggregate(those)
+            fam = per_family(those, ds.families, prep.rects)
+            if fam is not None:
+                metrics[kind][f"M{m}"]["per_family"] = fam
         if peer and kind in PEER_SPLITS:
             metrics[kind]["GG-CNN"] = aggregate_peer(metrics[kind]["GG-CNN"])
     protocol["threads_per_network"] = {"FCRN": done[nets[0]][2] if nets else None,

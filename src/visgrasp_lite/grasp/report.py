@@ -130,6 +130,65 @@ def diminishing_verdict(curve: pd.DataFrame) -> Verdict | None:
                   "the second", float(gains.iloc[1]), unit=" points", ours=True)
 
 
+def family_table(records: dict[str, ResultRecord | None], split: str = "image") -> pd.DataFrame:
+    """Where ``split``'s accuracy is lost, per shape family (rows, the hardest for M = 1 first):
+    for each labelled record that has the split's per-family results, M = 1's top-ranked
+    accuracy and the largest M's top and any-right; then, from the first such record, the share
+    of M = 1's top maps that decode to no rectangle, the ground truths per image and the largest
+    ground truth's median opening and plate (crop pixels: the rectangle M = 1 is trained on)."""
+    have = {name: r for name, r in records.items() if r is not None and "per_family" in
+            r.metrics.get(split, {}).get("M1", {})}
+    if not have:
+        return pd.DataFrame()
+    cols: dict[str, dict[str, float]] = {}
+    for name, r in have.items():
+        cells = _cells(r)[split]
+        multi = max(cells, key=lambda mm: int(mm[1:]))
+        cols[f"M = 1 top: {name}"] = {f: v["accuracy_top"] for f, v in cells["M1"]["per_family"].items()}
+        if multi != "M1" and "per_family" in cells[multi]:
+            cols[f"M = {multi[1:]} top: {name}"] = {f: v["accuracy_top"] for f, v in cells[multi]["per_family"].items()}
+            cols[f"M = {multi[1:]} any right: {name}"] = {f: v["accuracy_upper"]
+                                                          for f, v in cells[multi]["per_family"].items()}
+    first = _cells(next(iter(have.values())))[split]["M1"]["per_family"]
+    for key, label in (("top_deformed", "M = 1 top map deformed (%)"), ("ground_truths", "ground truths per image"),
+                       ("opening_px", "largest GT opening (crop px)"), ("plate_px", "largest GT plate (crop px)"),
+                       ("images", "test images")):
+        cols[label] = {f: v[key] for f, v in first.items()}
+    df = pd.DataFrame(cols)
+    df.index.name = "family"
+    return df.sort_values(df.columns[0]).round(1)
+
+
+def family_sentence(rec: ResultRecord, split: str = "image", k: int = 3) -> str:
+    """The ``k`` families M = 1 gets least right and the ``k`` it gets most right, with their
+    accuracies and the median size of their largest ground truth; and what the largest M's
+    any-right reaches on the hardest: computed from ``rec``'s per-family results."""
+    cells = _cells(rec).get(split, {})
+    fam = cells.get("M1", {}).get("per_family")
+    if not fam or len(fam) < 2 * k:
+        return ""
+    order = sorted(fam, key=lambda f: fam[f]["accuracy_top"])
+    lo, hi = order[:k], order[-k:]
+
+    def size(names: list[str]) -> str:
+        o = sorted(fam[f]["opening_px"] for f in names)[len(names) // 2]
+        p = sorted(fam[f]["plate_px"] for f in names)[len(names) // 2]
+        return f"{o:.0f} x {p:.0f}"
+
+    def accs(names: list[str], cell: dict, key: str = "accuracy_top") -> str:
+        return ", ".join(f"{f} {cell[f][key]:.1f} %" for f in names)
+
+    crop = rec.metrics["protocol"]["input_size"]
+    text = (f"{SPLIT_NAMES[split].capitalize()}, M = 1 is least often right on {accs(lo, fam)} and most often on "
+            f"{accs(hi, fam)}. The largest ground truth of the first {k} measures a median {size(lo)} crop "
+            f"pixels (opening x plate, in the {crop}-px crop), that of the last {k} {size(hi)}.")
+    multi = max(cells, key=lambda mm: int(mm[1:]))
+    if multi != "M1" and "per_family" in cells[multi]:
+        text += (f" With M = {multi[1:]}, the top-ranked hypothesis gets {accs(lo, cells[multi]['per_family'])} on the "
+                 f"hardest, and one of the {multi[1:]} is right on {accs(lo, cells[multi]['per_family'], 'accuracy_upper')}.")
+    return text
+
+
 def table42(rec: ResultRecord) -> pd.DataFrame:
     """Table 4.2: the lower limit read both ways (all M right; the mean success over the M, what
     a random pick would score) and the upper limit (any right), with the thesis's values."""
