@@ -12,7 +12,7 @@ from ..config import FCRNConfig
 from ..data import splits as splitting
 from ..data.base import GraspDataset
 from ..timing import Stopwatch, median_ms
-from .detector import GraspDetector, Prepared
+from .detector import GraspDetector, Prepared, largest
 from .geometry import GraspRectangle, cornell_match, rectangles_from_array
 from .ranking import rank_by_consistency
 
@@ -130,8 +130,7 @@ def per_family(cells: list[CellResult], families: np.ndarray | None,
             res = cell.per_image[k]
             top = res.order[0]
             gts = rects[int(i)]
-            big = GraspRectangle.from_corners(gts[int(np.argmax([GraspRectangle.from_corners(r).area for r in gts]))]) \
-                if len(gts) else None
+            big = GraspRectangle.from_corners(gts[largest(gts)]) if len(gts) else None
             rows.setdefault(str(families[int(i)]), []).append(
                 (bool(res.ok[top]), bool(any(res.ok)), res.rects[top] is None, len(gts),
                  big.width if big else np.nan, big.height if big else np.nan))
@@ -143,4 +142,3 @@ def per_family(cells: list[CellResult], families: np.ndarray | None,
                     "ground_truths": float(a[:, 3].mean()), "opening_px": float(np.nanmedian(a[:, 4])),
                     "plate_px": float(np.nanmedian(a[:, 5]))}
     return out
-
