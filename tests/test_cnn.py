@@ -6,7 +6,8 @@ from visgrasp_lite.config import get_config
 from visgrasp_lite.data import splits
 from visgrasp_lite.grip.preprocess import Preprocess
 from visgrasp_lite.grip.protocol import network
-from visgrasp_lite.models.cnn import TABLE33_CODES, GripCNN, StochasticPool2d, parse_code
+from visgrasp_lite.models.cnn import TABLE33_CODES, GripCNN, GroupedConv2d, StochasticPool2d, parse_code
+from visgrasp_lite.models.cnn import _GroupedConvFunction
 from visgrasp_lite.training import TrainSettings, fit_classifier, predict_proba
 
 
@@ -65,6 +66,36 @@ def test_max_pooling_before_the_activation_trains_bit_for_bit_as_after_it(code):
         fit_classifier(net, X, y, TrainSettings(epochs=2, batch_size=32, lr=0.05), seed=0)
     for a, b in zip(ours.state_dict().values(), textbook.state_dict().values()):
         assert torch.equal(a, b)
+
+
+def test_grouped_convolution_has_the_gradients_of_nn_conv2d():
+    """GroupedConv2d's own backward: numerically right (gradcheck in float64), and the two-layer
+    CNN trained with it has exactly the weights of the same network with ``nn.Conv2d``."""
+    conv = GroupedConv2d(3, 6, 3, groups=3).double()
+    x = torch.randn(2, 3, 7, 8, dtype=torch.float64, requires_grad=True)
+    assert torch.autograd.gradcheck(lambda a, w, b: _GroupedConvFunction.apply(a, w, b, 3), (x, conv.weight, conv.bias))
+    with pytest.raises(ValueError, match="one input channel per group"):
+        GroupedConv2d(4, 8, 3, groups=2)
+    rng = np.random.default_rng(1)
+    X = rng.normal(size=(96, 1, 36, 48)).astype(np.float32)
+    y = rng.integers(0, 4, 96)
+    nets = []
+    for plain in (False, True):
+        torch.manual_seed(0)
+        net = GripCNN("21RMN")
+        if plain:
+            k = next(i for i, m in enumerate(net.features) if isinstance(m, GroupedConv2d))
+            ours = net.features[k]
+            net.features[k] = torch.nn.Conv2d(ours.in_channels, ours.out_channels, ours.kernel_size, groups=ours.groups)
+            net.features[k].load_state_dict(ours.state_dict())
+        nets.append(net)
+    assert type(nets[1].features[2]) is torch.nn.Conv2d and isinstance(nets[0].features[2], GroupedConv2d)
+    for net in nets:
+        fit_classifier(net, X, y, TrainSettings(epochs=2, batch_size=32, lr=0.05), seed=0)
+    for a, b in zip(nets[0].state_dict().values(), nets[1].state_dict().values()):
+        assert torch.equal(a, b)
+    with torch.no_grad():  # evaluation takes nn.Conv2d's own path
+        assert torch.equal(nets[0](torch.from_numpy(X[:4])), nets[1](torch.from_numpy(X[:4])))
 
 
 @pytest.mark.parametrize("bad", ["21RM", "31RMN", "12RMN", "21XMN", "21RQN", "21RMX"])

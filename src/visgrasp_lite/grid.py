@@ -31,6 +31,7 @@ import json
 import os
 import shutil
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
@@ -223,8 +224,6 @@ class CellStore:
         try:
             return True, loads_cell(p)
         except (OSError, ValueError, KeyError, TypeError) as e:
-            import warnings
-
             warnings.warn(f"{p}: unreadable stored cell {list(coords)} ({e}); computing it again", stacklevel=2)
             return False, None
 
@@ -246,8 +245,6 @@ class CellStore:
                 return p
             except FileNotFoundError:  # the folder went away between the mkdir and the write
                 continue
-        import warnings
-
         warnings.warn(f"{self.folder}: cell {list(coords)} not stored (the folder was removed {attempts} times while "
                       "writing it, by another run of the same experiment); the run goes on with its value",
                       stacklevel=2)

@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 ACTIVATIONS = {"T": nn.Tanh, "S": nn.Sigmoid, "R": nn.ReLU}
@@ -79,6 +80,54 @@ class StochasticPool2d(nn.Module):
         return f"kernel_size={self.k}"
 
 
+class _GroupedConvFunction(torch.autograd.Function):
+    """A 'valid', stride-1 grouped convolution with one input channel per group, whose input
+    gradient is one dense convolution of the output gradient with the groups' flipped filters
+    laid out block-diagonally.  On this CPU oneDNN's grouped backward takes about twice as long
+    for the two-layer CNN's second layer; the sums are the same (the zeros of the block
+    diagonal add nothing), and the weight and bias gradients are oneDNN's own."""
+
+    @staticmethod
+    def forward(ctx, x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor | None,
+                groups: int) -> torch.Tensor:
+        ctx.save_for_backward(x, weight)
+        ctx.groups, ctx.has_bias = groups, bias is not None
+        return F.conv2d(x, weight, bias, groups=groups)
+
+    @staticmethod
+    def backward(ctx, grad: torch.Tensor):
+        x, weight = ctx.saved_tensors
+        g = ctx.groups
+        cout, _, kh, kw = weight.shape
+        grad_x = None
+        if ctx.needs_input_grad[0]:
+            blocks = weight.new_zeros(g, g, cout // g, kh, kw)
+            idx = torch.arange(g)
+            blocks[idx, idx] = weight.reshape(g, cout // g, kh, kw).flip(-1, -2)
+            grad_x = F.conv2d(grad, blocks.reshape(g, cout, kh, kw), padding=(kh - 1, kw - 1))
+        mask = [False, bool(ctx.needs_input_grad[1]), bool(ctx.needs_input_grad[2]) and ctx.has_bias]
+        _, grad_w, grad_b = torch.ops.aten.convolution_backward(
+            grad, x, weight, [cout] if ctx.has_bias else None, [1, 1], [0, 0], [1, 1], False, [0, 0], g, mask)
+        return grad_x, grad_w, grad_b, None
+
+
+class GroupedConv2d(nn.Conv2d):
+    """``nn.Conv2d`` with one input channel per group (the two-layer CNN's second layer: each of
+    the first layer's maps its own filters), 'valid' and stride 1.  The same outputs and
+    gradients as ``nn.Conv2d``, and the same parameters (a saved network loads either way);
+    on the CPU its training step is faster (:class:`_GroupedConvFunction`)."""
+
+    def __init__(self, in_channels: int, out_channels: int, kernel_size: int, groups: int):
+        super().__init__(in_channels, out_channels, kernel_size, groups=groups)
+        if in_channels != groups:
+            raise ValueError(f"GroupedConv2d needs one input channel per group, not {in_channels} for {groups} groups")
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if x.device.type == "cpu" and torch.is_grad_enabled() and (x.requires_grad or self.weight.requires_grad):
+            return _GroupedConvFunction.apply(x, self.weight, self.bias, self.groups)
+        return super().forward(x)
+
+
 def _pool(kind: str) -> nn.Module:
     return {"M": nn.MaxPool2d(2), "A": nn.AvgPool2d(2), "S": StochasticPool2d(2)}[kind]
 
@@ -113,7 +162,7 @@ class GripCNN(nn.Module):
             layers.append(nn.LocalResponseNorm(size=min(5, filters)))
         channels = filters
         if a.convs == 2:
-            layers.append(nn.Conv2d(filters, filters * filters, kernel_size, groups=filters))
+            layers.append(GroupedConv2d(filters, filters * filters, kernel_size, groups=filters))
             layers += _activate_and_pool(a, pool=True)
             if a.lrn:
                 layers.append(nn.LocalResponseNorm(size=5))
