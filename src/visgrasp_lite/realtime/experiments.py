@@ -15,7 +15,7 @@ from ..data import load_dataset
 from ..hashing import fingerprint
 from ..paths import locate
 from ..data.labels import with_grips
-from ..timing import Stopwatch, opencv_one_thread
+from ..timing import opencv_one_thread
 from ..training import predict_proba
 from ..registry import Context, Outcome, Param, experiment
 from . import thesis
@@ -66,11 +66,8 @@ class SnapshotMemo:
         found) and the ms the pipeline and the preprocessing took for it."""
         key = (setup.pipeline, int(i))
         if key not in self.entries:
-            sw = Stopwatch()
-            with sw("preprocess"):
-                snap = setup.pipeline(*setup.view(i))
-                x = setup.prep(snap.image) if snap.found else None
-            self.entries[key] = (x, sw.ms["preprocess"])
+            x, _, ms = setup.network_input(*setup.view(i))
+            self.entries[key] = (x, ms)
         return self.entries[key]
 
 
@@ -83,19 +80,16 @@ def evaluate(setup: RealtimeSetup, memo: SnapshotMemo | None = None) -> tuple[di
     rows, t_pre, t_cls = [], [], []
     memo = SnapshotMemo() if memo is None else memo
     memo.check(setup)
-    results = []
     with opencv_one_thread():  # the same snapshots on every run
         for o in setup.objects:
             for i in setup.frames[o]:
                 x, pre_ms = memo.inputs(setup, i)
                 p, ms = setup.network(x)
-                results.append((o, i, (p, {"preprocess": pre_ms, **ms}, None)))
-    for o, i, (p, t, _) in results:
-        t_pre.append(t["preprocess"])
-        t_cls.append(t["classify"])
-        pred = int(np.argmax(p)) if p is not None else -1
-        rows.append({"object": o, "frame": int(i), "grip": int(wc.labels[i]), "pred": pred, "found": p is not None,
-                     "novel": o in setup.novel, "family": wc.families[i]})
+                t_pre.append(pre_ms)
+                t_cls.append(ms["classify"])
+                rows.append({"object": o, "frame": int(i), "grip": int(wc.labels[i]),
+                             "pred": int(np.argmax(p)) if p is not None else -1, "found": p is not None,
+                             "novel": o in setup.novel, "family": wc.families[i]})
     grips = np.array([r["grip"] for r in rows])
     preds = np.array([r["pred"] for r in rows])
     novel = np.array([r["novel"] for r in rows])

@@ -96,12 +96,18 @@ class RealtimeSetup:
         (``preprocess``: the snapshot pipeline and the network's preprocessing; ``classify``:
         the network), and the snapshot; ``depth``: the frame's depth channel (m), used when the
         pipeline reads the mask from it or rescales by distance."""
+        x, snap, pre_ms = self.network_input(frame, depth)
+        p, ms = self.network(x)
+        return p, {"preprocess": pre_ms, **ms}, snap
+
+    def network_input(self, frame: np.ndarray, depth: np.ndarray | None = None) -> tuple[np.ndarray | None, Any, float]:
+        """The first half of :meth:`classify`: the frame's snapshot through the pipeline, the
+        network's input from it (None when no object is found), and the ms the two took."""
         sw = Stopwatch()
         with sw("preprocess"):
             snap = self.pipeline(frame, depth)
             x = self.prep(snap.image) if snap.found else None
-        p, ms = self.network(x)
-        return p, {"preprocess": sw.ms["preprocess"], **ms}, snap
+        return x, snap, sw.ms["preprocess"]
 
     def network(self, x: np.ndarray | None) -> tuple[np.ndarray | None, dict[str, float]]:
         """The second half of :meth:`classify`: the network's grip probabilities for a
