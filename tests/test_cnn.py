@@ -44,28 +44,47 @@ def _activation_first(model: GripCNN) -> GripCNN:
     return model
 
 
+def _plain_convolution(model: GripCNN) -> GripCNN:
+    """The same network with its GroupedConv2d replaced by an ``nn.Conv2d`` of the same weights."""
+    k = next(i for i, m in enumerate(model.features) if isinstance(m, GroupedConv2d))
+    ours = model.features[k]
+    model.features[k] = torch.nn.Conv2d(ours.in_channels, ours.out_channels, ours.kernel_size, groups=ours.groups)
+    model.features[k].load_state_dict(ours.state_dict())
+    return model
+
+
+def _twins(code: str, change) -> tuple[GripCNN, GripCNN]:
+    """GripCNN(code) and ``change`` of it, from the same initial weights."""
+    torch.manual_seed(0)
+    ours = GripCNN(code)
+    torch.manual_seed(0)
+    return ours, change(GripCNN(code))
+
+
+def _trained_alike(a: GripCNN, b: GripCNN, X: np.ndarray, y: np.ndarray) -> bool:
+    """Whether the two networks have exactly the same weights after the same training on X, y."""
+    for net in (a, b):
+        fit_classifier(net, X, y, TrainSettings(epochs=2, batch_size=32, lr=0.05), seed=0)
+    return all(torch.equal(p, q) for p, q in zip(a.state_dict().values(), b.state_dict().values()))
+
+
+def _random_set(seed: int) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    return rng.normal(size=(96, 1, 36, 48)).astype(np.float32), rng.integers(0, 4, 96)
+
+
 @pytest.mark.parametrize("code", ["21RMN", "22RMN", "11TMN", "22RML"])
 def test_max_pooling_before_the_activation_trains_bit_for_bit_as_after_it(code):
     """GripCNN pools before a max pooling's activation (faster): outputs, feature maps and the
     weights after training equal the textbook order's exactly."""
-    rng = np.random.default_rng(0)
-    X = rng.normal(size=(96, 1, 36, 48)).astype(np.float32)
-    y = rng.integers(0, 4, 96)
-    nets = []
-    for reorder in (False, True):
-        torch.manual_seed(0)
-        net = GripCNN(code)
-        nets.append(_activation_first(net) if reorder else net)
-    ours, textbook = nets
+    X, y = _random_set(0)
+    ours, textbook = _twins(code, _activation_first)
     assert [type(m) for m in ours.features] != [type(m) for m in textbook.features]  # the orders differ
     x = torch.from_numpy(X[:4])
     assert torch.equal(ours(x), textbook(x))
     assert torch.equal(ours.feature_maps(x), textbook.feature_maps(x))
     assert (ours.feature_maps(x) >= 0).all() if code[2] == "R" else True  # after the activation
-    for net in nets:
-        fit_classifier(net, X, y, TrainSettings(epochs=2, batch_size=32, lr=0.05), seed=0)
-    for a, b in zip(ours.state_dict().values(), textbook.state_dict().values()):
-        assert torch.equal(a, b)
+    assert _trained_alike(ours, textbook, X, y)
 
 
 def test_grouped_convolution_has_the_gradients_of_nn_conv2d():
@@ -76,26 +95,12 @@ def test_grouped_convolution_has_the_gradients_of_nn_conv2d():
     assert torch.autograd.gradcheck(lambda a, w, b: _GroupedConvFunction.apply(a, w, b, 3), (x, conv.weight, conv.bias))
     with pytest.raises(ValueError, match="one input channel per group"):
         GroupedConv2d(4, 8, 3, groups=2)
-    rng = np.random.default_rng(1)
-    X = rng.normal(size=(96, 1, 36, 48)).astype(np.float32)
-    y = rng.integers(0, 4, 96)
-    nets = []
-    for plain in (False, True):
-        torch.manual_seed(0)
-        net = GripCNN("21RMN")
-        if plain:
-            k = next(i for i, m in enumerate(net.features) if isinstance(m, GroupedConv2d))
-            ours = net.features[k]
-            net.features[k] = torch.nn.Conv2d(ours.in_channels, ours.out_channels, ours.kernel_size, groups=ours.groups)
-            net.features[k].load_state_dict(ours.state_dict())
-        nets.append(net)
-    assert type(nets[1].features[2]) is torch.nn.Conv2d and isinstance(nets[0].features[2], GroupedConv2d)
-    for net in nets:
-        fit_classifier(net, X, y, TrainSettings(epochs=2, batch_size=32, lr=0.05), seed=0)
-    for a, b in zip(nets[0].state_dict().values(), nets[1].state_dict().values()):
-        assert torch.equal(a, b)
+    X, y = _random_set(1)
+    ours, plain = _twins("21RMN", _plain_convolution)
+    assert type(plain.features[2]) is torch.nn.Conv2d and isinstance(ours.features[2], GroupedConv2d)
+    assert _trained_alike(ours, plain, X, y)
     with torch.no_grad():  # evaluation takes nn.Conv2d's own path
-        assert torch.equal(nets[0](torch.from_numpy(X[:4])), nets[1](torch.from_numpy(X[:4])))
+        assert torch.equal(ours(torch.from_numpy(X[:4])), plain(torch.from_numpy(X[:4])))
 
 
 @pytest.mark.parametrize("bad", ["21RM", "31RMN", "12RMN", "21XMN", "21RQN", "21RMX"])
