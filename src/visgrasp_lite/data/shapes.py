@@ -5,6 +5,13 @@ render primitives, standing on the plane z = 0 and centred on the z axis.  It al
 the *body* dimensions that the grip rule reads (a mug's handle is not part of its body) and
 parallel-jaw grasp candidates computed from the geometry (across the narrow dimension at
 positions along the main axis, rims and handles where the family has them).
+
+The candidates are every grasp the geometry admits, sampled as Cornell's annotators label
+(several good grasps per object): the directions of a round body :data:`ANGLE_STEP_DEG`
+apart, so that any grasp across it is within half the Cornell metric's 30-degree tolerance
+of a labelled one; positions along a body, a rim or a ring at most one plate apart, so that a
+grasp between two of them still overlaps one by over the metric's 25 %.  Without that, a
+network's correct grasp of a cup at an angle nobody labelled would be scored a miss.
 """
 
 from __future__ import annotations
@@ -77,6 +84,27 @@ def _dirs(n: int, offset: float = 0.0) -> list[np.ndarray]:
     return [np.array([np.cos(a), np.sin(a), 0.0]) for a in offset + np.arange(n) * np.pi / n]
 
 
+ANGLE_STEP_DEG = 30.0  # between the labelled directions of a grasp across a round body
+
+
+def _round_dirs(offset: float) -> list[np.ndarray]:
+    """The directions of a grasp across a round body, :data:`ANGLE_STEP_DEG` apart from ``offset``."""
+    return _dirs(int(round(180.0 / ANGLE_STEP_DEG)), offset)
+
+
+def _spaced(lo: float, hi: float, plate: float, n_min: int = 3) -> np.ndarray:
+    """Positions from ``lo`` to ``hi`` at most one ``plate`` apart (at least ``n_min``)."""
+    return np.linspace(lo, hi, max(n_min, int(np.ceil(abs(hi - lo) / plate)) + 1))
+
+
+def _around(radius: float, plate: float, start: float, stop: float, n_min: int = 8) -> np.ndarray:
+    """Angles from ``start`` to ``stop`` (radians) whose points on a circle of ``radius`` are at
+    most one ``plate`` apart: a full circle when ``stop - start`` is 2 pi (the end left out)."""
+    full = np.isclose(stop - start, 2 * np.pi)
+    n = max(n_min, int(np.ceil(radius * (stop - start) / plate)) + (0 if full else 1))
+    return start + np.arange(n) * (stop - start) / (n if full else max(1, n - 1))
+
+
 _X = np.array([1.0, 0, 0])
 _Y = np.array([0, 1.0, 0])
 LAY_X = rotation("y", 90)  # lays an upright object along the x axis
@@ -86,7 +114,7 @@ def ball(rng):
     r = _loguniform(rng, 1.5, 11.0)
     mat = _mat(rng, pattern=rng.choice(["plain", "checker"]), color2=_color(rng), scale=r * 0.9)
     prims = [Ellipsoid(material=mat, radii=(r, r, r), pos=np.array([0, 0, r]))]
-    grasps = [GraspCandidate(np.array([0, 0, r]), a, 2 * r, min(2.0, r)) for a in _dirs(3, rng.uniform(0, np.pi))]
+    grasps = [GraspCandidate(np.array([0, 0, r]), a, 2 * r, min(2.0, r)) for a in _round_dirs(rng.uniform(0, np.pi))]
     return ObjectSpec("ball", (2 * r, 2 * r, 2 * r), prims, grasps, {"radius": r})
 
 
@@ -99,7 +127,7 @@ def fruit(rng):
     stem = Material(color=(0.35, 0.22, 0.1))
     prims = [Ellipsoid(material=mat, radii=(rx, ry, rz), pos=np.array([0, 0, rz])),
              _zcyl(0.25, 1.2, 2 * rz - 0.4, stem)]
-    grasps = [GraspCandidate(np.array([0, 0, rz]), a, 2 * max(rx, ry), 1.5) for a in _dirs(3, rng.uniform(0, np.pi))]
+    grasps = [GraspCandidate(np.array([0, 0, rz]), a, 2 * max(rx, ry), 1.5) for a in _round_dirs(rng.uniform(0, np.pi))]
     return ObjectSpec("fruit", (2 * rx, 2 * ry, 2 * rz), prims, grasps, {"radii": (rx, ry, rz)})
 
 
@@ -109,7 +137,8 @@ def can(rng):
     mat = _mat(rng, pattern="band", color2=_color(rng), band=(0.25 * h, 0.75 * h))
     lid = Material(color=(0.75, 0.75, 0.78), specular=0.6, shininess=60)
     prims = [_zcyl(r, h, 0.0, mat), _zcyl(r * 0.92, 0.2, h, lid)]
-    grasps = [GraspCandidate(np.array([0, 0, h * 0.6]), a, 2 * r, 2.0) for a in _dirs(3, rng.uniform(0, np.pi))]
+    dirs = _round_dirs(rng.uniform(0, np.pi))
+    grasps = [GraspCandidate(np.array([0, 0, z]), a, 2 * r, 2.0) for z in _spaced(0.3 * h, 0.8 * h, 2.0) for a in dirs]
     return ObjectSpec("can", (2 * r, 2 * r, h), prims, grasps, {"radius": r, "height": h}, lying_pose=LAY_X)
 
 
@@ -124,9 +153,10 @@ def bottle(rng):
     prims = [_zcyl(r, hb, 0.0, mat), _zcyl(r, hs, hb, mat, r1=rn), _zcyl(rn, hn, hb + hs, mat),
              _zcyl(rn * 1.1, 1.2, hb + hs + hn, cap)]
     htot = hb + hs + hn + 1.2
-    grasps = [GraspCandidate(np.array([0, 0, hb * f]), a, 2 * r, 2.0)
-              for f, a in zip((0.3, 0.55, 0.8), _dirs(3, rng.uniform(0, np.pi)))]
-    grasps.append(GraspCandidate(np.array([0, 0, hb + hs + hn / 2]), _dirs(1, rng.uniform(0, np.pi))[0], 2 * rn, 1.0))
+    dirs = _round_dirs(rng.uniform(0, np.pi))
+    grasps = [GraspCandidate(np.array([0, 0, z]), a, 2 * r, 2.0) for z in _spaced(0.3 * hb, 0.8 * hb, 2.0) for a in dirs]
+    neck = _round_dirs(rng.uniform(0, np.pi))
+    grasps += [GraspCandidate(np.array([0, 0, hb + hs + hn / 2]), a, 2 * rn, 1.0) for a in neck]
     return ObjectSpec("bottle", (2 * r, 2 * r, htot), prims, grasps,
                       {"radius": r, "height": htot, "neck_radius": rn}, lying_pose=LAY_X)
 
@@ -164,8 +194,10 @@ def mug(rng):
     tube = rng.uniform(0.45, 0.8)
     prims = [_zcyl(r, h, 0.0, mat), _zcyl(r - 0.35, 0.05, h, inside)]
     prims += _handle(np.array([r, 0, h * 0.55]), hr, tube, mat)
-    grasps = [GraspCandidate(np.array([0, 0, h * 0.5]), _Y, 2 * r, 2.0)]
-    for a in (np.pi * 0.75, np.pi * 1.25):  # rim grasps away from the handle
+    # across the body, the jaws clear of the handle (+x); on the rim away from the handle
+    grasps = [GraspCandidate(np.array([0, 0, h * 0.5]), np.array([np.cos(a), np.sin(a), 0.0]), 2 * r, 2.0)
+              for a in np.deg2rad(np.arange(60.0, 121.0, ANGLE_STEP_DEG))]
+    for a in _around(r, 1.2, np.pi * 0.75, np.pi * 1.25, n_min=2):
         radial = np.array([np.cos(a), np.sin(a), 0.0])
         grasps.append(GraspCandidate(radial * r + np.array([0, 0, h]), radial, 1.6, 1.2))
     grasps.append(GraspCandidate(np.array([r + 0.7 * hr, 0, h * 0.55 + 0.7 * hr]), _Y, 2 * tube + 0.6, 1.2))  # handle
@@ -179,9 +211,10 @@ def cup(rng):
     mat = _mat(rng, pattern=rng.choice(["plain", "stripes"]), color2=_color(rng), scale=h / 5)
     inside = Material(color=mat.color, pattern="dark")
     prims = [_zcyl(r0, h, 0.0, mat, r1=r1), _zcyl(r1 - 0.25, 0.05, h, inside)]
-    grasps = [GraspCandidate(np.array([0, 0, h * 0.5]), a, r0 + r1, 2.0) for a in _dirs(2, rng.uniform(0, np.pi))]
-    a = rng.uniform(0, 2 * np.pi)
-    grasps.append(GraspCandidate(np.array([r1 * np.cos(a), r1 * np.sin(a), h]), np.array([np.cos(a), np.sin(a), 0]), 1.4, 1.2))
+    grasps = [GraspCandidate(np.array([0, 0, h * 0.5]), a, r0 + r1, 2.0) for a in _round_dirs(rng.uniform(0, np.pi))]
+    start = rng.uniform(0, 2 * np.pi)
+    grasps += [GraspCandidate(np.array([r1 * np.cos(a), r1 * np.sin(a), h]), np.array([np.cos(a), np.sin(a), 0]), 1.4, 1.2)
+               for a in _around(r1, 1.2, start, start + 2 * np.pi)]
     return ObjectSpec("cup", (2 * r1, 2 * r1, h), prims, grasps, {"r_bottom": r0, "r_top": r1, "height": h})
 
 
@@ -189,8 +222,9 @@ def _box_grasps(w: float, d: float, zc: float, n: int = 3) -> list[GraspCandidat
     """Grasps across the narrower horizontal side at positions along the longer one."""
     long_axis, short_axis = (_X, _Y) if w >= d else (_Y, _X)
     L, S = max(w, d), min(w, d)
-    return [GraspCandidate(long_axis * f * L / 2 + np.array([0, 0, zc]), short_axis, S, min(2.0, L / 3))
-            for f in np.linspace(-0.5, 0.5, n)]
+    plate = min(2.0, L / 3)
+    return [GraspCandidate(long_axis * t + np.array([0, 0, zc]), short_axis, S, plate)
+            for t in _spaced(-L / 4, L / 4, plate, n)]
 
 
 def upright_box(rng):
@@ -228,7 +262,7 @@ def pen(rng):
     tip = Material(color=(0.2, 0.2, 0.2))
     prims = [_axis_cyl(r, L, np.array([0, 0, r]), _X, mat),
              Ellipsoid(material=tip, radii=(r * 1.5, r, r), pos=np.array([L / 2, 0, r]))]
-    grasps = [GraspCandidate(np.array([f * L / 2, 0, r]), _Y, 2 * r, 1.5) for f in (-0.5, 0.0, 0.5)]
+    grasps = [GraspCandidate(np.array([t, 0, r]), _Y, 2 * r, 1.5) for t in _spaced(-L / 4, L / 4, 1.5)]
     return ObjectSpec("pen", (L, 2 * r, 2 * r), prims, grasps, {"radius": r, "length": L})
 
 
@@ -237,7 +271,7 @@ def coin(rng):
     h = rng.uniform(0.15, 1.0)
     mat = Material(color=_color(rng, sat=(0.1, 0.5), val=(0.6, 0.95)), specular=0.7, shininess=60)
     prims = [_zcyl(r, h, 0.0, mat)]
-    grasps = [GraspCandidate(np.array([0, 0, h / 2]), a, 2 * r, min(1.5, r)) for a in _dirs(2, rng.uniform(0, np.pi))]
+    grasps = [GraspCandidate(np.array([0, 0, h / 2]), a, 2 * r, min(1.5, r)) for a in _round_dirs(rng.uniform(0, np.pi))]
     return ObjectSpec("coin", (2 * r, 2 * r, h), prims, grasps, {"radius": r, "thickness": h})
 
 
@@ -247,7 +281,8 @@ def ring(rng):
     mat = _mat(rng, specular=0.5, shininess=50)
     prims = _ring_prims(R, tube, tube, mat)
     grasps = []
-    for a in rng.uniform(0, 2 * np.pi, 2):
+    start = rng.uniform(0, 2 * np.pi, 2)[0]  # two draws, as before the band was labelled all round
+    for a in _around(R, 1.0, start, start + 2 * np.pi):
         radial = np.array([np.cos(a), np.sin(a), 0.0])
         grasps.append(GraspCandidate(radial * R + np.array([0, 0, tube]), radial, 2 * tube + 0.4, 1.0))
     return ObjectSpec("ring", (2 * (R + tube), 2 * (R + tube), 2 * tube), prims, grasps, {"R": R, "tube": tube})
@@ -266,7 +301,8 @@ def toy_car(rng):
     for sx in (-0.32, 0.32):
         for sy in (-1, 1):
             prims.append(_axis_cyl(wr, W * 0.18, np.array([sx * L, sy * W * 0.45, wr]), _Y, dark))
-    grasps = [GraspCandidate(np.array([f * L, 0, wr + H * 0.6]), _Y, W, min(2.0, L / 4)) for f in (-0.25, 0.0, 0.25)]
+    plate = min(2.0, L / 4)
+    grasps = [GraspCandidate(np.array([t, 0, wr + H * 0.6]), _Y, W, plate) for t in _spaced(-L / 4, L / 4, plate)]
     return ObjectSpec("toy_car", (L, W, wr + H * 1.45), prims, grasps, {"length": L})
 
 
@@ -280,7 +316,9 @@ def figurine(rng):
     prims = [_zcyl(rb, hb, 0.0, base), _zcyl(rbody, hbody, hb, cloth, r1=rbody * 0.8),
              Ellipsoid(material=skin, radii=(rhead,) * 3, pos=np.array([0, 0, hb + hbody + rhead * 0.8]))]
     h = hb + hbody + rhead * 1.8
-    grasps = [GraspCandidate(np.array([0, 0, hb + hbody * 0.5]), a, 2 * rbody, 1.5) for a in _dirs(2, rng.uniform(0, np.pi))]
+    dirs = _round_dirs(rng.uniform(0, np.pi))
+    grasps = [GraspCandidate(np.array([0, 0, z]), a, 2 * rbody, 1.5)
+              for z in _spaced(hb + 0.3 * hbody, hb + 0.7 * hbody, 1.5) for a in dirs]
     return ObjectSpec("figurine", (2 * rb, 2 * rb, h), prims, grasps, {"height": h}, lying_pose=LAY_X)
 
 

@@ -83,9 +83,10 @@ class StochasticPool2d(nn.Module):
 class _GroupedConvFunction(torch.autograd.Function):
     """A 'valid', stride-1 grouped convolution with one input channel per group, whose input
     gradient is one dense convolution of the output gradient with the groups' flipped filters
-    laid out block-diagonally.  On this CPU oneDNN's grouped backward takes about twice as long
-    for the two-layer CNN's second layer; the sums are the same (the zeros of the block
-    diagonal add nothing), and the weight and bias gradients are oneDNN's own."""
+    laid out block-diagonally.  On this CPU oneDNN's grouped input gradient takes about twice as
+    long for the two-layer CNN's second layer (its whole backward about 1.5 times); the sums are
+    the same (the zeros of the block diagonal add nothing), and the weight and bias gradients
+    are oneDNN's own."""
 
     @staticmethod
     def forward(ctx, x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor | None,
