@@ -2,9 +2,10 @@ import dataclasses
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from visgrasp_lite.config import SceneConfig, TurntableConfig
-from visgrasp_lite.data import labels, synthetic
+from visgrasp_lite.data import labels, shapes, synthetic
 from visgrasp_lite.grasp.geometry import GraspRectangle
 
 
@@ -110,6 +111,43 @@ def test_label_schemes():
     assert labels.degol_from_dimensions(15.0, 1.4, 1.4) == "tool"  # a handle
     with pytest.raises(ValueError):
         labels.degol_to_grip3("spherical")
+
+
+ROUND = ("ball", "fruit", "can", "bottle", "cup", "coin", "figurine")  # grasped across a round body
+LONG = ("pen", "upright_box", "lying_box", "card", "toy_car")  # across the narrow side, along the long one
+
+
+def _heading(axis: np.ndarray) -> float:
+    return float(np.degrees(np.arctan2(axis[1], axis[0])) % 180.0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), family=st.sampled_from(ROUND), direction=st.floats(0.0, 180.0))
+def test_a_round_body_is_labelled_within_15_degrees_of_any_grasp_across_it(seed, family, direction):
+    obj = shapes.make_object(family, np.random.default_rng(seed))
+    across = [g for g in obj.grasps if np.hypot(*g.center[:2]) < 1e-9]  # through the body's axis
+    gaps = [abs((_heading(g.axis) - direction + 90.0) % 180.0 - 90.0) for g in across]
+    assert across and min(gaps) <= shapes.ANGLE_STEP_DEG / 2 + 1e-9
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), family=st.sampled_from(LONG))
+def test_a_long_body_is_labelled_at_most_one_plate_apart_along_it(seed, family):
+    obj = shapes.make_object(family, np.random.default_rng(seed))
+    axis = np.cross(obj.grasps[0].axis, [0.0, 0.0, 1.0])  # along the body, across the jaws
+    t = np.sort([float(g.center @ axis) for g in obj.grasps])
+    assert len(t) >= 3 and np.all(np.diff(t) <= obj.grasps[0].plate + 1e-9)
+    assert {_heading(g.axis) for g in obj.grasps} == {_heading(obj.grasps[0].axis)}
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_a_ring_is_labelled_all_round_its_band_at_most_one_plate_apart(seed):
+    obj = shapes.make_object("ring", np.random.default_rng(seed))
+    angles = np.sort([np.arctan2(g.center[1], g.center[0]) for g in obj.grasps])
+    steps = np.diff(np.r_[angles, angles[0] + 2 * np.pi]) * obj.params["R"]  # arc between neighbours, cm
+    assert np.all(steps <= obj.grasps[0].plate + 1e-9)
+    assert all(abs(g.axis[0] * g.center[1] - g.axis[1] * g.center[0]) < 1e-9 for g in obj.grasps)  # across the band
 
 
 def test_every_family_renders_and_classes_overlap_in_size(tiny_turntable):
