@@ -87,20 +87,40 @@ def test_max_pooling_before_the_activation_trains_bit_for_bit_as_after_it(code):
     assert _trained_alike(ours, textbook, X, y)
 
 
+def _max_weight_difference(a: GripCNN, b: GripCNN, X: np.ndarray, y: np.ndarray) -> float:
+    """The largest difference between the two networks' weights after the same training on X, y."""
+    for net in (a, b):
+        fit_classifier(net, X, y, TrainSettings(epochs=2, batch_size=32, lr=0.05), seed=0)
+    return max((p - q).abs().max().item() for p, q in zip(a.state_dict().values(), b.state_dict().values()))
+
+
 def test_grouped_convolution_has_the_gradients_of_nn_conv2d():
-    """GroupedConv2d's own backward: numerically right (gradcheck in float64), and the two-layer
-    CNN trained with it has exactly the weights of the same network with ``nn.Conv2d``."""
+    """GroupedConv2d's own backward: numerically right (gradcheck in float64), in float32 the
+    gradients of ``nn.Conv2d`` to rounding (its input gradient sums the same products in another
+    order: bit for bit on some CPUs, within about 1e-7 of the values on others), and the two-layer
+    CNN trained with it ends with ``nn.Conv2d``'s weights to rounding."""
     conv = GroupedConv2d(3, 6, 3, groups=3).double()
     x = torch.randn(2, 3, 7, 8, dtype=torch.float64, requires_grad=True)
     assert torch.autograd.gradcheck(lambda a, w, b: _GroupedConvFunction.apply(a, w, b, 3), (x, conv.weight, conv.bias))
     with pytest.raises(ValueError, match="one input channel per group"):
         GroupedConv2d(4, 8, 3, groups=2)
+    torch.manual_seed(0)  # the two-layer CNN's second layer, float32, a batch of 32
+    ours = GroupedConv2d(5, 25, 5, groups=5)
+    plain = torch.nn.Conv2d(5, 25, 5, groups=5)
+    plain.load_state_dict(ours.state_dict())
+    x = torch.randn(32, 5, 16, 22, requires_grad=True)
+    g = torch.randn(32, 25, 12, 18)
+    got = torch.autograd.grad(ours(x), (x, ours.weight, ours.bias), g)
+    want = torch.autograd.grad(plain(x), (x, plain.weight, plain.bias), g)
+    for a, b in zip(got, want):
+        assert torch.allclose(a, b, rtol=1e-5, atol=1e-5 * b.abs().max().item())
     X, y = _random_set(1)
-    ours, plain = _twins("21RMN", _plain_convolution)
-    assert type(plain.features[2]) is torch.nn.Conv2d and isinstance(ours.features[2], GroupedConv2d)
-    assert _trained_alike(ours, plain, X, y)
-    with torch.no_grad():  # evaluation takes nn.Conv2d's own path
-        assert torch.equal(ours(torch.from_numpy(X[:4])), plain(torch.from_numpy(X[:4])))
+    ours_net, plain_net = _twins("21RMN", _plain_convolution)
+    assert type(plain_net.features[2]) is torch.nn.Conv2d and isinstance(ours_net.features[2], GroupedConv2d)
+    assert _max_weight_difference(ours_net, plain_net, X, y) < 1e-5  # 9e-8 at most seen; the weights are ~0.1
+    ours_net.load_state_dict(plain_net.state_dict())  # the same parameters load either way ...
+    with torch.no_grad():  # ... and evaluation takes nn.Conv2d's own path: the same outputs, bit for bit
+        assert torch.equal(ours_net(torch.from_numpy(X[:4])), plain_net(torch.from_numpy(X[:4])))
 
 
 @pytest.mark.parametrize("bad", ["21RM", "31RMN", "12RMN", "21XMN", "21RQN", "21RMX"])
