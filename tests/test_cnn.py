@@ -61,11 +61,16 @@ def _twins(code: str, change) -> tuple[GripCNN, GripCNN]:
     return ours, change(GripCNN(code))
 
 
-def _trained_alike(a: GripCNN, b: GripCNN, X: np.ndarray, y: np.ndarray) -> bool:
-    """Whether the two networks have exactly the same weights after the same training on X, y."""
+def _max_weight_difference(a: GripCNN, b: GripCNN, X: np.ndarray, y: np.ndarray) -> float:
+    """The largest difference between the two networks' weights after the same training on X, y."""
     for net in (a, b):
         fit_classifier(net, X, y, TrainSettings(epochs=2, batch_size=32, lr=0.05), seed=0)
-    return all(torch.equal(p, q) for p, q in zip(a.state_dict().values(), b.state_dict().values()))
+    return max((p - q).abs().max().item() for p, q in zip(a.state_dict().values(), b.state_dict().values()))
+
+
+def _trained_alike(a: GripCNN, b: GripCNN, X: np.ndarray, y: np.ndarray) -> bool:
+    """Whether the two networks have exactly the same weights after the same training on X, y."""
+    return _max_weight_difference(a, b, X, y) == 0.0
 
 
 def _random_set(seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -85,13 +90,6 @@ def test_max_pooling_before_the_activation_trains_bit_for_bit_as_after_it(code):
     assert torch.equal(ours.feature_maps(x), textbook.feature_maps(x))
     assert (ours.feature_maps(x) >= 0).all() if code[2] == "R" else True  # after the activation
     assert _trained_alike(ours, textbook, X, y)
-
-
-def _max_weight_difference(a: GripCNN, b: GripCNN, X: np.ndarray, y: np.ndarray) -> float:
-    """The largest difference between the two networks' weights after the same training on X, y."""
-    for net in (a, b):
-        fit_classifier(net, X, y, TrainSettings(epochs=2, batch_size=32, lr=0.05), seed=0)
-    return max((p - q).abs().max().item() for p, q in zip(a.state_dict().values(), b.state_dict().values()))
 
 
 def test_grouped_convolution_has_the_gradients_of_nn_conv2d():
