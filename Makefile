@@ -49,9 +49,12 @@ unit: $(STAMP)
 
 # the chapters two at a time (pytest-xdist), each kernel on one thread and one worker, in the book's
 # order (longest first measured slower from a fresh clone: 295 s against 258 s); the log lists each
-# chapter's seconds
+# chapter's seconds.  numpy's BLAS and OpenMP are held to one thread too: with their default of one
+# per core, two lanes ran 4 threads on the 2 cores (empty data cache, this machine: 163 and 176 s
+# without, 143 and 143 s with; chapter 05 60 and 69 s against 42 and 44 s)
 notebooks: $(STAMP)
-	VISGRASP_PROFILE=smoke VISGRASP_THREADS=1 VISGRASP_WORKERS=1 PATH=$(abspath $(BIN)):$$PATH $(BIN)/python -m pytest -q \
+	VISGRASP_PROFILE=smoke VISGRASP_THREADS=1 VISGRASP_WORKERS=1 OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \
+		MKL_NUM_THREADS=1 PATH=$(abspath $(BIN)):$$PATH $(BIN)/python -m pytest -q \
 		-n 2 --nbmake --nbmake-kernel=python3 --nbmake-timeout=600 -p no:cacheprovider --durations=0 chapters/*.ipynb
 
 data: $(STAMP)
