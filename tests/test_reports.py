@@ -291,3 +291,43 @@ def test_family_table_and_sentence(smoke):
     bare = _with(rec, {"image.M1": {k: v for k, v in rec.metrics["image"]["M1"].items() if k != "per_family"}})
     assert grasp_report.family_table({"bare": bare}).empty
     assert grasp_report.family_sentence(bare) == ""
+
+
+def _objects(*rows):
+    """A stand-in for a synthetic set: only its ``meta["objects"]`` (id, family, sides, grip)."""
+    from types import SimpleNamespace
+
+    return SimpleNamespace(meta={"objects": [
+        {"object_id": o, "family": f, "width_cm": s, "depth_cm": s, "height_cm": s, "grip": g} for o, f, s, g in rows]})
+
+
+def test_the_weakest_grips_objects_are_read_against_their_familys_training_sizes(smoke):
+    rt, _ = smoke["realtime"]
+
+    def rec(pinch_right: int):
+        preds = {"pinch": pinch_right, "tripod": 7 - pinch_right, "palmar_wrist_neutral": 0, "palmar_wrist_pronated": 0}
+        return _with(rt, {"per_grip": {"pinch": 100 * pinch_right / 7, "tripod": 100.0, "palmar_wrist_neutral": 90.0,
+                                       "palmar_wrist_pronated": 80.0},
+                          "per_object": {"14000": {"grip": "pinch", "novel": True, "predictions": preds, "no_object": 0},
+                                         "1": {"grip": "tripod", "novel": False, "no_object": 0, "predictions": {
+                                             "pinch": 0, "tripod": 7, "palmar_wrist_neutral": 0,
+                                             "palmar_wrist_pronated": 0}}}})
+
+    library = _objects((14001, "cube", 1.3, "pinch"), (14002, "cube", 4.4, "tripod"), (14003, "cube", 6.0, "tripod"),
+                       (14004, "cube", 2.0, "pinch"))
+    webcam = _objects((14000, "cube", 2.6, "pinch"), (1, "ball", 4.0, "tripod"))
+    trained = {14001, 14002, 14003}  # 14004 (2.0 cm, pinch) is in the library but did not train the network
+    table = rt_report.weakest_grip_objects(rec(0), library, webcam, trained)
+    assert list(table.index) == ["cube 14000"]  # only the weakest grip's objects
+    assert table.loc["cube 14000", "pinch frames right"] == "0 of 7"
+    assert table.loc["cube 14000", "its misses mostly"] == "tripod"
+    assert table.loc["cube 14000", "its family in training (largest side, cm)"] == "pinch 1.3 (1); tripod 4.4 to 6.0 (2)"
+    said = rt_report.weakest_grip_sentence(rec(0), library, webcam, trained)
+    assert "0 of 7 frames right" in said and "1.30 cm" in said and "4.40 cm" in said
+    # a size outside the untaught range is not said to lie in it
+    beyond = _objects((14000, "cube", 1.0, "pinch"), (1, "ball", 4.0, "tripod"))
+    assert "lies between" not in rt_report.weakest_grip_sentence(rec(0), library, beyond, trained)
+    # the object trained on with 2.0 cm closes the gap below 2.6 cm: the range is then 2.0 to 4.4
+    assert "2.00 cm" in rt_report.weakest_grip_sentence(rec(0), library, webcam, trained | {14004})
+    # at half of its frames right the object is not listed as a miss
+    assert "No pinch object" in rt_report.weakest_grip_sentence(rec(4), library, webcam, trained)

@@ -114,9 +114,10 @@ class _GroupedConvFunction(torch.autograd.Function):
 
 class GroupedConv2d(nn.Conv2d):
     """``nn.Conv2d`` with one input channel per group (the two-layer CNN's second layer: each of
-    the first layer's maps its own filters), 'valid' and stride 1.  The same outputs and
-    gradients as ``nn.Conv2d``, and the same parameters (a saved network loads either way);
-    on the CPU its training step is faster (:class:`_GroupedConvFunction`)."""
+    the first layer's maps its own filters), 'valid' and stride 1.  The same outputs as
+    ``nn.Conv2d``, its gradients to float rounding (the same products, summed in another order
+    on some CPUs: checked by a test), and the same parameters (a saved network loads either
+    way); on the CPU its training step is faster (:class:`_GroupedConvFunction`)."""
 
     def __init__(self, in_channels: int, out_channels: int, kernel_size: int, groups: int):
         super().__init__(in_channels, out_channels, kernel_size, groups=groups)

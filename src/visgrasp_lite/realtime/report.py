@@ -365,6 +365,96 @@ def target_verdicts(rec: ResultRecord, overall: float = TARGETS["overall"], nove
     return out
 
 
+def _object_sizes(ds: Any) -> dict[int, dict[str, Any]]:
+    """A synthetic set's objects by id (``meta["objects"]``: family, sides in cm, grip); empty
+    for a set that does not describe its objects."""
+    return {int(o["object_id"]): o for o in (getattr(ds, "meta", None) or {}).get("objects", [])}
+
+
+def _missed_as(po: dict[str, Any], grip: str) -> str | None:
+    """The grip an object's frames were most often wrongly called (None without a wrong call)."""
+    wrong = {g: n for g, n in po["predictions"].items() if g != grip and n}
+    return max(wrong, key=wrong.get) if wrong else None
+
+
+def _side(o: dict[str, Any]) -> float:
+    return float(max(o["width_cm"], o["depth_cm"], o["height_cm"]))
+
+
+def weakest_grip_objects(rec: ResultRecord, library: Any, webcam: Any, train_objects: set[int]) -> pd.DataFrame:
+    """The test objects of this run's weakest grip (its first network, ``per_object``), worst
+    first: each one's family and largest side, its frames right, what it was called most, and
+    the largest sides of its family's library objects that trained the network (``train_objects``,
+    ids in ``library``), by grip: whether training showed the network where its family's grip
+    changes."""
+    m = rec.metrics
+    worst = min(m["per_grip"], key=m["per_grip"].get)
+    test, lib = _object_sizes(webcam), _object_sizes(library)
+    rows = {}
+    for oid, po in m["per_object"].items():
+        if po["grip"] != worst:
+            continue
+        o = test.get(int(oid))
+        fam = o["family"] if o else "?"
+        frames = sum(po["predictions"].values()) + po["no_object"]
+        called = _missed_as(po, worst)
+        trained = {}
+        for t, lo in lib.items():
+            if t in train_objects and lo["family"] == fam:
+                trained.setdefault(lo["grip"], []).append(_side(lo))
+        rows[f"{fam} {oid}"] = {
+            "novel": po["novel"], "largest side (cm)": round(_side(o), 2) if o else float("nan"),
+            f"{SHORT[worst]} frames right": f"{po['predictions'].get(worst, 0)} of {frames}",
+            "its misses mostly": SHORT.get(called, called) if called else "-",
+            "its family in training (largest side, cm)": "; ".join(
+                f"{SHORT.get(g, g)} {min(v):.1f}" + (f" to {max(v):.1f}" if len(v) > 1 else "") + f" ({len(v)})"
+                for g, v in sorted(trained.items(), key=lambda kv: min(kv[1]))) or "none",
+            "_right": po["predictions"].get(worst, 0) / max(1, frames)}
+    df = pd.DataFrame(rows).T
+    if df.empty:
+        return df
+    return df.sort_values("_right", kind="stable").drop(columns="_right")
+
+
+def weakest_grip_sentence(rec: ResultRecord, library: Any, webcam: Any, train_objects: set[int],
+                          every_grip: float = TARGETS["every_grip"]) -> str:
+    """Which objects keep the weakest grip under the target, from :func:`weakest_grip_objects`:
+    for each object mostly called another grip, whether its size lies between the largest
+    library object of its family with its own grip and the smallest with the grip it was called
+    (or the other way round), i.e. in a size range that no training object of its family covered."""
+    m = rec.metrics
+    worst = min(m["per_grip"], key=m["per_grip"].get)
+    head = (f"The weakest grip of the first network is {SHORT[worst]}, {m['per_grip'][worst]:.1f} % of its frames right "
+            f"(the target: {every_grip:.0f} %).")
+    test, lib = _object_sizes(webcam), _object_sizes(library)
+    parts = []
+    for oid, po in sorted(m["per_object"].items(), key=lambda kv: kv[1]["predictions"].get(worst, 0)):
+        frames = sum(po["predictions"].values()) + po["no_object"]
+        right = po["predictions"].get(worst, 0)
+        if po["grip"] != worst or right * 2 >= frames or int(oid) not in test:
+            continue
+        o = test[int(oid)]
+        called = _missed_as(po, worst)
+        own = [_side(t) for k, t in lib.items() if k in train_objects and t["family"] == o["family"] and t["grip"] == worst]
+        other = [_side(t) for k, t in lib.items() if k in train_objects and t["family"] == o["family"] and t["grip"] == called]
+        s = _side(o)
+        text = f"{o['family']} {oid} ({s:.2f} cm) has {right} of {frames} frames right" + (
+            f", its misses mostly {SHORT.get(called, called)}" if called else "")
+        if own and other and (max(own) < min(other) or max(other) < min(own)):
+            lo, hi, lo_g, hi_g = ((max(own), min(other), worst, called) if max(own) < min(other)
+                                  else (max(other), min(own), called, worst))
+            if lo < s < hi:
+                text += (f"; it lies between the {o['family']}s the network was trained on, the largest "
+                         f"{SHORT.get(lo_g, lo_g)} one at {lo:.2f} cm and the smallest {SHORT.get(hi_g, hi_g)} one at "
+                         f"{hi:.2f} cm, so no training object showed where between them its family's grip changes")
+        elif not own:
+            text += f"; no {o['family']} with its grip trained the network"
+        parts.append(text)
+    if not parts:
+        return head + f" No {SHORT[worst]} object has fewer than half of its frames right."
+    return head + " " + "; ".join(parts) + "."
+
+
 def before_after_table(rec: ResultRecord) -> pd.DataFrame:
     """The test as first built (clean training images, first pipeline) beside this run's
     networks (mean, and the worst per grip) and the targets."""
