@@ -293,41 +293,80 @@ def test_family_table_and_sentence(smoke):
     assert grasp_report.family_sentence(bare) == ""
 
 
+
 def _objects(*rows):
-    """A stand-in for a synthetic set: only its ``meta["objects"]`` (id, family, sides, grip)."""
+    """A stand-in for a synthetic set: only its ``meta["objects"]`` (id, family, sides in cm, and
+    the four-grip label the generator writes there)."""
     from types import SimpleNamespace
 
+    def side(s):
+        return s if isinstance(s, tuple) else (s, s, s)
+
     return SimpleNamespace(meta={"objects": [
-        {"object_id": o, "family": f, "width_cm": s, "depth_cm": s, "height_cm": s, "grip": g} for o, f, s, g in rows]})
+        {"object_id": o, "family": f, "width_cm": side(s)[0], "depth_cm": side(s)[1], "height_cm": side(s)[2],
+         "grip": "pinch"} for o, f, s in rows]})
 
 
-def test_the_weakest_grips_objects_are_read_against_their_familys_training_sizes(smoke):
-    rt, _ = smoke["realtime"]
+def _test_record(objects: dict, grips=("pinch", "tripod", "palmar_wrist_neutral", "palmar_wrist_pronated")):
+    """A real-time record holding only what the weakest-grip report reads: ``objects`` maps an id
+    to (grip, {grip: frames}, frames with no object)."""
+    from types import SimpleNamespace
 
-    def rec(pinch_right: int):
-        preds = {"pinch": pinch_right, "tripod": 7 - pinch_right, "palmar_wrist_neutral": 0, "palmar_wrist_pronated": 0}
-        return _with(rt, {"per_grip": {"pinch": 100 * pinch_right / 7, "tripod": 100.0, "palmar_wrist_neutral": 90.0,
-                                       "palmar_wrist_pronated": 80.0},
-                          "per_object": {"14000": {"grip": "pinch", "novel": True, "predictions": preds, "no_object": 0},
-                                         "1": {"grip": "tripod", "novel": False, "no_object": 0, "predictions": {
-                                             "pinch": 0, "tripod": 7, "palmar_wrist_neutral": 0,
-                                             "palmar_wrist_pronated": 0}}}})
+    per_object, right, total = {}, dict.fromkeys(grips, 0), dict.fromkeys(grips, 0)
+    for oid, (grip, preds, none) in objects.items():
+        per_object[str(oid)] = {"grip": grip, "novel": True, "no_object": none,
+                                "predictions": {g: preds.get(g, 0) for g in grips}}
+        right[grip] += preds.get(grip, 0)
+        total[grip] += sum(preds.values()) + none
+    per_grip = {g: 100 * right[g] / total[g] if total[g] else float("nan") for g in grips}
+    return SimpleNamespace(metrics={"per_grip": per_grip, "per_object": per_object, "classes": list(grips)})
 
-    library = _objects((14001, "cube", 1.3, "pinch"), (14002, "cube", 4.4, "tripod"), (14003, "cube", 6.0, "tripod"),
-                       (14004, "cube", 2.0, "pinch"))
-    webcam = _objects((14000, "cube", 2.6, "pinch"), (1, "ball", 4.0, "tripod"))
-    trained = {14001, 14002, 14003}  # 14004 (2.0 cm, pinch) is in the library but did not train the network
-    table = rt_report.weakest_grip_objects(rec(0), library, webcam, trained)
+
+def test_the_weakest_grips_objects_are_read_against_their_familys_training_sizes():
+    library = _objects((14001, "cube", 1.3), (14002, "cube", 4.4), (14003, "cube", 6.0), (14004, "cube", 2.0),
+                       (1, "ball", 3.5))
+    trained = {14001, 14002, 14003, 1}  # 14004 (2.0 cm, pinch) is in the library but did not train the network
+
+    def sentence(webcam_objects, objects, trained=trained):
+        return rt_report.weakest_grip_sentence(_test_record(objects), library, _objects(*webcam_objects), trained)
+
+    cube = {14000: ("pinch", {"tripod": 7}, 0), 2: ("tripod", {"tripod": 7}, 0)}
+    webcam = [(14000, "cube", 2.6), (2, "ball", 4.0)]
+    table = rt_report.weakest_grip_objects(_test_record(cube), library, _objects(*webcam), trained)
     assert list(table.index) == ["cube 14000"]  # only the weakest grip's objects
     assert table.loc["cube 14000", "pinch frames right"] == "0 of 7"
     assert table.loc["cube 14000", "its misses mostly"] == "tripod"
-    assert table.loc["cube 14000", "its family in training (largest side, cm)"] == "pinch 1.3 (1); tripod 4.4 to 6.0 (2)"
-    said = rt_report.weakest_grip_sentence(rec(0), library, webcam, trained)
-    assert "0 of 7 frames right" in said and "1.30 cm" in said and "4.40 cm" in said
-    # a size outside the untaught range is not said to lie in it
-    beyond = _objects((14000, "cube", 1.0, "pinch"), (1, "ball", 4.0, "tripod"))
-    assert "lies between" not in rt_report.weakest_grip_sentence(rec(0), library, beyond, trained)
-    # the object trained on with 2.0 cm closes the gap below 2.6 cm: the range is then 2.0 to 4.4
-    assert "2.00 cm" in rt_report.weakest_grip_sentence(rec(0), library, webcam, trained | {14004})
-    # at half of its frames right the object is not listed as a miss
-    assert "No pinch object" in rt_report.weakest_grip_sentence(rec(4), library, webcam, trained)
+    # the family's training objects only (not the 3.5 cm tripod ball), by grip
+    assert table.loc["cube 14000", "its family in training, by grip (largest sides, cm)"] == \
+        "pinch 1.3 (1 object); tripod 4.4 to 6.0 (2 objects)"
+    said = sentence(webcam, cube)
+    assert "0 of 7 frames right" in said and "largest pinch cube" in said and "(1.30 cm)" in said and "(4.40 cm)" in said
+    # outside the untaught range, below it or above it, nothing is said to lie in it
+    for size in (1.0, 5.0):
+        assert "lies between" not in sentence([(14000, "cube", size), (2, "ball", 4.0)], cube)
+    # a training object of 2.0 cm moves the range's lower end
+    assert "(2.00 cm)" in sentence(webcam, cube, trained | {14004})
+    # the other way round: a 3.5 cm tripod cube called pinch lies between the same two
+    up = {14000: ("tripod", {"pinch": 7}, 0), 2: ("pinch", {"pinch": 7}, 0)}
+    said = sentence([(14000, "cube", 3.5), (2, "cube", 2.0)], up)
+    assert "weakest grip is tripod" in said and "largest pinch cube" in said and "smallest tripod one (4.40 cm)" in said
+    # a thin object's grip is not its size's: no range is claimed for it
+    thin = {14000: ("pinch", {"tripod": 7}, 0), 2: ("tripod", {"tripod": 7}, 0)}
+    assert "lies between" not in sentence([(14000, "cube", (2.6, 2.6, 0.5)), (2, "ball", 4.0)], thin)
+    # misses that are mostly frames without an object are said so, and claim no range
+    lost = {14000: ("pinch", {"tripod": 1}, 6), 2: ("tripod", {"tripod": 7}, 0)}
+    said = sentence(webcam, lost)
+    assert "misses mostly no object" in said and "lies between" not in said
+    # the target decides who is listed: 4 of 8 frames is 50 %, not under it; 3 of 8 is
+    half = {14000: ("pinch", {"pinch": 4, "tripod": 4}, 0), 2: ("tripod", {"tripod": 8}, 0)}
+    assert "No pinch object has fewer than 50 %" in sentence(webcam, half)
+    under = {14000: ("pinch", {"pinch": 3, "tripod": 5}, 0), 2: ("tripod", {"tripod": 8}, 0)}
+    assert "3 of 8 frames right" in sentence(webcam, under)
+    # an object the webcam set does not describe is still listed
+    assert "object 14000 has 0 of 7 frames right" in sentence([(2, "ball", 4.0)], cube)
+    # five grips: the grips come from the sides by the five-grip rule, not from the meta's four-grip label
+    grips5 = ("pinch", "tripod", "palmar_wrist_neutral", "palmar_wrist_pronated", "lateral")
+    cards = _objects((8001, "card", (6.0, 4.0, 0.1)), (8002, "card", (5.0, 3.5, 0.1)))
+    rec5 = _test_record({8000: ("lateral", {"pinch": 7}, 0), 2: ("pinch", {"pinch": 7}, 0)}, grips5)
+    said = rt_report.weakest_grip_sentence(rec5, cards, _objects((8000, "card", (5.5, 4.0, 0.1))), {8001, 8002})
+    assert "weakest grip is lateral" in said and "no card with the lateral grip" not in said

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..data.labels import SHORT
+from ..data.labels import SHORT, THIN_CM, grip5_from_dimensions, grip_from_dimensions
 from ..results import ResultRecord
 from ..verdicts import Verdict, at_least, fmt, higher
 
@@ -365,93 +365,141 @@ def target_verdicts(rec: ResultRecord, overall: float = TARGETS["overall"], nove
     return out
 
 
-def _object_sizes(ds: Any) -> dict[int, dict[str, Any]]:
-    """A synthetic set's objects by id (``meta["objects"]``: family, sides in cm, grip); empty
-    for a set that does not describe its objects."""
-    return {int(o["object_id"]): o for o in (getattr(ds, "meta", None) or {}).get("objects", [])}
+NO_OBJECT = "no object"
 
 
-def _missed_as(po: dict[str, Any], grip: str) -> str | None:
-    """The grip an object's frames were most often wrongly called (None without a wrong call)."""
+def _objects_by_id(ds: Any, n_grips: int) -> dict[int, dict[str, Any]]:
+    """A synthetic set's objects by id (``meta["objects"]``: family and sides in cm), each with
+    its grip for ``n_grips`` grips by the generator's own rule (the meta's ``grip`` is the four
+    grips'); empty for a set that does not describe its objects."""
+    rule = grip5_from_dimensions if n_grips == 5 else grip_from_dimensions
+    out = {}
+    for o in (getattr(ds, "meta", None) or {}).get("objects", []):
+        sides = (float(o["width_cm"]), float(o["depth_cm"]), float(o["height_cm"]))
+        out[int(o["object_id"])] = {"family": str(o["family"]), "largest": max(sides), "smallest": min(sides),
+                                    "grip": rule(*sides)}
+    return out
+
+
+def _missed_as(po: dict[str, Any], grip: str) -> tuple[str | None, bool]:
+    """What an object's wrong frames were most often: another grip or :data:`NO_OBJECT` (None
+    without a miss), and whether that is a unique answer (False on a tie)."""
     wrong = {g: n for g, n in po["predictions"].items() if g != grip and n}
-    return max(wrong, key=wrong.get) if wrong else None
+    if po.get("no_object"):
+        wrong[NO_OBJECT] = po["no_object"]
+    if not wrong:
+        return None, True
+    top = max(wrong.values())
+    tied = sorted(g for g, n in wrong.items() if n == top)
+    return " or ".join(SHORT.get(g, g) for g in tied) if len(tied) > 1 else tied[0], len(tied) == 1
 
 
-def _side(o: dict[str, Any]) -> float:
-    return float(max(o["width_cm"], o["depth_cm"], o["height_cm"]))
+def _size_gap(o: dict[str, Any], own: list[dict[str, Any]], other: list[dict[str, Any]],
+              grip: str, called: str) -> tuple[float, float, str, str] | None:
+    """The sizes (largest sides, cm) between which object ``o`` lies with no training object of
+    its family: the largest trained one of one grip and the smallest of the other (``own``: its
+    grip, ``other``: the grip it was called), with their grips in that order; None where the
+    grips' sizes overlap, ``o`` lies outside, or size alone does not decide between the two grips
+    (a thin object, or neither grip pinch nor tripod: :func:`~..data.labels.grip_from_dimensions`)."""
+    if not own or not other or not {grip, called} & {"pinch", "tripod"}:
+        return None
+    if any(t["smallest"] < THIN_CM for t in (o, *own, *other)):
+        return None
+    a, b = [t["largest"] for t in own], [t["largest"] for t in other]
+    if max(a) < min(b):
+        lo, hi, lo_g, hi_g = max(a), min(b), grip, called
+    elif max(b) < min(a):
+        lo, hi, lo_g, hi_g = max(b), min(a), called, grip
+    else:
+        return None
+    return (lo, hi, lo_g, hi_g) if lo < o["largest"] < hi else None
 
 
-def weakest_grip_objects(rec: ResultRecord, library: Any, webcam: Any, train_objects: set[int]) -> pd.DataFrame:
-    """The test objects of this run's weakest grip (its first network, ``per_object``), worst
-    first: each one's family and largest side, its frames right, what it was called most, and
-    the largest sides of its family's library objects that trained the network (``train_objects``,
-    ids in ``library``), by grip: whether training showed the network where its family's grip
-    changes."""
+def _weak_objects(rec: ResultRecord, library: Any, webcam: Any,
+                  train_objects: set[int]) -> tuple[str, list[dict[str, Any]]]:
+    """The first network's weakest grip and one row per test object of it (worst share of
+    frames right first): frames, frames right, what the misses were, the object's sizes (None
+    where the webcam set does not describe it), its family's training objects by grip, and the
+    untaught size range it lies in (:func:`_size_gap`)."""
     m = rec.metrics
-    worst = min(m["per_grip"], key=m["per_grip"].get)
-    test, lib = _object_sizes(webcam), _object_sizes(library)
-    rows = {}
+    per_grip = {g: v for g, v in m["per_grip"].items() if np.isfinite(v)}
+    worst = min(per_grip, key=per_grip.get)
+    n_grips = len(m.get("classes") or m["per_grip"])
+    test, lib = _objects_by_id(webcam, n_grips), _objects_by_id(library, n_grips)
+    rows: list[dict[str, Any]] = []
     for oid, po in m["per_object"].items():
         if po["grip"] != worst:
             continue
-        o = test.get(int(oid))
-        fam = o["family"] if o else "?"
         frames = sum(po["predictions"].values()) + po["no_object"]
-        called = _missed_as(po, worst)
-        trained = {}
+        right = po["predictions"].get(worst, 0)
+        called, unique = _missed_as(po, worst)
+        o = test.get(int(oid))
+        trained: dict[str, list[dict[str, Any]]] = {}
         for t, lo in lib.items():
-            if t in train_objects and lo["family"] == fam:
-                trained.setdefault(lo["grip"], []).append(_side(lo))
-        rows[f"{fam} {oid}"] = {
-            "novel": po["novel"], "largest side (cm)": round(_side(o), 2) if o else float("nan"),
-            f"{SHORT[worst]} frames right": f"{po['predictions'].get(worst, 0)} of {frames}",
-            "its misses mostly": SHORT.get(called, called) if called else "-",
-            "its family in training (largest side, cm)": "; ".join(
-                f"{SHORT.get(g, g)} {min(v):.1f}" + (f" to {max(v):.1f}" if len(v) > 1 else "") + f" ({len(v)})"
-                for g, v in sorted(trained.items(), key=lambda kv: min(kv[1]))) or "none",
-            "_right": po["predictions"].get(worst, 0) / max(1, frames)}
-    df = pd.DataFrame(rows).T
-    if df.empty:
-        return df
-    return df.sort_values("_right", kind="stable").drop(columns="_right")
+            if o is not None and t in train_objects and lo["family"] == o["family"]:
+                trained.setdefault(lo["grip"], []).append(lo)
+        gap = (_size_gap(o, trained.get(worst, []), trained.get(called, []), worst, called)
+               if o is not None and unique and called not in (None, NO_OBJECT) else None)
+        rows.append({"object": oid, "novel": po["novel"], "frames": frames, "right": right, "called": called, "sizes": o,
+                     "trained": trained, "gap": gap})
+    rows.sort(key=lambda r: r["right"] / max(1, r["frames"]))
+    return worst, rows
+
+
+def _family(name: str) -> str:
+    return name.replace("_", " ")
+
+
+def weakest_grip_objects(rec: ResultRecord, library: Any, webcam: Any, train_objects: set[int]) -> pd.DataFrame:
+    """The test objects of the first network's weakest grip (``per_object``), worst first: each
+    one's family and largest side, its frames right, what its misses were, and the range of
+    largest sides of its family's library objects that trained the network (``train_objects``,
+    ids in ``library``; a seen test object is among them), by grip."""
+    worst, rows = _weak_objects(rec, library, webcam, train_objects)
+    out: dict[str, dict[str, Any]] = {}
+    for r in rows:
+        o = r["sizes"]
+        out[f"{_family(o['family'])} {r['object']}" if o else str(r["object"])] = {
+            "novel": r["novel"], "largest side (cm)": round(o["largest"], 2) if o else float("nan"),
+            f"{SHORT[worst]} frames right": f"{r['right']} of {r['frames']}",
+            "its misses mostly": SHORT.get(r["called"], r["called"]) if r["called"] else "-",
+            "its family in training, by grip (largest sides, cm)": "; ".join(
+                f"{SHORT.get(g, g)} {min(v):.1f}" + (f" to {max(v):.1f}" if len(v) > 1 else "")
+                + f" ({len(v)} object{'s' if len(v) > 1 else ''})"
+                for g, v in sorted(((g, [t["largest"] for t in ts]) for g, ts in r["trained"].items()),
+                                   key=lambda kv: min(kv[1]))) or ("none" if o else "not described")}
+    return pd.DataFrame(out).T
 
 
 def weakest_grip_sentence(rec: ResultRecord, library: Any, webcam: Any, train_objects: set[int],
                           every_grip: float = TARGETS["every_grip"]) -> str:
-    """Which objects keep the weakest grip under the target, from :func:`weakest_grip_objects`:
-    for each object mostly called another grip, whether its size lies between the largest
-    library object of its family with its own grip and the smallest with the grip it was called
-    (or the other way round), i.e. in a size range that no training object of its family covered."""
-    m = rec.metrics
-    worst = min(m["per_grip"], key=m["per_grip"].get)
-    head = (f"The weakest grip of the first network is {SHORT[worst]}, {m['per_grip'][worst]:.1f} % of its frames right "
-            f"(the target: {every_grip:.0f} %).")
-    test, lib = _object_sizes(webcam), _object_sizes(library)
+    """The objects of the first network's weakest grip with fewer than ``every_grip`` % of
+    their frames right (:func:`weakest_grip_objects`), and for each whether its size lies in a
+    range that no training object of its family covered, between the two grips it was told
+    apart from (:func:`_size_gap`)."""
+    worst, rows = _weak_objects(rec, library, webcam, train_objects)
+    name = SHORT[worst]
+    head = (f"The first network's weakest grip is {name}, {rec.metrics['per_grip'][worst]:.1f} % of its frames right "
+            f"(the target for every grip: {every_grip:.0f} %).")
     parts = []
-    for oid, po in sorted(m["per_object"].items(), key=lambda kv: kv[1]["predictions"].get(worst, 0)):
-        frames = sum(po["predictions"].values()) + po["no_object"]
-        right = po["predictions"].get(worst, 0)
-        if po["grip"] != worst or right * 2 >= frames or int(oid) not in test:
+    for r in rows:
+        if 100 * r["right"] >= every_grip * r["frames"]:
             continue
-        o = test[int(oid)]
-        called = _missed_as(po, worst)
-        own = [_side(t) for k, t in lib.items() if k in train_objects and t["family"] == o["family"] and t["grip"] == worst]
-        other = [_side(t) for k, t in lib.items() if k in train_objects and t["family"] == o["family"] and t["grip"] == called]
-        s = _side(o)
-        text = f"{o['family']} {oid} ({s:.2f} cm) has {right} of {frames} frames right" + (
-            f", its misses mostly {SHORT.get(called, called)}" if called else "")
-        if own and other and (max(own) < min(other) or max(other) < min(own)):
-            lo, hi, lo_g, hi_g = ((max(own), min(other), worst, called) if max(own) < min(other)
-                                  else (max(other), min(own), called, worst))
-            if lo < s < hi:
-                text += (f"; it lies between the {o['family']}s the network was trained on, the largest "
-                         f"{SHORT.get(lo_g, lo_g)} one at {lo:.2f} cm and the smallest {SHORT.get(hi_g, hi_g)} one at "
-                         f"{hi:.2f} cm, so no training object showed where between them its family's grip changes")
-        elif not own:
-            text += f"; no {o['family']} with its grip trained the network"
+        o = r["sizes"]
+        text = (f"{_family(o['family'])} {r['object']} ({o['largest']:.2f} cm)" if o else f"object {r['object']}") + (
+            f" has {r['right']} of {r['frames']} frames right")
+        if r["called"]:
+            text += f", its misses mostly {SHORT.get(r['called'], r['called'])}"
+        if r["gap"]:
+            lo, hi, lo_g, hi_g = r["gap"]
+            text += (f"; it lies between the largest {SHORT.get(lo_g, lo_g)} {_family(o['family'])} the network was "
+                     f"trained on ({lo:.2f} cm) and the smallest {SHORT.get(hi_g, hi_g)} one ({hi:.2f} cm), so no "
+                     f"training object of its family showed where between those sizes the grip changes")
+        elif o and not r["trained"].get(worst):
+            text += f"; no {_family(o['family'])} with the {name} grip trained the network"
         parts.append(text)
     if not parts:
-        return head + f" No {SHORT[worst]} object has fewer than half of its frames right."
+        return head + f" No {name} object has fewer than {every_grip:.0f} % of its frames right."
     return head + " " + "; ".join(parts) + "."
 
 
