@@ -47,6 +47,7 @@ def execute(path: str, timeout: int) -> tuple[str, float, str]:
 
     import nbformat
     from jupyter_client.manager import AsyncKernelManager
+    from jupyter_core.utils import run_sync
     from nbclient import NotebookClient
 
     nb = nbformat.read(path, as_version=4)
@@ -58,10 +59,14 @@ def execute(path: str, timeout: int) -> tuple[str, float, str]:
     try:
         NotebookClient(nb, km=km, timeout=timeout, kernel_name="python3",
                        resources={"metadata": {"path": str(Path(path).parent)}}).execute()
+        seconds = time.perf_counter() - t0
     finally:
+        # nbclient shuts down only a kernel whose manager it made: without this, each chapter's
+        # kernel (and the gigabytes it holds) stayed alive until the whole build ended
+        if km.has_kernel:
+            run_sync(km.shutdown_kernel)(now=True)
         for f in sockets.parent.glob(f"{sockets.name}-*"):
             f.unlink(missing_ok=True)
-    seconds = time.perf_counter() - t0
     # the cache matches a notebook by its code and metadata: keep the source's (nbclient adds timings)
     for cell, src in zip(nb.cells, source.cells):
         cell.metadata = src.metadata
