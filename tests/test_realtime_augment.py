@@ -6,7 +6,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from visgrasp_lite.data.labels import GRIPS5, grip5_from_dimensions, grip_from_dimensions, grips_scheme, with_grips
+from visgrasp_lite.data.labels import (GRIPS5, grip5_from_dimensions, grip_from_dimensions, grip_rule, grips_scheme,
+                                      with_grips)
 from visgrasp_lite.grip.preprocess import preprocess_for
 from visgrasp_lite.realtime.augment import (AUGMENTATIONS, DomainRandomiser, box_overlap, mask_box,
                                             parse_augmentations, snapshot_input, training_inputs)
@@ -117,6 +118,13 @@ def test_five_grip_rule(dims, four, five):
 def test_five_grips_only_move_objects_to_lateral(w, d, h):
     g4, g5 = grip_from_dimensions(w, d, h), grip5_from_dimensions(w, d, h)
     assert g5 == g4 or g5 == "lateral"
+
+
+def test_grip_rule_is_the_rule_of_each_scheme():
+    card = (5.4, 8.6, 0.08)
+    assert grip_rule(4)(*card) == "pinch" and grip_rule(5)(*card) == "lateral"
+    with pytest.raises(ValueError, match="4"):
+        grip_rule(3)
 
 
 def test_with_grips_relabels_from_the_object_table(tiny_turntable):

@@ -357,6 +357,12 @@ def test_the_weakest_grips_objects_are_read_against_their_familys_training_sizes
     lost = {14000: ("pinch", {"tripod": 1}, 6), 2: ("tripod", {"tripod": 7}, 0)}
     said = sentence(webcam, lost)
     assert "misses mostly no object" in said and "lies between" not in said
+    # a tie between two grips names both, by their short names, and claims no range
+    tie = {14000: ("pinch", {"tripod": 3, "palmar_wrist_neutral": 3}, 1), 2: ("tripod", {"tripod": 7}, 0)}
+    said = sentence(webcam, tie)
+    assert "misses mostly neutral or tripod" in said and "lies between" not in said
+    table = rt_report.weakest_grip_objects(_test_record(tie), library, _objects(*webcam), trained)
+    assert table.loc["cube 14000", "its misses mostly"] == "neutral or tripod"
     # the target decides who is listed: 4 of 8 frames is 50 %, not under it; 3 of 8 is
     half = {14000: ("pinch", {"pinch": 4, "tripod": 4}, 0), 2: ("tripod", {"tripod": 8}, 0)}
     assert "No pinch object has fewer than 50 %" in sentence(webcam, half)

@@ -9,7 +9,7 @@ tested and argued with.
 from __future__ import annotations
 
 import dataclasses
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
@@ -75,6 +75,12 @@ def grips_scheme(n: int) -> tuple[str, ...]:
     return GRIPS4 if int(n) == 4 else GRIPS5
 
 
+def grip_rule(n: int) -> Callable[[float, float, float], str]:
+    """The labelling rule for ``n`` grips, from an object's three sides in cm: four grips,
+    :func:`grip_from_dimensions`; five, :func:`grip5_from_dimensions`."""
+    return grip5_from_dimensions if grips_scheme(n) == GRIPS5 else grip_from_dimensions
+
+
 def with_grips(ds: "GraspDataset", n: int) -> "GraspDataset":
     """``ds`` (a synthetic set whose ``meta["objects"]`` lists each object's body dimensions)
     labelled with ``n`` grips by the same rule the generator labels with (four grips:
@@ -88,8 +94,8 @@ def with_grips(ds: "GraspDataset", n: int) -> "GraspDataset":
     if missing:
         raise ValueError(f"{ds.name}: {n} grips need each object's dimensions (meta['objects']); "
                          f"{len(missing)} object(s) lack them, e.g. {missing[:3]}. Only the synthetic sets have them.")
-    grip = {oid: grip5_from_dimensions(o["width_cm"], o["depth_cm"], o["height_cm"]) if n == 5 else
-            grip_from_dimensions(o["width_cm"], o["depth_cm"], o["height_cm"]) for oid, o in table.items()}
+    rule = grip_rule(n)
+    grip = {oid: rule(o["width_cm"], o["depth_cm"], o["height_cm"]) for oid, o in table.items()}
     labels = np.array([classes.index(grip[int(o)]) for o in ds.object_ids], int)
     return dataclasses.replace(ds, labels=labels, classes=classes)
 

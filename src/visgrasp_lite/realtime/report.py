@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..data.labels import SHORT, THIN_CM, grip5_from_dimensions, grip_from_dimensions
+from ..data.labels import SHORT, THIN_CM, grip_rule
 from ..results import ResultRecord
 from ..verdicts import Verdict, at_least, fmt, higher
 
@@ -372,7 +372,7 @@ def _objects_by_id(ds: Any, n_grips: int) -> dict[int, dict[str, Any]]:
     """A synthetic set's objects by id (``meta["objects"]``: family and sides in cm), each with
     its grip for ``n_grips`` grips by the generator's own rule (the meta's ``grip`` is the four
     grips'); empty for a set that does not describe its objects."""
-    rule = grip5_from_dimensions if n_grips == 5 else grip_from_dimensions
+    rule = grip_rule(n_grips)
     out = {}
     for o in (getattr(ds, "meta", None) or {}).get("objects", []):
         sides = (float(o["width_cm"]), float(o["depth_cm"]), float(o["height_cm"]))
@@ -383,7 +383,8 @@ def _objects_by_id(ds: Any, n_grips: int) -> dict[int, dict[str, Any]]:
 
 def _missed_as(po: dict[str, Any], grip: str) -> tuple[str | None, bool]:
     """What an object's wrong frames were most often: another grip or :data:`NO_OBJECT` (None
-    without a miss), and whether that is a unique answer (False on a tie)."""
+    without a miss; on a tie, the tied ones joined by " or "), and whether that is a unique
+    answer (False on a tie)."""
     wrong = {g: n for g, n in po["predictions"].items() if g != grip and n}
     if po.get("no_object"):
         wrong[NO_OBJECT] = po["no_object"]
@@ -391,7 +392,7 @@ def _missed_as(po: dict[str, Any], grip: str) -> tuple[str | None, bool]:
         return None, True
     top = max(wrong.values())
     tied = sorted(g for g, n in wrong.items() if n == top)
-    return " or ".join(SHORT.get(g, g) for g in tied) if len(tied) > 1 else tied[0], len(tied) == 1
+    return " or ".join(tied) if len(tied) > 1 else tied[0], len(tied) == 1
 
 
 def _size_gap(o: dict[str, Any], own: list[dict[str, Any]], other: list[dict[str, Any]],
@@ -446,6 +447,11 @@ def _weak_objects(rec: ResultRecord, library: Any, webcam: Any,
     return worst, rows
 
 
+def _say(called: str) -> str:
+    """:func:`_missed_as`'s answer with each grip's short name (``"pinch or tripod"``)."""
+    return " or ".join(SHORT.get(g, g) for g in called.split(" or "))
+
+
 def _family(name: str) -> str:
     return name.replace("_", " ")
 
@@ -462,7 +468,7 @@ def weakest_grip_objects(rec: ResultRecord, library: Any, webcam: Any, train_obj
         out[f"{_family(o['family'])} {r['object']}" if o else str(r["object"])] = {
             "novel": r["novel"], "largest side (cm)": round(o["largest"], 2) if o else float("nan"),
             f"{SHORT[worst]} frames right": f"{r['right']} of {r['frames']}",
-            "its misses mostly": SHORT.get(r["called"], r["called"]) if r["called"] else "-",
+            "its misses mostly": _say(r["called"]) if r["called"] else "-",
             "its family in training, by grip (largest sides, cm)": "; ".join(
                 f"{SHORT.get(g, g)} {min(v):.1f}" + (f" to {max(v):.1f}" if len(v) > 1 else "")
                 + f" ({len(v)} object{'s' if len(v) > 1 else ''})"
@@ -489,7 +495,7 @@ def weakest_grip_sentence(rec: ResultRecord, library: Any, webcam: Any, train_ob
         text = (f"{_family(o['family'])} {r['object']} ({o['largest']:.2f} cm)" if o else f"object {r['object']}") + (
             f" has {r['right']} of {r['frames']} frames right")
         if r["called"]:
-            text += f", its misses mostly {SHORT.get(r['called'], r['called'])}"
+            text += f", its misses mostly {_say(r['called'])}"
         if r["gap"]:
             lo, hi, lo_g, hi_g = r["gap"]
             text += (f"; it lies between the largest {SHORT.get(lo_g, lo_g)} {_family(o['family'])} the network was "
