@@ -217,6 +217,9 @@ def test_evaluation_counts_top_lower_upper_and_mean_from_known_maps(tiny_scenes)
     assert (m["accuracy_top"], m["accuracy_lower"], m["accuracy_upper"], m["accuracy_mean_hypothesis"]) == (100, 0, 100, 50)
     assert cell.per_image[0].order[0] == 1 and cell.per_image[0].ok == [False, True]
     assert m["ms_per_image"]["network"] > 0 and set(m["ms_per_image"]) >= {"network", "network_batched", "total"}
+    untimed = evaluate(det, prep, np.array([i]), timing_images=0).metrics  # accuracies only: no image timed alone
+    assert untimed["accuracy_top"] == 100 and untimed["ms_per_image"]["network"] is None
+    assert untimed["ms_per_image"]["total"] is None and untimed["ms_per_image"]["network_batched"] > 0
 
 
 def test_each_scored_network_is_timed_on_the_profiles_timing_crops(tiny_scenes, monkeypatch):
@@ -238,6 +241,9 @@ def test_each_scored_network_is_timed_on_the_profiles_timing_crops(tiny_scenes, 
     idx = np.arange(len(prep.images))
     cells, _, _ = experiments._fit_and_score(prep, ("fcrn", cfg, (1,), idx[:4], idx[4:], 0, False, None, None), 1)
     assert len(timed) == 3 and cells[1].metrics["ms_per_image"]["network"] > 0
+    timed.clear()  # scoring the training crops too (what fcrn-recipe reads) times no more images
+    cells, _, _ = experiments._fit_and_score(prep, ("fcrn", cfg, (1,), idx[:4], idx[4:], 0, False, None, None, 4), 1)
+    assert len(timed) == 3 and 0 <= cells[1].metrics["accuracy_top_train"] <= 100
     timed.clear()  # GG-CNN, the peer: the same crops, and one more call that times its decoding
     monkeypatch.setattr(peer, "median_ms", lambda fn, **kw: timed.append(kw) or real(fn, **kw))
     row, _, _ = experiments._fit_and_score(prep, ("ggcnn", cfg, (), idx[:4], idx[4:], 0, False, None, None), 1)

@@ -67,12 +67,14 @@ def evaluate(detector: GraspDetector, data: Prepared, idx: np.ndarray, timing_im
 
     ``ms_per_image``: ``network`` is one image at a time (a user's snapshot; median over the
     first ``timing_images`` test crops, the profile's ``fcrn.timing_images``), ``network_batched`` the per-image time in batches of 8,
-    then the ranking and the conversion to rectangles; ``total`` adds the first three."""
+    then the ranking and the conversion to rectangles; ``total`` adds the first three.  With
+    ``timing_images=0`` (a scoring that reads only accuracies: the training crops', the recipe
+    rows') no image is timed alone, and ``network`` and ``total`` are None."""
     codec = detector.codec
     sw = Stopwatch()
     with sw("network_batched"):
         maps = detector.predict_maps(data.images[idx])
-    probe = data.images[idx[:max(1, timing_images)]]
+    probe = data.images[idx[:max(0, timing_images)]]
     single = [median_ms(lambda im=im: detector.predict_maps(im[None]), repeats=3, warmup=1) for im in probe]
     top, lower, upper, mean_h, mean_d, ceiling, consistent, per = [], [], [], [], [], [], [], []
     for k, i in enumerate(idx):
@@ -91,14 +93,15 @@ def evaluate(detector: GraspDetector, data: Prepared, idx: np.ndarray, timing_im
         per.append(ImageResult(str(data.ids[i]), order.tolist(), ok, decoded))
     n = max(1, len(idx))
     ms = sw.per(n)
-    net = float(np.median(single))
+    net = float(np.median(single)) if single else None
     metrics = {"accuracy_top": 100 * float(np.mean(top)), "accuracy_lower": 100 * float(np.mean(lower)),
                "accuracy_upper": 100 * float(np.mean(upper)), "accuracy_mean_hypothesis": 100 * float(np.mean(mean_h)),
                "accuracy_mean_decodable": 100 * float(np.mean(mean_d)),
                "images": len(idx), "accuracy_ceiling": 100 * float(np.mean(ceiling)),
                "accuracy_top_consistency": 100 * float(np.mean(consistent)),
                "ms_per_image": {"network": net, "network_batched": ms["network_batched"], "ranking": ms["ranking"],
-                                "conversion": ms["conversion"], "total": net + ms["ranking"] + ms["conversion"]}}
+                                "conversion": ms["conversion"],
+                                "total": None if net is None else net + ms["ranking"] + ms["conversion"]}}
     return CellResult(metrics, per, maps, np.asarray(idx), detector)
 
 

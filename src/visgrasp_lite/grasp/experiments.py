@@ -230,7 +230,7 @@ def _fit_and_score(prep: Any, job: tuple, threads: int) -> tuple[Any, dict | Non
         det = GraspDetector(fc, m).fit(prep, train, init_seed(seed, m), False, random_gt=random_gt, init_from=start)
         cell = evaluate(det, prep, test, fc.timing_images)
         if score_train:  # how well it fits its own training crops: short of data, or of capacity?
-            cell.metrics["accuracy_top_train"] = evaluate(det, prep, np.asarray(train)[:score_train], 1).metrics["accuracy_top"]
+            cell.metrics["accuracy_top_train"] = evaluate(det, prep, np.asarray(train)[:score_train], 0).metrics["accuracy_top"]
         cell.detector = None  # the cell travels back without its network
         cells[m] = cell
         if m == keep:
@@ -316,8 +316,8 @@ def fcrn_recipe(ctx: Context) -> Outcome:
     jobs = []
     for _name, vcfg, objects, many in variants:
         train = fold.train if objects is None else fold.train[(ds.object_ids[fold.train] % 1000) < objects]
-        jobs.append(("fcrn", vcfg, (1, multi) if many and multi > 1 else (1,), train, fold.test, seed, False, None,
-                     None, 150))
+        jobs.append(("fcrn", replace(vcfg, timing_images=0),  # the rows read accuracies: no image timed alone
+                     (1, multi) if many and multi > 1 else (1,), train, fold.test, seed, False, None, None, 150))
     done = ctx.run_cells(_timed_fit_and_score, jobs, [(name,) for name, *_ in variants], tag="recipe rows",
                          fingerprint=ds.fingerprint(), shared=prep, workers=cfg.workers or None)
     rows = {}
