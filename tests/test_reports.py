@@ -357,8 +357,12 @@ def test_the_weakest_grips_objects_are_read_against_their_familys_training_sizes
     lost = {14000: ("pinch", {"tripod": 1}, 6), 2: ("tripod", {"tripod": 7}, 0)}
     said = sentence(webcam, lost)
     assert "misses mostly no object" in said and "lies between" not in said
-    # a tie between two grips names both, by their short names, and claims no range
+    # a tie between two grips: both names, not a unique answer (so no range is looked for), and shown by their
+    # short names (a guard: the same output as before grip_rule; the tie was already said so)
     tie = {14000: ("pinch", {"tripod": 3, "palmar_wrist_neutral": 3}, 1), 2: ("tripod", {"tripod": 7}, 0)}
+    po = _test_record(tie).metrics["per_object"]["14000"]
+    assert rt_report._missed_as(po, "pinch") == ("palmar_wrist_neutral or tripod", False)
+    assert rt_report._missed_as(_test_record(cube).metrics["per_object"]["14000"], "pinch") == ("tripod", True)
     said = sentence(webcam, tie)
     assert "misses mostly neutral or tripod" in said and "lies between" not in said
     table = rt_report.weakest_grip_objects(_test_record(tie), library, _objects(*webcam), trained)
