@@ -51,6 +51,31 @@ def test_a_crafted_fcrn_file_is_refused_and_its_payload_does_not_run(tmp_path, c
     assert not flag.exists()
 
 
+@pytest.mark.parametrize("command", ["predict-grasp", "predict-grip"])
+@pytest.mark.parametrize("kind", ["crafted", "garbage", "truncated"])
+def test_an_unloadable_model_file_is_one_line_that_names_it(tmp_path, capsys, command, kind):
+    """torch's own refusal runs to a dozen lines and advises ``weights_only=False``: the user
+    gets one line naming the file and what it is not."""
+    from visgrasp_lite.cli import main
+    from visgrasp_lite.grasp.detector import MODEL_FORMAT
+
+    if kind == "crafted":
+        bad, _ = _payload_file(tmp_path, MODEL_FORMAT)
+    else:
+        bad = tmp_path / "shared-model.pt"
+        torch.save({"format": MODEL_FORMAT, "state_dict": {"w": torch.zeros(64)}}, bad)
+        if kind == "garbage":
+            bad.write_bytes(b"xx")
+        else:
+            bad.write_bytes(bad.read_bytes()[:200])
+    img = tmp_path / "x.png"
+    cv2.imwrite(str(img), np.zeros((64, 64, 3), np.uint8))
+    assert main([command, str(img), "--model", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "shared-model.pt" in err and "not" in err, err
+    assert "weights_only" not in err, err
+
+
 def test_model_files_carry_the_package_version(tmp_path):
     from visgrasp_lite import __version__
     from visgrasp_lite.config import get_config

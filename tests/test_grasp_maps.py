@@ -204,7 +204,7 @@ def test_evaluation_counts_top_lower_upper_and_mean_from_known_maps(tiny_scenes)
     the right one (top 100 %), all-right is 0 %, any-right 100 %, one hypothesis on average 50 %."""
     from visgrasp_lite.config import get_config
     from visgrasp_lite.grasp.detector import GraspDetector, prepare
-    from visgrasp_lite.grasp.evaluation import evaluate
+    from visgrasp_lite.grasp.evaluation import CellResult, aggregate, evaluate
 
     cfg = get_config("smoke").fcrn
     prep = prepare(tiny_scenes, cfg.input_size)
@@ -220,6 +220,12 @@ def test_evaluation_counts_top_lower_upper_and_mean_from_known_maps(tiny_scenes)
     untimed = evaluate(det, prep, np.array([i]), timing_images=0).metrics  # accuracies only: no image timed alone
     assert untimed["accuracy_top"] == 100 and untimed["ms_per_image"]["network"] is None
     assert untimed["ms_per_image"]["total"] is None and untimed["ms_per_image"]["network_batched"] > 0
+    timed = cell.metrics["ms_per_image"]
+    agg = aggregate([cell, CellResult(untimed, [], None, np.array([i]), det)])  # folds scored both ways
+    assert agg["ms_per_image"]["network"] == pytest.approx(timed["network"])  # the timed fold's, not None or NaN
+    assert agg["ms_per_image"]["network_batched"] == pytest.approx((timed["network_batched"]
+                                                                    + untimed["ms_per_image"]["network_batched"]) / 2)
+    assert aggregate([CellResult(untimed, [], None, np.array([i]), det)])["ms_per_image"]["total"] is None
 
 
 def test_each_scored_network_is_timed_on_the_profiles_timing_crops(tiny_scenes, monkeypatch):

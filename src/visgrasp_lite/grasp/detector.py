@@ -19,6 +19,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import pickle
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Iterable
@@ -402,7 +403,7 @@ def model_format(path: str | os.PathLike) -> str:
     try:
         blob = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:
-        raise ValueError(f"{path}: not a model file saved by visgrasp-lite ({exc})") from exc
+        raise ValueError(f"{path}: not a model file saved by visgrasp-lite ({load_failure(exc)})") from exc
     if not isinstance(blob, dict) or not isinstance(blob.get("format"), str):
         raise ValueError(f"{path}: not a model file saved by visgrasp-lite (no format entry)")
     return blob["format"]
@@ -422,4 +423,15 @@ def read_model(path: str | os.PathLike, fmt: str, what: str, build: Callable[[di
                              f"expected {fmt!r}")
         return build(blob)
     except Exception as exc:  # any failure means the file is not one of ours
-        raise ValueError(f"{path}: not {what} saved by visgrasp-lite ({exc})") from exc
+        raise ValueError(f"{path}: not {what} saved by visgrasp-lite ({load_failure(exc)})") from exc
+
+
+def load_failure(exc: BaseException) -> str:
+    """Why a model file could not be read, in one line.  torch's refusal of a file that is not
+    tensors and plain values runs to a dozen lines and advises loading it with
+    ``weights_only=False``, which would run whatever the file holds: this package never does,
+    so the reason given is what the file is not."""
+    if isinstance(exc, pickle.UnpicklingError):
+        return "not a torch file of tensors and plain values; pickled objects are never loaded"
+    lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
+    return lines[0] if lines else type(exc).__name__

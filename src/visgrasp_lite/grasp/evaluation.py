@@ -109,12 +109,19 @@ def aggregate(cells: list[CellResult]) -> dict[str, Any]:
     """Mean of each metric over folds, with the spread (standard deviation) of the top accuracy."""
     agg: dict[str, Any] = {k: float(np.mean([c.metrics[k] for c in cells])) for k in METRIC_KEYS}
     agg["accuracy_top_std"] = float(np.std([c.metrics["accuracy_top"] for c in cells], ddof=1)) if len(cells) > 1 else None
-    agg["ms_per_image"] = {k: float(np.mean([c.metrics["ms_per_image"][k] for c in cells]))
+    agg["ms_per_image"] = {k: _mean_of_timed([c.metrics["ms_per_image"][k] for c in cells])
                            for k in cells[0].metrics["ms_per_image"]}
     agg["accuracy_top_folds"] = [c.metrics["accuracy_top"] for c in cells]
     agg["folds"] = len(cells)
     agg["test_images"] = int(sum(c.metrics["images"] for c in cells))
     return agg
+
+
+def _mean_of_timed(values: list[float | None]) -> float | None:
+    """The mean of the folds' times, over the folds that timed it (``evaluate(...,
+    timing_images=0)`` leaves the one-image times None); None when no fold did."""
+    timed = [v for v in values if v is not None]
+    return float(np.mean(timed)) if timed else None
 
 
 def per_family(cells: list[CellResult], families: np.ndarray | None,
