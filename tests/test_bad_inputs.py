@@ -51,29 +51,40 @@ def test_a_crafted_fcrn_file_is_refused_and_its_payload_does_not_run(tmp_path, c
     assert not flag.exists()
 
 
+class _Script(torch.nn.Module):
+    def forward(self, x):
+        return x
+
+
+_UNLOADABLE = {"crafted": "pickled Python objects, which are never loaded", "garbage": "not a torch archive",
+               "truncated": "not a torch archive", "empty": "an empty file", "text": "not a torch archive",
+               "torchscript": "a TorchScript archive", "no weights": None}
+
+
 @pytest.mark.parametrize("command", ["predict-grasp", "predict-grip"])
-@pytest.mark.parametrize("kind", ["crafted", "garbage", "truncated"])
+@pytest.mark.parametrize("kind", sorted(_UNLOADABLE))
 def test_an_unloadable_model_file_is_one_line_that_names_it(tmp_path, capsys, command, kind):
-    """torch's own refusal runs to a dozen lines and advises ``weights_only=False``: the user
-    gets one line naming the file and what it is not."""
+    """torch's own refusals run to a dozen lines and advise ``weights_only=False``: the user
+    gets one line naming the file and saying what it is."""
     from visgrasp_lite.cli import main
     from visgrasp_lite.grasp.detector import MODEL_FORMAT
 
+    bad = tmp_path / "shared-model.pt"
     if kind == "crafted":
         bad, _ = _payload_file(tmp_path, MODEL_FORMAT)
+    elif kind == "torchscript":
+        torch.jit.save(torch.jit.script(_Script()), str(bad))
     else:
-        bad = tmp_path / "shared-model.pt"
-        torch.save({"format": MODEL_FORMAT, "state_dict": {"w": torch.zeros(64)}}, bad)
-        if kind == "garbage":
-            bad.write_bytes(b"xx")
-        else:
-            bad.write_bytes(bad.read_bytes()[:200])
+        torch.save({"format": MODEL_FORMAT, "stuff": {"w": torch.zeros(64)}}, bad)  # "no weights": ours in name only
+        data = {"garbage": b"xx", "truncated": bad.read_bytes()[:200], "empty": b"", "text": b"hello\n"}
+        if kind in data:
+            bad.write_bytes(data[kind])
     img = tmp_path / "x.png"
     cv2.imwrite(str(img), np.zeros((64, 64, 3), np.uint8))
     assert main([command, str(img), "--model", str(bad)]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "shared-model.pt" in err and "not" in err, err
-    assert "weights_only" not in err, err
+    assert err.count("\n") == 1 and err.startswith(f"error: {bad}") and "weights_only" not in err, err
+    assert _UNLOADABLE[kind] is None or _UNLOADABLE[kind] in err, err
 
 
 def test_model_files_carry_the_package_version(tmp_path):

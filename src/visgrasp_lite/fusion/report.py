@@ -41,7 +41,8 @@ def table51(rec: ResultRecord):
             row[f"{k.upper()} (this run)"] = _pm(c["accuracy_top"], c["accuracy_top_std"])
             row[f"{k.upper()} (thesis)"] = t[key][k]
         first = rec.metrics[_kinds(rec)[0]][net]
-        row["ms per image (this run, CPU)"] = round(first["ms_per_image"]["total"], 1)
+        total = first["ms_per_image"]["total"]
+        row["ms per image (this run, CPU)"] = None if total is None else round(total, 1)
         row["s per image (thesis, GPU)"] = t[key]["seconds"]
         row["training s per fold (this run)"] = round(first["train_seconds"], 1)
         rows.append(row)

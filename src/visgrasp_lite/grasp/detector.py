@@ -20,6 +20,8 @@ import json
 import math
 import os
 import pickle
+import warnings
+import zipfile
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Iterable
@@ -401,7 +403,7 @@ def model_format(path: str | os.PathLike) -> str:
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such model file")
     try:
-        blob = torch.load(path, map_location="cpu", weights_only=True)
+        blob = load_weights_only(path)
     except Exception as exc:
         raise ValueError(f"{path}: not a model file saved by visgrasp-lite ({load_failure(exc)})") from exc
     if not isinstance(blob, dict) or not isinstance(blob.get("format"), str):
@@ -417,7 +419,7 @@ def read_model(path: str | os.PathLike, fmt: str, what: str, build: Callable[[di
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such model file")
     try:
-        blob = torch.load(path, map_location="cpu", weights_only=True)
+        blob = load_weights_only(path)
         if not isinstance(blob, dict) or blob.get("format") != fmt:
             raise ValueError(f"format {blob.get('format') if isinstance(blob, dict) else type(blob).__name__!r}, "
                              f"expected {fmt!r}")
@@ -426,12 +428,39 @@ def read_model(path: str | os.PathLike, fmt: str, what: str, build: Callable[[di
         raise ValueError(f"{path}: not {what} saved by visgrasp-lite ({load_failure(exc)})") from exc
 
 
+class UnreadableModel(ValueError):
+    """A model file that cannot be read safely; the message says, in one line, what it is."""
+
+
+def load_weights_only(path: Path) -> Any:
+    """The contents of a torch file read with ``weights_only=True`` (tensors and plain values
+    only, so opening it runs no code), or :class:`UnreadableModel` saying what the file is:
+    empty, not a torch archive (``torch.save`` writes a zip), a TorchScript archive, or an
+    archive holding pickled objects.  torch's own warnings about the file are not passed on."""
+    if path.stat().st_size == 0:
+        raise UnreadableModel("an empty file")
+    if not zipfile.is_zipfile(path):
+        raise UnreadableModel("not a torch archive: another kind of file, or one cut short")
+    with zipfile.ZipFile(path) as z:
+        if any(n.split("/", 1)[-1].startswith(("code/", "constants.pkl")) for n in z.namelist()):
+            raise UnreadableModel("a TorchScript archive, which this package does not run")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            return torch.load(path, map_location="cpu", weights_only=True)
+        except pickle.UnpicklingError as exc:
+            raise UnreadableModel("a torch archive holding pickled Python objects, which are never loaded") from exc
+
+
 def load_failure(exc: BaseException) -> str:
-    """Why a model file could not be read, in one line.  torch's refusal of a file that is not
-    tensors and plain values runs to a dozen lines and advises loading it with
-    ``weights_only=False``, which would run whatever the file holds: this package never does,
-    so the reason given is what the file is not."""
-    if isinstance(exc, pickle.UnpicklingError):
-        return "not a torch file of tensors and plain values; pickled objects are never loaded"
-    lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
-    return lines[0] if lines else type(exc).__name__
+    """Why a model file could not be read or built, in one line: :class:`UnreadableModel`'s
+    message, a missing entry, or the first sentence of any other error with its lines joined
+    (torch's refusals run to a dozen lines and advise ``weights_only=False``, which would run
+    whatever the file holds: this package never does)."""
+    if isinstance(exc, UnreadableModel):
+        return str(exc)
+    if isinstance(exc, KeyError):
+        return f"no entry {exc}"
+    text = "; ".join(ln.strip() for ln in str(exc).splitlines() if ln.strip()) or type(exc).__name__
+    first = text.split(". ")[0]
+    return first if len(first) <= 300 else first[:299] + "…"

@@ -219,9 +219,14 @@ def speed_table(rec: ResultRecord) -> pd.DataFrame:
                          "FCRN ms (with ranking and conversion)": v["ms_per_image"]["total"],
                          "GG-CNN ms (network)": peer["ms_per_image"]["network"],
                          "GG-CNN ms (with its smoothing and peak)": peer["ms_per_image"]["total"],
-                         "ratio FCRN / GG-CNN (totals)": v["ms_per_image"]["total"] / peer["ms_per_image"]["total"],
+                         "ratio FCRN / GG-CNN (totals)": _ratio(v["ms_per_image"]["total"], peer["ms_per_image"]["total"]),
                          "FCRN top %": v["accuracy_top"], "GG-CNN top %": peer["accuracy_top"]})
     return pd.DataFrame(rows).set_index(["split", "FCRN"]).round(2) if rows else pd.DataFrame()
+
+
+def _ratio(a: float | None, b: float | None) -> float | None:
+    """``a / b``, or None when either time was not measured (a cell scored untimed)."""
+    return None if a is None or b is None or not b else a / b
 
 
 def fcrn_table(rec: ResultRecord) -> pd.DataFrame:
