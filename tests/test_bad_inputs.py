@@ -58,33 +58,45 @@ class _Script(torch.nn.Module):
 
 _UNLOADABLE = {"crafted": "pickled Python objects, which are never loaded", "garbage": "not a torch archive",
                "truncated": "not a torch archive", "empty": "an empty file", "text": "not a torch archive",
-               "torchscript": "a TorchScript archive", "no weights": None}
+               "torchscript": "a TorchScript archive", "npz": "a zip file that is not a torch archive",
+               "folder": "a folder, not a model file", "no weights": "no entry '"}
 
 
 @pytest.mark.parametrize("command", ["predict-grasp", "predict-grip"])
 @pytest.mark.parametrize("kind", sorted(_UNLOADABLE))
-def test_an_unloadable_model_file_is_one_line_that_names_it(tmp_path, capsys, command, kind):
+def test_an_unloadable_model_file_is_one_line_that_names_it(tmp_path, command, kind, capsys):
     """torch's own refusals run to a dozen lines and advise ``weights_only=False``: the user
-    gets one line naming the file and saying what it is."""
+    gets one line naming the file and saying what it is, and no warning from torch."""
+    import warnings
+
     from visgrasp_lite.cli import main
     from visgrasp_lite.grasp.detector import MODEL_FORMAT
+    from visgrasp_lite.realtime.predictor import MODEL_FORMAT as GRIP_FORMAT
 
     bad = tmp_path / "shared-model.pt"
     if kind == "crafted":
         bad, _ = _payload_file(tmp_path, MODEL_FORMAT)
     elif kind == "torchscript":
         torch.jit.save(torch.jit.script(_Script()), str(bad))
-    else:
-        torch.save({"format": MODEL_FORMAT, "stuff": {"w": torch.zeros(64)}}, bad)  # "no weights": ours in name only
+    elif kind == "npz":
+        with open(bad, "wb") as f:
+            np.savez(f, a=np.zeros(3))
+    elif kind == "folder":
+        bad.mkdir()
+    else:  # "no weights": a format of ours, none of its entries (each command reads its own format)
+        torch.save({"format": MODEL_FORMAT if command == "predict-grasp" else GRIP_FORMAT}, bad)
         data = {"garbage": b"xx", "truncated": bad.read_bytes()[:200], "empty": b"", "text": b"hello\n"}
         if kind in data:
             bad.write_bytes(data[kind])
     img = tmp_path / "x.png"
     cv2.imwrite(str(img), np.zeros((64, 64, 3), np.uint8))
-    assert main([command, str(img), "--model", str(bad)]) == 2
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert main([command, str(img), "--model", str(bad)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith(f"error: {bad}") and "weights_only" not in err, err
-    assert _UNLOADABLE[kind] is None or _UNLOADABLE[kind] in err, err
+    assert _UNLOADABLE[kind] in err, err
+    assert not caught, [str(w.message) for w in caught]
 
 
 def test_model_files_carry_the_package_version(tmp_path):

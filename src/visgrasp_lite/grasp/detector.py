@@ -399,9 +399,7 @@ def _plain(obj: Any) -> Any:
 def model_format(path: str | os.PathLike) -> str:
     """The ``format`` a model file written by :func:`write_model` declares (read with
     ``weights_only=True``); one error naming the file when it is missing or not one."""
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"{path}: no such model file")
+    path = _model_file(path)
     try:
         blob = load_weights_only(path)
     except Exception as exc:
@@ -415,9 +413,7 @@ def read_model(path: str | os.PathLike, fmt: str, what: str, build: Callable[[di
     """``build(blob)`` of the model file at ``path`` whose format is ``fmt``, loaded with
     ``weights_only=True`` (no pickled objects, so opening it runs no code); any failure is one
     error naming the file and saying it is not ``what`` saved by visgrasp-lite."""
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"{path}: no such model file")
+    path = _model_file(path)
     try:
         blob = load_weights_only(path)
         if not isinstance(blob, dict) or blob.get("format") != fmt:
@@ -432,18 +428,33 @@ class UnreadableModel(ValueError):
     """A model file that cannot be read safely; the message says, in one line, what it is."""
 
 
+def _model_file(path: str | os.PathLike) -> Path:
+    """``path`` as a Path, or one error naming it when it is missing or a folder."""
+    path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"{path}: a folder, not a model file")
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such model file")
+    return path
+
+
 def load_weights_only(path: Path) -> Any:
     """The contents of a torch file read with ``weights_only=True`` (tensors and plain values
     only, so opening it runs no code), or :class:`UnreadableModel` saying what the file is:
-    empty, not a torch archive (``torch.save`` writes a zip), a TorchScript archive, or an
-    archive holding pickled objects.  torch's own warnings about the file are not passed on."""
-    if path.stat().st_size == 0:
-        raise UnreadableModel("an empty file")
+    empty, not a torch archive (``torch.save`` writes a zip holding ``data.pkl``), a
+    TorchScript archive, or an archive holding pickled objects.  A file that cannot be opened
+    raises its own ``OSError``; torch's warnings about the file are not passed on."""
+    with open(path, "rb") as f:
+        if not f.read(1):
+            raise UnreadableModel("an empty file")
     if not zipfile.is_zipfile(path):
         raise UnreadableModel("not a torch archive: another kind of file, or one cut short")
     with zipfile.ZipFile(path) as z:
-        if any(n.split("/", 1)[-1].startswith(("code/", "constants.pkl")) for n in z.namelist()):
-            raise UnreadableModel("a TorchScript archive, which this package does not run")
+        names = [n.split("/", 1)[-1] for n in z.namelist()]
+    if "constants.pkl" in names and any(n.startswith("code/") for n in names):
+        raise UnreadableModel("a TorchScript archive, which this package does not run")
+    if "data.pkl" not in names:
+        raise UnreadableModel("a zip file that is not a torch archive")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
@@ -463,4 +474,5 @@ def load_failure(exc: BaseException) -> str:
         return f"no entry {exc}"
     text = "; ".join(ln.strip() for ln in str(exc).splitlines() if ln.strip()) or type(exc).__name__
     first = text.split(". ")[0]
-    return first if len(first) <= 300 else first[:299] + "…"
+    text = first if len(first) >= 40 else text  # a first sentence too short to say anything: all of it
+    return text if len(text) <= 300 else text[:299] + "…"
