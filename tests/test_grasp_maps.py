@@ -104,6 +104,54 @@ def test_hand_written_em_agrees_with_scikit_learn():
     assert np.abs(ours - theirs).max() < 0.5
 
 
+def _em_one_component_at_a_time(m: np.ndarray, k: int = 2, iters: int = 30, reg: float = 0.25, floor: float = 0.0):
+    """fit_gmm as it was first written (a column per component, each from ``_log_gauss``): the
+    reference the faster layout must reproduce to the bit, so that no ranking moves."""
+    from visgrasp_lite.grasp.ranking import _log_gauss
+
+    m = np.asarray(m, np.float64)
+    ys, xs = np.nonzero(m > floor)
+    w = m[ys, xs] - floor
+    x = np.stack([xs, ys], 1).astype(np.float64)
+    w = w / w.sum()
+    first = x[np.argmax(w)]
+    means = np.stack([first, x[np.argmax(w * ((x - first) ** 2).sum(1))]])[:k]
+    covs, pis = np.tile(np.eye(2) * 4.0, (k, 1, 1)), np.full(k, 1 / k)
+    for _ in range(iters):
+        logp = np.stack([np.log(pis[j] + 1e-300) + _log_gauss(x, means[j], covs[j]) for j in range(k)], 1)
+        resp = np.exp(logp - logp.max(1, keepdims=True))
+        resp /= resp.sum(1, keepdims=True)
+        r = resp * w[:, None]
+        nk = r.sum(0) + 1e-12
+        pis = nk / nk.sum()
+        means = (r.T @ x) / nk[:, None]
+        for j in range(k):
+            d = x - means[j]
+            covs[j] = (r[:, j, None] * d).T @ d / nk[j] + reg * np.eye(2)
+    logp = np.stack([np.log(pis[j] + 1e-300) + _log_gauss(x, means[j], covs[j]) for j in range(k)], 1)
+    mx = logp.max(1)
+    return pis, means, covs, float((w * (mx + np.log(np.exp(logp - mx[:, None]).sum(1)))).sum())
+
+
+def test_em_gives_the_one_component_at_a_time_fit_to_the_bit():
+    """The EM's components side by side (rows) must give exactly the numbers of one column per
+    component: maps clean and noisy, plate-like and spread, floors 0 and 10 % of the peak."""
+    rng = np.random.default_rng(3)
+    maps = [CODEC.encode(GraspRectangle.from_params(50, 70, -35, 36, 14))]
+    for t in range(12):
+        h = int(rng.integers(8, 48))
+        noise = rng.random((h, h)) ** rng.uniform(1, 6)
+        yy, xx = np.mgrid[:h, :h]
+        blob = np.exp(-((xx - rng.uniform(0, h)) ** 2 + (yy - rng.uniform(0, h)) ** 2) / rng.uniform(2, 40))
+        maps.append((noise if t % 2 else blob + 0.1 * noise).astype(np.float32))
+    for m in maps:
+        for floor in (0.0, 0.1 * float(m.max())):
+            fit = fit_gmm(m, floor=floor)
+            pis, means, covs, ll = _em_one_component_at_a_time(m, floor=floor)
+            assert fit.log_likelihood == ll
+            assert np.array_equal(fit.weights, pis) and np.array_equal(fit.means, means) and np.array_equal(fit.covs, covs)
+
+
 def test_augmentation_keeps_rectangles_on_the_object(tiny_scenes):
     ds = tiny_scenes
     rng = np.random.default_rng(0)
@@ -219,13 +267,53 @@ def test_evaluation_counts_top_lower_upper_and_mean_from_known_maps(tiny_scenes)
     assert m["ms_per_image"]["network"] > 0 and set(m["ms_per_image"]) >= {"network", "network_batched", "total"}
     untimed = evaluate(det, prep, np.array([i]), timing_images=0).metrics  # accuracies only: no image timed alone
     assert untimed["accuracy_top"] == 100 and untimed["ms_per_image"]["network"] is None
-    assert untimed["ms_per_image"]["total"] is None and untimed["ms_per_image"]["network_batched"] > 0
+    assert untimed["ms_per_image"]["total"] is None and untimed["ms_per_image"]["network_batched"] is None
     timed = cell.metrics["ms_per_image"]
     agg = aggregate([cell, CellResult(untimed, [], None, np.array([i]), det)])  # folds scored both ways
     assert agg["ms_per_image"]["network"] == pytest.approx(timed["network"])  # the timed fold's, not None or NaN
-    assert agg["ms_per_image"]["network_batched"] == pytest.approx((timed["network_batched"]
-                                                                    + untimed["ms_per_image"]["network_batched"]) / 2)
+    assert agg["ms_per_image"]["network_batched"] == pytest.approx(timed["network_batched"])
+    assert agg["ms_per_image"]["ranking"] == pytest.approx((timed["ranking"] + untimed["ms_per_image"]["ranking"]) / 2)
     assert aggregate([CellResult(untimed, [], None, np.array([i]), det)])["ms_per_image"]["total"] is None
+
+
+def test_accuracy_only_scoring_decodes_kept_features_to_the_same_maps_and_ranks(tiny_scenes):
+    """``evaluate(..., timing_images=0)`` (the recipe rows, the training crops) decodes the frozen
+    encoder's features kept in ``Prepared`` instead of running the whole network: the maps must
+    equal a full forward pass bit for bit, the kept features must be reused by a second network
+    with the same encoder and not by one with other encoder weights, and the accuracies must be
+    those of a timed scoring.  M = 1 skips the mixture fit only where nothing reads it."""
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.grasp.detector import GraspDetector, Prepared, prepare
+    from visgrasp_lite.grasp.evaluation import evaluate
+
+    cfg = get_config("smoke").fcrn
+    prep = prepare(tiny_scenes, cfg.input_size)
+    idx = np.arange(len(prep.images))
+    train, test = idx[::2], idx[1::2]
+    one = GraspDetector(cfg, 1).fit(prep, train, 0, progress=False)
+    three = GraspDetector(cfg, 3).fit(prep, train, 1, progress=False)
+    for det in (one, three):
+        full = det.predict_maps(prep.images[test])
+        assert np.array_equal(det.scoring_maps(prep, test), full)
+        timed, untimed = evaluate(det, prep, test, 1), evaluate(det, prep, test, 0)
+        assert [(r.order, r.ok) for r in timed.per_image] == [(r.order, r.ok) for r in untimed.per_image]
+        assert {k: v for k, v in timed.metrics.items() if k.startswith("accuracy")} == \
+               {k: v for k, v in untimed.metrics.items() if k.startswith("accuracy")}
+        assert untimed.metrics["ms_per_image"]["network_batched"] is None
+    assert len(prep.scoring) == 1  # both networks decoded the one encoder's kept features
+    other = GraspDetector(cfg, 1).fit(prep, train, 0, progress=False)
+    with torch.no_grad():
+        other.model.encoder.parameters().__next__().mul_(1.01)  # other encoder weights: its own features
+    assert not np.array_equal(other.predict_maps(prep.images[test]), one.predict_maps(prep.images[test]))
+    assert np.array_equal(other.scoring_maps(prep, test), other.predict_maps(prep.images[test]))
+    assert len(prep.scoring) == 2
+    for s in range(Prepared.SCORING_KEPT + 1):  # only the last few sets of crops are kept
+        one.scoring_maps(prep, idx[s:s + 2])
+    assert len(prep.scoring) == Prepared.SCORING_KEPT
+    order, fits, _ = one.rank(one.predict_maps(prep.images[test[:1]])[0], fit_single=False)
+    assert list(order) == [0] and fits == [None]
+    order, fits, _ = one.rank(one.predict_maps(prep.images[test[:1]])[0])  # a user's prediction: still fitted
+    assert list(order) == [0] and fits[0].log_likelihood is not None
 
 
 def test_each_scored_network_is_timed_on_the_profiles_timing_crops(tiny_scenes, monkeypatch):

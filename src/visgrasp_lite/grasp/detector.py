@@ -16,12 +16,14 @@ returns the rectangles in the image's own pixels, best first.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
 import pickle
 import warnings
 import zipfile
+from collections import OrderedDict
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Iterable
@@ -60,6 +62,30 @@ class Prepared:
     features: dict = field(default_factory=dict, repr=False)
     depth: np.ndarray | None = None  # (N, S/2, S/2) metres at the maps' resolution (multi-task targets), 0 = none
     labels: np.ndarray | None = None  # (N,) grip class per crop (design A2's third task)
+    scoring: OrderedDict = field(default_factory=OrderedDict, repr=False)  # see :meth:`scoring_features`
+
+    SCORING_KEPT = 3  # sets of crops whose full-precision features :meth:`scoring_features` keeps
+
+    def scoring_features(self, net: FCRN, idx: np.ndarray, batch_size: int) -> list[list[torch.Tensor]]:
+        """The frozen encoder's features (full precision) of the crops ``idx``, batch by batch
+        of ``batch_size`` as :func:`~visgrasp_lite.training.predict` computes them: the
+        networks scored on the same crops (the recipe rows, the training crops of every M)
+        decode them instead of each running the encoder again, and get the maps a full
+        forward pass gives, to the bit.  Kept for the last :attr:`SCORING_KEPT` sets of crops,
+        keyed by the encoder's weights (a network loaded with other weights gets its own)."""
+        idx = np.asarray(idx, np.int64)
+        key = (encoder_fingerprint(net), self.images.shape[1:], idx.tobytes(), int(batch_size))
+        if key in self.scoring:
+            self.scoring.move_to_end(key)
+            return self.scoring[key]
+        enc = to_device(net).eval()
+        with torch.no_grad():
+            out = [enc.features(to_device(normalize(self.images[idx[s:s + batch_size]]).contiguous()))
+                   for s in range(0, len(idx), batch_size)]
+        self.scoring[key] = out
+        while len(self.scoring) > self.SCORING_KEPT:
+            self.scoring.popitem(last=False)
+        return out
 
     def views(self, net: FCRN, views: int) -> list[list[torch.Tensor]]:
         """:func:`encoder_views` of every crop, computed on the first call for this encoder and
@@ -92,6 +118,15 @@ class Prepared:
             feats = [encoder_views(net, np.stack(images[c]), 1)[0] for c in range(copies)]
             self.features[key] = (feats, rects)
         return self.features[key]
+
+
+def encoder_fingerprint(net: FCRN) -> str:
+    """A digest of the encoder's weights and batch-norm statistics (what its features depend on)."""
+    h = hashlib.blake2b(net.encoder_name.encode(), digest_size=16)
+    for name, t in net.encoder.state_dict().items():
+        h.update(name.encode())
+        h.update(t.detach().cpu().contiguous().numpy().tobytes())
+    return h.hexdigest()
 
 
 def prepare(ds: GraspDataset, size: int) -> Prepared:
@@ -316,16 +351,34 @@ class GraspDetector:
         """Belief maps (N, M, S/2, S/2) of crops (N, S, S, 3)."""
         return predict(self._net(), crops, batch_size, transform=normalize, channels_last=False).numpy()
 
-    def rank(self, maps: np.ndarray, sw: Stopwatch | None = None) -> tuple[np.ndarray, list, list[GraspRectangle | None]]:
+    def scoring_maps(self, data: Prepared, idx: np.ndarray, batch_size: int = 8) -> np.ndarray:
+        """:meth:`predict_maps` of the crops ``idx`` of ``data``, the same to the bit, for a
+        scoring that reads only accuracies: with a frozen encoder only the decoder runs, on
+        :meth:`Prepared.scoring_features` (so its time is not the network's)."""
+        net = self._net()
+        if not (isinstance(net, FCRN) and net.encoder_frozen) or not len(idx):
+            return self.predict_maps(data.images[np.asarray(idx, np.int64)], batch_size)
+        feats = data.scoring_features(net, idx, batch_size)
+        to_device(net).eval()
+        with torch.no_grad():
+            return torch.cat([net.decode(f).cpu() for f in feats]).numpy()
+
+    def rank(self, maps: np.ndarray, sw: Stopwatch | None = None, fit_single: bool = True
+             ) -> tuple[np.ndarray, list, list[GraspRectangle | None]]:
         """For one image's M maps: the ranking (best first), the mixture fits and the rectangle
         each map decodes to (crop pixels; None for a deformed map, ranked last; clear maps
-        first).  ``sw`` times the two stages as ``conversion`` and ``ranking``."""
+        first).  ``sw`` times the two stages as ``conversion`` and ``ranking``.  A single map
+        (M = 1) needs no ranking: with ``fit_single=False`` its mixture is not fitted (fits
+        ``[None]``), as a scoring that reads only the order wants."""
         sw = sw or Stopwatch()
         with sw("conversion"):
             decoded, clear = zip(*[self.codec.read_crop(mp) for mp in maps])
         decoded = list(decoded)
         with sw("ranking"):
-            order, fits = rank_hypotheses(maps, [d is not None for d in decoded], clear)
+            if len(maps) == 1 and not fit_single:
+                order, fits = np.zeros(1, int), [None]
+            else:
+                order, fits = rank_hypotheses(maps, [d is not None for d in decoded], clear)
         return order, fits, decoded
 
     def predict(self, image: np.ndarray, depth: np.ndarray | None = None) -> list[dict[str, Any]]:

@@ -69,11 +69,17 @@ def evaluate(detector: GraspDetector, data: Prepared, idx: np.ndarray, timing_im
     first ``timing_images`` test crops, the profile's ``fcrn.timing_images``), ``network_batched`` the per-image time in batches of 8,
     then the ranking and the conversion to rectangles; ``total`` adds the first three.  With
     ``timing_images=0`` (a scoring that reads only accuracies: the training crops', the recipe
-    rows') no image is timed alone, and ``network`` and ``total`` are None."""
+    rows') no image is timed alone, and ``network`` and ``total`` are None; nor is the batch
+    (``network_batched`` is None): the maps come from :meth:`GraspDetector.scoring_maps`, the
+    encoder's features of these crops computed once for every network scored on them, and a
+    single map's (M = 1) mixture is not fitted, as it has nothing to be ranked against."""
     codec = detector.codec
     sw = Stopwatch()
-    with sw("network_batched"):
-        maps = detector.predict_maps(data.images[idx])
+    if timing_images > 0:
+        with sw("network_batched"):
+            maps = detector.predict_maps(data.images[idx])
+    else:  # accuracies only: the encoder's features of these crops computed once for every network scored on them
+        maps = detector.scoring_maps(data, idx)
     probe = data.images[idx[:max(0, timing_images)]]
     single = [median_ms(lambda im=im: detector.predict_maps(im[None]), repeats=3, warmup=1) for im in probe]
     top, lower, upper, mean_h, mean_d, ceiling, consistent, per = [], [], [], [], [], [], [], []
@@ -81,7 +87,7 @@ def evaluate(detector: GraspDetector, data: Prepared, idx: np.ndarray, timing_im
         truths = rectangles_from_array(data.rects[i])
         ceiling.append(any((d := codec.decode_crop(codec.encode_crop(t))) is not None and cornell_match(d, truths)
                            for t in truths))
-        order, _, decoded = detector.rank(maps[k], sw)
+        order, _, decoded = detector.rank(maps[k], sw, fit_single=False)
         ok = [d is not None and cornell_match(d, truths) for d in decoded]
         top.append(ok[order[0]])
         lower.append(all(ok))
@@ -99,7 +105,7 @@ def evaluate(detector: GraspDetector, data: Prepared, idx: np.ndarray, timing_im
                "accuracy_mean_decodable": 100 * float(np.mean(mean_d)),
                "images": len(idx), "accuracy_ceiling": 100 * float(np.mean(ceiling)),
                "accuracy_top_consistency": 100 * float(np.mean(consistent)),
-               "ms_per_image": {"network": net, "network_batched": ms["network_batched"], "ranking": ms["ranking"],
+               "ms_per_image": {"network": net, "network_batched": ms.get("network_batched"), "ranking": ms["ranking"],
                                 "conversion": ms["conversion"],
                                 "total": None if net is None else net + ms["ranking"] + ms["conversion"]}}
     return CellResult(metrics, per, maps, np.asarray(idx), detector)

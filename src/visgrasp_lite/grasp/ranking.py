@@ -33,6 +33,21 @@ def _log_gauss(x: np.ndarray, mean: np.ndarray, cov: np.ndarray) -> np.ndarray:
     return -0.5 * (quad + np.log(det) + 2 * np.log(2 * np.pi))
 
 
+_LOG_2PI_2 = 2 * np.log(2 * np.pi)
+
+
+def _log_joint(xs: np.ndarray, ys: np.ndarray, pis: np.ndarray, means: np.ndarray, covs: np.ndarray) -> np.ndarray:
+    """(K, n): log pi_j + :func:`_log_gauss` of component j at the points (``xs``, ``ys``), all
+    components at once.  Laid out component by row, so that reducing over the components is
+    a sum of rows: the same arithmetic as one column per component, without numpy's slow
+    reductions along a short last axis."""
+    a, b, c = covs[:, 0, 0, None], covs[:, 0, 1, None], covs[:, 1, 1, None]
+    det = a * c - b * b
+    dx, dy = xs - means[:, 0, None], ys - means[:, 1, None]
+    quad = (c * dx * dx - 2 * b * dx * dy + a * dy * dy) / det
+    return np.log(pis + 1e-300)[:, None] + -0.5 * (quad + np.log(det) + _LOG_2PI_2)
+
+
 def fit_gmm(m: np.ndarray, k: int = 2, iters: int = 30, reg: float = 0.25, floor: float = 0.0) -> GMMFit:
     """Weighted EM on pixel coordinates with weights ``max(map - floor, 0)``."""
     m = np.asarray(m, np.float64)
@@ -41,6 +56,7 @@ def fit_gmm(m: np.ndarray, k: int = 2, iters: int = 30, reg: float = 0.25, floor
     if w.sum() <= 0 or len(w) < k:
         return GMMFit(np.full(k, 1 / k), np.zeros((k, 2)), np.tile(np.eye(2), (k, 1, 1)), -np.inf)
     x = np.stack([xs, ys], 1).astype(np.float64)
+    px, py = x[:, 0].copy(), x[:, 1].copy()
     w = w / w.sum()
     # initialise at the strongest pixel and the weighted point farthest from it
     first = x[np.argmax(w)]
@@ -48,21 +64,21 @@ def fit_gmm(m: np.ndarray, k: int = 2, iters: int = 30, reg: float = 0.25, floor
     means = np.stack([first, second])[:k] if k == 2 else x[np.random.default_rng(0).choice(len(x), k, p=w)]
     covs = np.tile(np.eye(2) * 4.0, (k, 1, 1))
     pis = np.full(k, 1 / k)
+    ridge = reg * np.eye(2)
     for _ in range(iters):
-        logp = np.stack([np.log(pis[j] + 1e-300) + _log_gauss(x, means[j], covs[j]) for j in range(k)], 1)
-        mx = logp.max(1, keepdims=True)
-        resp = np.exp(logp - mx)
-        resp /= resp.sum(1, keepdims=True)
-        r = resp * w[:, None]
+        logp = _log_joint(px, py, pis, means, covs)  # E step: responsibilities, (K, n)
+        resp = np.exp(logp - logp.max(0))
+        resp /= resp.sum(0)
+        r = np.ascontiguousarray((resp * w).T)  # M step, on (n, K)
         nk = r.sum(0) + 1e-12
         pis = nk / nk.sum()
         means = (r.T @ x) / nk[:, None]
         for j in range(k):
             d = x - means[j]
-            covs[j] = (r[:, j, None] * d).T @ d / nk[j] + reg * np.eye(2)
-    logp = np.stack([np.log(pis[j] + 1e-300) + _log_gauss(x, means[j], covs[j]) for j in range(k)], 1)
-    mx = logp.max(1)
-    ll = float((w * (mx + np.log(np.exp(logp - mx[:, None]).sum(1)))).sum())
+            covs[j] = (r[:, j, None] * d).T @ d / nk[j] + ridge
+    logp = _log_joint(px, py, pis, means, covs)
+    mx = logp.max(0)
+    ll = float((w * (mx + np.log(np.exp(logp - mx).sum(0)))).sum())
     return GMMFit(pis, means, covs, ll)
 
 
