@@ -282,6 +282,8 @@ def test_accuracy_only_scoring_decodes_kept_features_to_the_same_maps_and_ranks(
     equal a full forward pass bit for bit, the kept features must be reused by a second network
     with the same encoder and not by one with other encoder weights, and the accuracies must be
     those of a timed scoring.  M = 1 skips the mixture fit only where nothing reads it."""
+    from dataclasses import replace
+
     from visgrasp_lite.config import get_config
     from visgrasp_lite.grasp.detector import GraspDetector, Prepared, prepare
     from visgrasp_lite.grasp.evaluation import evaluate
@@ -300,20 +302,24 @@ def test_accuracy_only_scoring_decodes_kept_features_to_the_same_maps_and_ranks(
         assert {k: v for k, v in timed.metrics.items() if k.startswith("accuracy")} == \
                {k: v for k, v in untimed.metrics.items() if k.startswith("accuracy")}
         assert untimed.metrics["ms_per_image"]["network_batched"] is None
+        assert timed.metrics["ms_per_image"]["ranking"] > 0  # a timed scoring fits even one map, as predict does
     assert len(prep.scoring) == 1  # both networks decoded the one encoder's kept features
+    flipped = replace(prep, images=np.ascontiguousarray(prep.images[:, ::-1]))  # (shares the kept features)
+    assert np.array_equal(one.scoring_maps(flipped, test), one.predict_maps(flipped.images[test]))
+    assert len(prep.scoring) == 2  # other pixels under the same indices: features of their own
     other = GraspDetector(cfg, 1).fit(prep, train, 0, progress=False)
     with torch.no_grad():
         other.model.encoder.parameters().__next__().mul_(1.01)  # other encoder weights: its own features
     assert not np.array_equal(other.predict_maps(prep.images[test]), one.predict_maps(prep.images[test]))
     assert np.array_equal(other.scoring_maps(prep, test), other.predict_maps(prep.images[test]))
-    assert len(prep.scoring) == 2
+    assert len(prep.scoring) == 3
     for s in range(Prepared.SCORING_KEPT + 1):  # only the last few sets of crops are kept
         one.scoring_maps(prep, idx[s:s + 2])
     assert len(prep.scoring) == Prepared.SCORING_KEPT
     order, fits, _ = one.rank(one.predict_maps(prep.images[test[:1]])[0], fit_single=False)
     assert list(order) == [0] and fits == [None]
     order, fits, _ = one.rank(one.predict_maps(prep.images[test[:1]])[0])  # a user's prediction: still fitted
-    assert list(order) == [0] and fits[0].log_likelihood is not None
+    assert list(order) == [0] and np.isfinite(fits[0].log_likelihood) and fits[0].means.shape == (2, 2)
 
 
 def test_each_scored_network_is_timed_on_the_profiles_timing_crops(tiny_scenes, monkeypatch):

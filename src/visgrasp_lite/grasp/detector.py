@@ -53,7 +53,8 @@ MODEL_FORMAT = "visgrasp-lite fcrn 2"  # 2: up-projections as transposed convolu
 class Prepared:
     """The crops a detector sees (N, S, S, 3), their ground-truth rectangles in crop pixels,
     the image ids and each image's :class:`Crop` (to map predictions back).  ``features``
-    keeps the frozen encoder's features of every crop once computed (see :meth:`views`)."""
+    keeps the frozen encoder's features of every crop once computed (see :meth:`views`), and
+    ``scoring`` those of the crops an accuracy-only scoring reads (:meth:`scoring_features`)."""
 
     images: np.ndarray
     rects: list[np.ndarray]
@@ -66,25 +67,32 @@ class Prepared:
 
     SCORING_KEPT = 3  # sets of crops whose full-precision features :meth:`scoring_features` keeps
 
-    def scoring_features(self, net: FCRN, idx: np.ndarray, batch_size: int) -> list[list[torch.Tensor]]:
+    def scoring_features(self, net: FCRN, idx: np.ndarray, batch_size: int = 8) -> list[list[torch.Tensor]]:
         """The frozen encoder's features (full precision) of the crops ``idx``, batch by batch
         of ``batch_size`` as :func:`~visgrasp_lite.training.predict` computes them: the
         networks scored on the same crops (the recipe rows, the training crops of every M)
         decode them instead of each running the encoder again, and get the maps a full
-        forward pass gives, to the bit.  Kept for the last :attr:`SCORING_KEPT` sets of crops,
-        keyed by the encoder's weights (a network loaded with other weights gets its own)."""
+        forward pass gives (on the CPU, to the bit).  Kept for the last :attr:`SCORING_KEPT`
+        sets of crops, keyed by the encoder's weights and the crops' pixels (a network with
+        other weights, or other images under the same indices, gets its own)."""
         idx = np.asarray(idx, np.int64)
-        key = (encoder_fingerprint(net), self.images.shape[1:], idx.tobytes(), int(batch_size))
-        if key in self.scoring:
+        crops = self.images[idx]
+        pixels = hashlib.blake2b(crops.tobytes(), digest_size=16)
+        pixels.update(repr(crops.shape).encode())
+        key = (encoder_fingerprint(net), pixels.hexdigest(), int(batch_size))
+        out = self.scoring.get(key)
+        if out is None:
+            enc = to_device(net).eval()
+            with torch.no_grad():
+                out = [enc.features(to_device(normalize(crops[s:s + batch_size]).contiguous()))
+                       for s in range(0, len(idx), batch_size)]
+            self.scoring[key] = out
+        try:
             self.scoring.move_to_end(key)
-            return self.scoring[key]
-        enc = to_device(net).eval()
-        with torch.no_grad():
-            out = [enc.features(to_device(normalize(self.images[idx[s:s + batch_size]]).contiguous()))
-                   for s in range(0, len(idx), batch_size)]
-        self.scoring[key] = out
-        while len(self.scoring) > self.SCORING_KEPT:
-            self.scoring.popitem(last=False)
+            while len(self.scoring) > self.SCORING_KEPT:
+                self.scoring.popitem(last=False)
+        except KeyError:  # (another thread sharing this object evicted it meanwhile: the features are still ours)
+            pass
         return out
 
     def views(self, net: FCRN, views: int) -> list[list[torch.Tensor]]:
@@ -200,6 +208,19 @@ def precompute_features(data: Prepared, cfg: FCRNConfig) -> None:
         data.views(net, dihedral_views(cfg))
         if cfg.copies:
             data.copies(net, cfg.copies, translate_px(cfg))
+
+
+def precompute_scoring(data: Prepared, cfg: FCRNConfig, crop_sets: Iterable[np.ndarray]) -> None:
+    """Compute, once, the frozen encoder's features of each set of crops that accuracy-only
+    scorings will read (:meth:`Prepared.scoring_features`, at most :attr:`Prepared.SCORING_KEPT`
+    sets), so that every network scored on them, in this process or in a worker sharing
+    ``data``, decodes the same kept features and none pays for them; nothing where ``cfg``'s
+    encoder trains (its features change with every network)."""
+    if not cfg.freeze_encoder:
+        return
+    net = build_fcrn(cfg, 1)
+    for idx in crop_sets:
+        data.scoring_features(net, idx)
 
 
 class FeatureDecoder(nn.Module):
@@ -352,9 +373,9 @@ class GraspDetector:
         return predict(self._net(), crops, batch_size, transform=normalize, channels_last=False).numpy()
 
     def scoring_maps(self, data: Prepared, idx: np.ndarray, batch_size: int = 8) -> np.ndarray:
-        """:meth:`predict_maps` of the crops ``idx`` of ``data``, the same to the bit, for a
-        scoring that reads only accuracies: with a frozen encoder only the decoder runs, on
-        :meth:`Prepared.scoring_features` (so its time is not the network's)."""
+        """:meth:`predict_maps` of the crops ``idx`` of ``data`` (on the CPU, the same to the bit)
+        for a scoring that reads only accuracies: with a frozen encoder only the decoder runs,
+        on :meth:`Prepared.scoring_features` (so its time is not the network's)."""
         net = self._net()
         if not (isinstance(net, FCRN) and net.encoder_frozen) or not len(idx):
             return self.predict_maps(data.images[np.asarray(idx, np.int64)], batch_size)

@@ -70,9 +70,10 @@ def evaluate(detector: GraspDetector, data: Prepared, idx: np.ndarray, timing_im
     then the ranking and the conversion to rectangles; ``total`` adds the first three.  With
     ``timing_images=0`` (a scoring that reads only accuracies: the training crops', the recipe
     rows') no image is timed alone, and ``network`` and ``total`` are None; nor is the batch
-    (``network_batched`` is None): the maps come from :meth:`GraspDetector.scoring_maps`, the
-    encoder's features of these crops computed once for every network scored on them, and a
-    single map's (M = 1) mixture is not fitted, as it has nothing to be ranked against."""
+    (``network_batched`` is None): the maps come from :meth:`GraspDetector.scoring_maps`, which
+    decodes the encoder's features of these crops kept in ``data``, and a single map's (M = 1)
+    mixture is not fitted, as it has nothing to be ranked against (a timed scoring fits it, as
+    :meth:`GraspDetector.predict` does, so that the ranking time is what a user's image costs)."""
     codec = detector.codec
     sw = Stopwatch()
     if timing_images > 0:
@@ -87,7 +88,7 @@ def evaluate(detector: GraspDetector, data: Prepared, idx: np.ndarray, timing_im
         truths = rectangles_from_array(data.rects[i])
         ceiling.append(any((d := codec.decode_crop(codec.encode_crop(t))) is not None and cornell_match(d, truths)
                            for t in truths))
-        order, _, decoded = detector.rank(maps[k], sw, fit_single=False)
+        order, _, decoded = detector.rank(maps[k], sw, fit_single=timing_images > 0)
         ok = [d is not None and cornell_match(d, truths) for d in decoded]
         top.append(ok[order[0]])
         lower.append(all(ok))

@@ -17,7 +17,7 @@ from ..timing import median_ms
 from ..training import init_seed, make_optimizer, step
 from . import thesis
 from .detector import (FeatureDecoder, GraspDetector, build_fcrn, caches_features, fold_epochs, for_set, largest,
-                       precompute_features, prepare, train_settings)
+                       precompute_features, precompute_scoring, prepare, train_settings)
 from .evaluation import CellResult, aggregate, evaluate, grasp_splits, per_family
 from .geometry import GraspRectangle
 from .loss import meta_loss
@@ -241,6 +241,7 @@ def _fit_and_score(prep: Any, job: tuple, threads: int) -> tuple[Any, dict | Non
 # fcrn-recipe: the profile's recipe on fewer scenes, then as it is, then with each of its choices
 # undone, all on the same image-wise fold, at M = 1 and at the profile's largest M.
 FEWER_OBJECTS = 6  # objects per family of the smaller set (the book's first fast profile had 6)
+SCORED_TRAIN_CROPS = 150  # training crops each row's networks are also scored on (the train column)
 EARLIER_FG_WEIGHT = 20.0  # the per-pixel foreground weight of this book's earlier CPU recipe
 
 
@@ -317,7 +318,12 @@ def fcrn_recipe(ctx: Context) -> Outcome:
     for _name, vcfg, objects, many in variants:
         train = fold.train if objects is None else fold.train[(ds.object_ids[fold.train] % 1000) < objects]
         jobs.append(("fcrn", replace(vcfg, timing_images=0),  # the rows read accuracies: no image timed alone
-                     (1, multi) if many and multi > 1 else (1,), train, fold.test, seed, False, None, None, 150))
+                     (1, multi) if many and multi > 1 else (1,), train, fold.test, seed, False, None, None,
+                     SCORED_TRAIN_CROPS))
+    t = time.perf_counter()  # the encoder's features of the crops every row is scored on, once for all rows
+    scored = {np.asarray(a, np.int64).tobytes(): a for a in [fold.test] + [job[3][:SCORED_TRAIN_CROPS] for job in jobs]}
+    precompute_scoring(prep, cfg, scored.values())
+    scoring_seconds = time.perf_counter() - t
     done = ctx.run_cells(_timed_fit_and_score, jobs, [(name,) for name, *_ in variants], tag="recipe rows",
                          fingerprint=ds.fingerprint(), shared=prep, workers=cfg.workers or None)
     rows = {}
@@ -339,7 +345,7 @@ def fcrn_recipe(ctx: Context) -> Outcome:
                "encoder frozen": _step_ms(cfg, prep, idx, True, False, seed),
                "encoder frozen, features cached": _step_ms(cfg, prep, idx, True, True, seed)}
     metrics = {"variants": rows, "test_images": int(len(fold.test)), "step_ms": step_ms, "batch": len(idx),
-               "wall_seconds": time.perf_counter() - t0}
+               "scoring_feature_seconds": scoring_seconds, "wall_seconds": time.perf_counter() - t0}
     return Outcome(metrics=metrics, data_fingerprint=ds.fingerprint(), artifacts={"dataset": ds, "prepared": prep})
 
 
