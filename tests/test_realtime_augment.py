@@ -257,6 +257,35 @@ def test_a_trained_network_is_reused_from_the_cache(tmp_path, monkeypatch):
     assert not reused_c
 
 
+def test_the_grip_weighted_loss_is_its_own_network_and_weights_by_inverse_frequency(tmp_path, monkeypatch):
+    """``realtime.class_weights`` trains another network (not read back from the unweighted one's
+    cache) whose loss weights each grip by the inverse of its frequency (fit_classifier's)."""
+    import torch
+
+    from visgrasp_lite import training
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.realtime.system import train_network, with_class_weights
+
+    monkeypatch.setenv("VISGRASP_CACHE", str(tmp_path))
+    cfg = get_config("smoke")
+    assert cfg.realtime.class_weights and not with_class_weights(cfg, False).realtime.class_weights
+    rng = np.random.default_rng(0)
+    X, y = rng.normal(size=(40, 1, 36, 48)).astype(np.float32), np.repeat([0, 1, 2, 3], [4, 6, 10, 20])
+    seen = []
+    real_loss = torch.nn.CrossEntropyLoss
+
+    def spy(*a, **k):
+        seen.append(k.get("weight"))
+        return real_loss(*a, **k)
+
+    monkeypatch.setattr(training.nn, "CrossEntropyLoss", spy)
+    w, reused_w = train_network(cfg, X, y, 4, train_seed=0, epochs=1, progress=False)
+    u, reused_u = train_network(with_class_weights(cfg, False), X, y, 4, train_seed=0, epochs=1, progress=False)
+    assert not reused_w and not reused_u  # two networks, two cache entries
+    assert seen[1] is None and torch.allclose(seen[0], torch.tensor([40 / 16, 40 / 24, 40 / 40, 40 / 80]))
+    assert any((a != b).any() for a, b in zip(w.state_dict().values(), u.state_dict().values()))
+
+
 def test_snapshot_memo_shares_snapshots_and_gives_what_each_network_gets_alone(monkeypatch):
     """The networks of one experiment share the test frames' snapshots (SnapshotMemo): each gets
     what it gets alone, the pipeline runs once per frame, and another webcam set is refused."""

@@ -380,3 +380,44 @@ def test_the_weakest_grips_objects_are_read_against_their_familys_training_sizes
     rec5 = _test_record({8000: ("lateral", {"pinch": 7}, 0), 2: ("pinch", {"pinch": 7}, 0)}, grips5)
     said = rt_report.weakest_grip_sentence(rec5, cards, _objects((8000, "card", (5.5, 4.0, 0.1))), {8001, 8002})
     assert "weakest grip is lateral" in said and "no card with the lateral grip" not in said
+
+
+def _weighted_record(weighted: dict, unweighted: dict | None):
+    """A real-time record with what the before/after table and the class-weight sentence read."""
+    from types import SimpleNamespace
+
+    def spread(r):
+        return {"runs": [{}, {}], "accuracy_mean": r["all"], "accuracy_seen_mean": r["all"] + 1,
+                "accuracy_novel_mean": r["novel"], "per_grip_min": r["grips"]}
+
+    grips = {"pinch": 10.0, "tripod": 20.0, "palmar_wrist_neutral": 30.0, "palmar_wrist_pronated": 40.0}
+    m = {"before": {"accuracy": 40.5, "accuracy_seen": 55.4, "accuracy_novel": 33.0, "per_grip": grips},
+         "seeds": spread(weighted), "training": {"class_weights": unweighted is not None}}
+    if unweighted is not None:
+        m["unweighted"] = spread(unweighted)
+    return SimpleNamespace(metrics=m)
+
+
+def test_the_class_weights_row_and_sentence_come_from_both_trainings():
+    g = {"pinch": 42.9, "tripod": 100.0, "palmar_wrist_neutral": 97.6, "palmar_wrist_pronated": 76.2}
+    gw = {**g, "pinch": 52.4, "palmar_wrist_pronated": 74.6}
+    rec = _weighted_record({"all": 78.0, "novel": 74.6, "grips": gw}, {"all": 77.1, "novel": 75.0, "grips": g})
+    table = rt_report.before_after_table(rec)
+    assert list(table.index) == ["before (first pipeline, clean training images)",
+                                 "now, unweighted loss (mean of 2 networks; per grip the worst)",
+                                 "now, grip-weighted loss (mean of 2 networks; per grip the worst)", "target"]
+    assert table.loc["now, unweighted loss (mean of 2 networks; per grip the worst)", "pinch (%)"] == 42.9
+    assert table.loc["now, grip-weighted loss (mean of 2 networks; per grip the worst)", "pinch (%)"] == 52.4
+    said = rt_report.class_weight_sentence(rec)
+    assert "rose from 77.1 to 78.0 % overall" in said and "fell from 75.0 to 74.6 % on the novel" in said
+    assert "worst grip, pinch, rose from 42.9 to 52.4 %" in said and "weighted networks' worst grip is pinch (52.4 %)" in said
+    # the other way round: the sentence says what happened, not what was hoped
+    back = _weighted_record({"all": 77.1, "novel": 75.0, "grips": g}, {"all": 78.0, "novel": 75.0, "grips": gw})
+    said = rt_report.class_weight_sentence(back)
+    assert "fell from 78.0 to 77.1 % overall" in said and "stayed at 75.0 % on the novel" in said
+    assert "worst grip, pinch, fell from 52.4 to 42.9 %" in said
+    # a run trained one way only: no row, no sentence
+    one = _weighted_record({"all": 78.0, "novel": 74.6, "grips": gw}, None)
+    assert list(rt_report.before_after_table(one).index) == ["before (first pipeline, clean training images)",
+                                                              "now (mean of 2 networks; per grip the worst)", "target"]
+    assert rt_report.class_weight_sentence(one) == ""

@@ -25,7 +25,7 @@ from .emg import Calibration, EMGSimulator
 from .snapshot import SnapshotPipeline, mask_iou
 from .photos import photo_test
 from .predictor import RealtimeGripModel
-from .system import RealtimeSetup, held_out_accuracy, prepare_realtime, real_library
+from .system import RealtimeSetup, held_out_accuracy, prepare_realtime, real_library, with_class_weights
 from .user import SimulatedUser, correction_by_aim, run_protocol, summarise
 
 TRIGGER_LEVELS = (0.5, 0.7, 0.9, 1.0)
@@ -231,8 +231,8 @@ def webcam_box_size(setup: RealtimeSetup) -> float:
 
 def before(config: Config, grips: int | None) -> dict[str, Any]:
     """The test as this book first ran it: the network trained on the clean turntable images
-    only (the cnn section's epochs, no randomised frames) and the first pipeline."""
-    setup = prepare_realtime(config, False, copies=0, grips=grips, epochs=config.cnn.epochs)
+    only (the cnn section's epochs, no randomised frames, an unweighted loss) and the first pipeline."""
+    setup = prepare_realtime(with_class_weights(config, False), False, copies=0, grips=grips, epochs=config.cnn.epochs)
     m, _ = evaluate(dataclasses.replace(setup, pipeline=SnapshotPipeline.first_version(setup.pipeline)))
     return summary(m)
 
@@ -317,11 +317,15 @@ def realtime(ctx: Context, augment: str | None = None, grips: int | None = None,
         if photos is not None:
             pm, _ = photo_test(RealtimeGripModel.from_setup(other), photos)
             runs[-1]["photos"] = {k: pm[k] for k in ("accuracy", "per_grip")}
-    metrics["seeds"] = {"train_seeds": [cfg.seed + s for s in range(len(runs))], "runs": runs,
-                        **{f"{k}_{stat}": float(fn([r[k] for r in runs]))
-                           for k in ("accuracy", "accuracy_seen", "accuracy_novel")
-                           for stat, fn in (("mean", np.mean), ("min", np.min), ("max", np.max))},
-                        "per_grip_min": {g: float(min(r["per_grip"][g] for r in runs)) for g in runs[0]["per_grip"]}}
+    metrics["seeds"] = spread(runs, cfg.seed)
+    if library is None and cfg.realtime.class_weights:  # what the weighted loss bought: the same networks without it
+        plain = []
+        for s in tqdm(range(len(runs)), desc="networks with an unweighted loss", disable=not ctx.progress, leave=False):
+            other = prepare_realtime(with_class_weights(cfg, False), False, augmentations=names, grips=grips,
+                                     train_seed=cfg.seed + s)
+            m, _ = evaluate(other, memo)
+            plain.append({k: m[k] for k in keys})
+        metrics["unweighted"] = spread(plain, cfg.seed)
     if photos is not None:
         acc = [r["photos"]["accuracy"] for r in runs]
         metrics["photos"].update(accuracy_mean=float(np.mean(acc)), accuracy_min=float(np.min(acc)),
@@ -332,6 +336,16 @@ def realtime(ctx: Context, augment: str | None = None, grips: int | None = None,
                        photos.fingerprint() if photos is not None else "")
     return Outcome(metrics=metrics, thesis=thesis.REALTIME, data_fingerprint=data,
                    artifacts={"setup": setup, "rows": rows, "photos": photos, "photo_rows": photo_rows})
+
+
+def spread(runs: list[dict[str, Any]], seed: int) -> dict[str, Any]:
+    """Networks trained with seeds ``seed``, ``seed + 1``, ... (``runs``: each one's accuracy,
+    seen, novel and per grip): each accuracy's mean, min and max, and each grip's worst."""
+    return {"train_seeds": [seed + s for s in range(len(runs))], "runs": runs,
+            **{f"{k}_{stat}": float(fn([r[k] for r in runs]))
+               for k in ("accuracy", "accuracy_seen", "accuracy_novel")
+               for stat, fn in (("mean", np.mean), ("min", np.min), ("max", np.max))},
+            "per_grip_min": {g: float(min(r["per_grip"][g] for r in runs)) for g in runs[0]["per_grip"]}}
 
 
 ABLATION = ("none", "all") + tuple(f"all-{a}" for a in AUGMENTATIONS)

@@ -509,18 +509,46 @@ def weakest_grip_sentence(rec: ResultRecord, library: Any, webcam: Any, train_ob
     return head + " " + "; ".join(parts) + "."
 
 
+def class_weight_sentence(rec: ResultRecord) -> str:
+    """What weighting the loss by grip frequency changed, from this run's networks trained both
+    ways (the same data and seeds); empty where the run trained only one way."""
+    if "unweighted" not in rec.metrics:
+        return ""
+    w, u = rec.metrics["seeds"], rec.metrics["unweighted"]
+    worst = min(u["per_grip_min"], key=u["per_grip_min"].get)
+
+    def moved(a: float, b: float) -> str:
+        if round(a, 1) == round(b, 1):
+            return f"stayed at {a:.1f} %"
+        return f"{'rose' if b > a else 'fell'} from {a:.1f} to {b:.1f} %"
+
+    return (f"With the loss weighted by each grip's frequency in the training set, the mean over {len(w['runs'])} "
+            f"networks {moved(u['accuracy_mean'], w['accuracy_mean'])} overall and "
+            f"{moved(u['accuracy_novel_mean'], w['accuracy_novel_mean'])} on the novel objects; the unweighted networks' "
+            f"worst grip, {SHORT[worst]}, {moved(u['per_grip_min'][worst], w['per_grip_min'][worst])} on the worst network, "
+            f"and the weighted networks' worst grip is {SHORT[min(w['per_grip_min'], key=w['per_grip_min'].get)]} "
+            f"({min(w['per_grip_min'].values()):.1f} %).")
+
+
 def before_after_table(rec: ResultRecord) -> pd.DataFrame:
     """The test as first built (clean training images, first pipeline) beside this run's
     networks (mean, and the worst per grip) and the targets."""
     b, sd = rec.metrics["before"], rec.metrics["seeds"]
     cols = ["overall (%)", "seen (%)", "novel (%)"] + [f"{SHORT[g]} (%)" for g in b["per_grip"]]
-    return pd.DataFrame({
-        "before (first pipeline, clean training images)": [b["accuracy"], b["accuracy_seen"], b["accuracy_novel"],
-                                                           *b["per_grip"].values()],
-        f"now (mean of {len(sd['runs'])} networks; per grip the worst)": [
-            sd["accuracy_mean"], sd["accuracy_seen_mean"], sd["accuracy_novel_mean"], *sd["per_grip_min"].values()],
-        "target": [TARGETS["overall"], None, TARGETS["novel"]] + [TARGETS["every_grip"]] * len(b["per_grip"])},
-        index=cols).T.round(1)
+
+    def now(r: dict[str, Any]) -> list[float]:
+        return [r["accuracy_mean"], r["accuracy_seen_mean"], r["accuracy_novel_mean"], *r["per_grip_min"].values()]
+
+    weighted = rec.metrics.get("training", {}).get("class_weights", False)
+    rows = {"before (first pipeline, clean training images)": [b["accuracy"], b["accuracy_seen"], b["accuracy_novel"],
+                                                               *b["per_grip"].values()]}
+    if "unweighted" in rec.metrics:
+        rows[f"now, unweighted loss (mean of {len(rec.metrics['unweighted']['runs'])} networks; per grip the worst)"] = \
+            now(rec.metrics["unweighted"])
+    rows[f"now{', grip-weighted loss' if weighted else ''} (mean of {len(sd['runs'])} networks; per grip the worst)"] = \
+        now(sd)
+    rows["target"] = [TARGETS["overall"], None, TARGETS["novel"]] + [TARGETS["every_grip"]] * len(b["per_grip"])
+    return pd.DataFrame(rows, index=cols).T.round(1)
 
 
 def grips_table(rec4: ResultRecord, rec5: ResultRecord) -> pd.DataFrame:

@@ -192,13 +192,20 @@ def training_set(config: Config, tt: GraspDataset, train: np.ndarray, prep: Prep
     return X, y, info
 
 
+def with_class_weights(config: Config, on: bool) -> Config:
+    """``config`` with the real-time network's loss weighted by grip frequency (``on``) or not."""
+    return dataclasses.replace(config, realtime=dataclasses.replace(config.realtime, class_weights=bool(on)))
+
+
 def train_network(config: Config, X: np.ndarray, y: np.ndarray, n_classes: int, train_seed: int,
                   epochs: int, progress: bool = True) -> tuple[GripCNN, bool]:
-    """The two-layer CNN trained on ``X``, ``y``; a network trained from the same inputs,
-    settings, seed and torch thread count is read back from the cache instead (weights only),
-    and the second value says so."""
+    """The two-layer CNN trained on ``X``, ``y`` (the loss weighted by inverse grip frequency
+    with ``realtime.class_weights``); a network trained from the same inputs, settings, seed and
+    torch thread count is read back from the cache instead (weights only), and the second value
+    says so."""
     settings = dataclasses.replace(TrainSettings.from_config(config.cnn), epochs=epochs)
-    key = fingerprint("realtime-net", X.tobytes(), y.tobytes(), dataclasses.asdict(settings), n_classes, train_seed,
+    balanced = bool(config.realtime.class_weights)
+    key = fingerprint("realtime-net", X.tobytes(), y.tobytes(), dataclasses.asdict(settings), n_classes, train_seed, balanced,
                       torch.get_num_threads(), Path(sys.modules[GripCNN.__module__].__file__).read_bytes(),
                       Path(sys.modules[fit_classifier.__module__].__file__).read_bytes())
     path = Path(cache_dir()) / f"realtime-net-{key}.pt"
@@ -210,7 +217,8 @@ def train_network(config: Config, X: np.ndarray, y: np.ndarray, n_classes: int, 
             return model, True
         except Exception:  # a damaged cache file: train again
             pass
-    fit_classifier(model, X, y, settings, seed=train_seed, progress=progress, desc="two-layer CNN for the real-time tests")
+    fit_classifier(model, X, y, settings, seed=train_seed, progress=progress, desc="two-layer CNN for the real-time tests",
+                   class_weights=balanced)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     torch.save(model.state_dict(), tmp)
@@ -342,7 +350,9 @@ def prepare_realtime(config: Config, progress: bool = True, augmentations: tuple
     train_seed = config.seed if train_seed is None else int(train_seed)
     epochs = (config.realtime.epochs or config.cnn.epochs) if epochs is None else int(epochs)
     model, reused = train_network(config, X, y, len(tt.classes), train_seed, epochs, progress)
-    info.update(epochs=epochs, train_seed=train_seed, network_from_cache=reused)
+    info.update(epochs=epochs, train_seed=train_seed, network_from_cache=reused,
+                class_weights=bool(config.realtime.class_weights),
+                grip_counts={g: int(n) for g, n in zip(tt.classes, np.bincount(y, minlength=len(tt.classes)))})
     frames = {o: np.flatnonzero(webcam.object_ids == o) for o in objects}
     reference = training_distance(tt, train if len(train) else np.arange(len(tt)))  # real-only: the frames were
     #                                                        shrunk to the synthetic library's apparent size
