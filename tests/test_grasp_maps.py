@@ -104,11 +104,19 @@ def test_hand_written_em_agrees_with_scikit_learn():
     assert np.abs(ours - theirs).max() < 0.5
 
 
+def _log_gauss(x: np.ndarray, mean: np.ndarray, cov: np.ndarray) -> np.ndarray:
+    """Log-density of a 2-D Gaussian at points ``x`` (n, 2), with the 2 x 2 inverse written out:
+    the package's per-component code before the components were laid out side by side."""
+    dx, dy = x[:, 0] - mean[0], x[:, 1] - mean[1]
+    a, b, c = cov[0, 0], cov[0, 1], cov[1, 1]
+    det = a * c - b * b
+    quad = (c * dx * dx - 2 * b * dx * dy + a * dy * dy) / det
+    return -0.5 * (quad + np.log(det) + 2 * np.log(2 * np.pi))
+
+
 def _em_one_component_at_a_time(m: np.ndarray, k: int = 2, iters: int = 30, reg: float = 0.25, floor: float = 0.0):
     """fit_gmm as it was first written (a column per component, each from ``_log_gauss``): the
     reference the faster layout must reproduce to the bit, so that no ranking moves."""
-    from visgrasp_lite.grasp.ranking import _log_gauss
-
     m = np.asarray(m, np.float64)
     ys, xs = np.nonzero(m > floor)
     w = m[ys, xs] - floor

@@ -24,21 +24,12 @@ class GMMFit:
     log_likelihood: float  # map-weighted mean log-likelihood per unit of mass
 
 
-def _log_gauss(x: np.ndarray, mean: np.ndarray, cov: np.ndarray) -> np.ndarray:
-    """Log-density of a 2-D Gaussian at points ``x`` (n, 2), with the 2 x 2 inverse written out."""
-    dx, dy = x[:, 0] - mean[0], x[:, 1] - mean[1]
-    a, b, c = cov[0, 0], cov[0, 1], cov[1, 1]
-    det = a * c - b * b
-    quad = (c * dx * dx - 2 * b * dx * dy + a * dy * dy) / det
-    return -0.5 * (quad + np.log(det) + 2 * np.log(2 * np.pi))
-
-
 _LOG_2PI_2 = 2 * np.log(2 * np.pi)
 
 
 def _log_joint(xs: np.ndarray, ys: np.ndarray, pis: np.ndarray, means: np.ndarray, covs: np.ndarray) -> np.ndarray:
-    """(K, n): log pi_j + :func:`_log_gauss` of component j at the points (``xs``, ``ys``), all
-    components at once.  Laid out component by row, so that reducing over the components is
+    """(K, n): log pi_j + the log-density of 2-D Gaussian j (its 2 x 2 inverse written out) at
+    the points (``xs``, ``ys``), all components at once.  Laid out component by row, so that reducing over the components is
     a sum of rows: the same arithmetic as one column per component (for fewer than 8
     components, which numpy's sum along a row adds one by one), without numpy's slow
     reductions along a short last axis."""
