@@ -210,6 +210,13 @@ def test_ablation_and_five_grip_realtime_run(tmp_path):
     rec5, out5 = registry.run("realtime", config=cfg, progress=False, out=tmp_path, params={"grips": 5})
     assert rec5.metrics["classes"] == list(GRIPS5) and out5.artifacts["setup"].model.n_classes == 5
     assert set(rec5.metrics["per_grip"]) == set(GRIPS5)
+    # the weighted loss, and the same seeds' networks trained unweighted beside it, unless asked not to
+    assert rec5.metrics["training"]["class_weights"]
+    assert rec5.metrics["unweighted"]["train_seeds"] == rec5.metrics["seeds"]["train_seeds"]
+    assert set(rec5.metrics["unweighted"]["per_grip_min"]) == set(GRIPS5)
+    alone, _ = registry.run("realtime", config=cfg, progress=False, out=tmp_path,
+                            params={"grips": 5, "seeds": 1, "unweighted": False})
+    assert "unweighted" not in alone.metrics and alone.metrics["seeds"]["runs"][0] == rec5.metrics["seeds"]["runs"][0]
 
 
 def test_config_lists_every_augmentation_in_order():

@@ -403,21 +403,30 @@ def test_the_class_weights_row_and_sentence_come_from_both_trainings():
     gw = {**g, "pinch": 52.4, "palmar_wrist_pronated": 74.6}
     rec = _weighted_record({"all": 78.0, "novel": 74.6, "grips": gw}, {"all": 77.1, "novel": 75.0, "grips": g})
     table = rt_report.before_after_table(rec)
-    assert list(table.index) == ["before (first pipeline, clean training images)",
+    assert list(table.index) == ["before (first pipeline, clean training images, unweighted loss)",
                                  "now, unweighted loss (mean of 2 networks; per grip the worst)",
                                  "now, grip-weighted loss (mean of 2 networks; per grip the worst)", "target"]
     assert table.loc["now, unweighted loss (mean of 2 networks; per grip the worst)", "pinch (%)"] == 42.9
     assert table.loc["now, grip-weighted loss (mean of 2 networks; per grip the worst)", "pinch (%)"] == 52.4
     said = rt_report.class_weight_sentence(rec)
     assert "rose from 77.1 to 78.0 % overall" in said and "fell from 75.0 to 74.6 % on the novel" in said
-    assert "worst grip, pinch, rose from 42.9 to 52.4 %" in said and "weighted networks' worst grip is pinch (52.4 %)" in said
+    assert "worst grip, pinch, rose from 42.9 to 52.4 %" in said and "it is still the weighted networks' worst grip" in said
     # the other way round: the sentence says what happened, not what was hoped
     back = _weighted_record({"all": 77.1, "novel": 75.0, "grips": g}, {"all": 78.0, "novel": 75.0, "grips": gw})
     said = rt_report.class_weight_sentence(back)
     assert "fell from 78.0 to 77.1 % overall" in said and "stayed at 75.0 % on the novel" in said
-    assert "worst grip, pinch, fell from 52.4 to 42.9 %" in said
-    # a run trained one way only: no row, no sentence
+    assert "worst grip, pinch, fell from 52.4 to 42.9 %" in said and "still" in said
+    # another worst grip once weighted: named with its own number
+    shifted = _weighted_record({"all": 78.0, "novel": 74.6, "grips": {**gw, "pinch": 80.0}},
+                               {"all": 77.1, "novel": 75.0, "grips": g})
+    said = rt_report.class_weight_sentence(shifted)
+    assert "pinch, rose from 42.9 to 80.0 %" in said and "the weighted networks' worst grip is pronated (74.6 %)" in said
+    # a run trained one way only: no row, no sentence; the row says how its networks were trained
+    weighted_only = _weighted_record({"all": 78.0, "novel": 74.6, "grips": gw}, None)
+    weighted_only.metrics["training"]["class_weights"] = True
+    assert list(rt_report.before_after_table(weighted_only).index)[1] == \
+        "now, grip-weighted loss (mean of 2 networks; per grip the worst)"
     one = _weighted_record({"all": 78.0, "novel": 74.6, "grips": gw}, None)
-    assert list(rt_report.before_after_table(one).index) == ["before (first pipeline, clean training images)",
+    assert list(rt_report.before_after_table(one).index) == ["before (first pipeline, clean training images, unweighted loss)",
                                                               "now (mean of 2 networks; per grip the worst)", "target"]
     assert rt_report.class_weight_sentence(one) == ""

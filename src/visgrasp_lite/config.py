@@ -173,8 +173,9 @@ class RealtimeConfig:
     copies: int = 3
     epochs: int = 0  # 0: the cnn section's epochs
     grips: int = 4
-    class_weights: bool = True  # the loss weighted by inverse grip frequency in the training set (beyond the thesis):
-    #                             the book's target asks every grip, not the mean, to be right half the time
+    class_weights: bool = True  # the loss weighted by inverse grip frequency in the training set (beyond the thesis,
+    #                             which balanced its classes by photographing 71 more objects, 3.4.1): the book's
+    #                             targets ask every grip, not only the mean, to be right at least half the time
     ablation_copies: int = 1  # randomised frames per image in the ablation's networks (one per variant)
     ablation_view_step: int = 1  # the ablation's networks see every n-th turntable image
     seeds: int = 1  # networks trained (initialisation and shuffling seeds seed, seed + 1, ...) for the spread
@@ -340,7 +341,8 @@ THESIS_SETTINGS: dict[str, ThesisSetting] = {
                                                                   "by the depth-measured distance"),
     "realtime.depth_segment_m": ThesisSetting(0.0, "3.4.6, Fig 3.11", "an RGB webcam: the mask from edges only"),
     "realtime.jitter_scale": ThesisSetting("none", "3.4.6", "no randomised frames"),
-    "realtime.class_weights": ThesisSetting(False, "3.4.3", "an unweighted loss"),
+    "realtime.class_weights": ThesisSetting(False, "3.4.1, Eq A.17", "plain cross-entropy; the classes balanced "
+                                                                    "by photographing 71 more objects"),
     "realtime.ablation_copies": ThesisSetting(NOT_STATED, "-", "no ablation in the thesis"),
     "realtime.ablation_view_step": ThesisSetting(NOT_STATED, "-", "no ablation in the thesis"),
     "scenes.width": ThesisSetting(640, "4.4.1", "Cornell"),

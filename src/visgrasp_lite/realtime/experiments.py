@@ -262,14 +262,20 @@ def photos_for(ctx: Context) -> Any:
             params=(_augment_param(), _grips_param(),
                     Param("seeds", int, None, "networks trained for the spread (default: the config's realtime.seeds)"),
                     Param("mix", bool, False, "with a real --dataset: train on the synthetic turntable library as well"),
+                    Param("unweighted", bool, True, "with realtime.class_weights, on the synthetic library: also train "
+                                                    "the same seeds' networks with an unweighted loss, to show what "
+                                                    "the weighting bought"),
                     Param("save_model_to", str, None, "save the network with its snapshot pipeline and preprocessing "
                                                       "to this file, for 'visgrasp predict-grip'", affects_results=False)))
 def realtime(ctx: Context, augment: str | None = None, grips: int | None = None, seeds: int | None = None,
-             mix: bool = False, save_model_to: str | None = None) -> Outcome:
+             mix: bool = False, save_model_to: str | None = None, unweighted: bool = True) -> Outcome:
     """The test on the network trained with the config's seed, plus ``seeds - 1`` (default
     ``realtime.seeds - 1``) more networks (other initialisation and shuffling, the same data) for the spread; where the
     errors come from: the segmentation table, and the same network on the test objects cut out
-    by their true masks (perfect segmentation) and on the novel objects' turntable views.
+    by their true masks (perfect segmentation) and on the novel objects' turntable views.  With
+    ``realtime.class_weights`` and ``unweighted``, on the synthetic library, the same seeds'
+    networks are also trained with an unweighted loss (``metrics["unweighted"]``, like
+    ``metrics["seeds"]``), so the record shows what the weighting bought.
 
     With a real ``--dataset`` (COIL-100, ALOI) the network is trained on its photographs (a third
     of its objects held out and scored on their own photographs), with ``mix`` on the synthetic
@@ -318,7 +324,7 @@ def realtime(ctx: Context, augment: str | None = None, grips: int | None = None,
             pm, _ = photo_test(RealtimeGripModel.from_setup(other), photos)
             runs[-1]["photos"] = {k: pm[k] for k in ("accuracy", "per_grip")}
     metrics["seeds"] = spread(runs, cfg.seed)
-    if library is None and cfg.realtime.class_weights:  # what the weighted loss bought: the same networks without it
+    if unweighted and library is None and cfg.realtime.class_weights:  # what the weighting bought: the same seeds unweighted
         plain = []
         for s in tqdm(range(len(runs)), desc="networks with an unweighted loss", disable=not ctx.progress, leave=False):
             other = prepare_realtime(with_class_weights(cfg, False), False, augmentations=names, grips=grips,

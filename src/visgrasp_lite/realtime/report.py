@@ -516,23 +516,26 @@ def class_weight_sentence(rec: ResultRecord) -> str:
         return ""
     w, u = rec.metrics["seeds"], rec.metrics["unweighted"]
     worst = min(u["per_grip_min"], key=u["per_grip_min"].get)
+    w_worst = min(w["per_grip_min"], key=w["per_grip_min"].get)
 
     def moved(a: float, b: float) -> str:
         if round(a, 1) == round(b, 1):
             return f"stayed at {a:.1f} %"
         return f"{'rose' if b > a else 'fell'} from {a:.1f} to {b:.1f} %"
 
-    return (f"With the loss weighted by each grip's frequency in the training set, the mean over {len(w['runs'])} "
-            f"networks {moved(u['accuracy_mean'], w['accuracy_mean'])} overall and "
+    last = ("it is still the weighted networks' worst grip" if w_worst == worst else
+            f"the weighted networks' worst grip is {SHORT[w_worst]} ({w['per_grip_min'][w_worst]:.1f} %)")
+    return (f"With the loss weighted by the inverse of each grip's frequency in the training set, the mean over "
+            f"{len(w['runs'])} networks {moved(u['accuracy_mean'], w['accuracy_mean'])} overall and "
             f"{moved(u['accuracy_novel_mean'], w['accuracy_novel_mean'])} on the novel objects; the unweighted networks' "
             f"worst grip, {SHORT[worst]}, {moved(u['per_grip_min'][worst], w['per_grip_min'][worst])} on the worst network, "
-            f"and the weighted networks' worst grip is {SHORT[min(w['per_grip_min'], key=w['per_grip_min'].get)]} "
-            f"({min(w['per_grip_min'].values()):.1f} %).")
+            f"and {last}.")
 
 
 def before_after_table(rec: ResultRecord) -> pd.DataFrame:
-    """The test as first built (clean training images, first pipeline) beside this run's
-    networks (mean, and the worst per grip) and the targets."""
+    """The test as first built (clean training images, first pipeline, an unweighted loss)
+    beside this run's networks (mean, and the worst per grip; with the same seeds' networks
+    trained with an unweighted loss where the run has them) and the targets."""
     b, sd = rec.metrics["before"], rec.metrics["seeds"]
     cols = ["overall (%)", "seen (%)", "novel (%)"] + [f"{SHORT[g]} (%)" for g in b["per_grip"]]
 
@@ -540,7 +543,7 @@ def before_after_table(rec: ResultRecord) -> pd.DataFrame:
         return [r["accuracy_mean"], r["accuracy_seen_mean"], r["accuracy_novel_mean"], *r["per_grip_min"].values()]
 
     weighted = rec.metrics.get("training", {}).get("class_weights", False)
-    rows = {"before (first pipeline, clean training images)": [b["accuracy"], b["accuracy_seen"], b["accuracy_novel"],
+    rows = {"before (first pipeline, clean training images, unweighted loss)": [b["accuracy"], b["accuracy_seen"], b["accuracy_novel"],
                                                                *b["per_grip"].values()]}
     if "unweighted" in rec.metrics:
         rows[f"now, unweighted loss (mean of {len(rec.metrics['unweighted']['runs'])} networks; per grip the worst)"] = \

@@ -29,7 +29,9 @@ def coverage(config) -> list:
         ThesisItem("Fig 3.14", "3.5.2", "simulated", "05_realtime",
                    f"24 objects x {w.views_per_object} synthetic webcam frames ({w.width}x{w.height}), 16 novel; the "
                    f"network also trained on {r.copies} domain-randomised frame(s) per turntable image, "
-                   f"{r.seeds} training seed(s), with an ablation of each augmentation"),
+                   f"{r.seeds} training seed(s), with an ablation of each augmentation"
+                   + (", the loss weighted by inverse grip frequency (beyond the thesis; beside the same seeds "
+                      "unweighted)" if r.class_weights else "")),
         ThesisItem("3.4.1 real training photographs", "3.4.1", "partly", "05_realtime",
                    f"the real-time network trained on COIL-100 (every {r.real_view_step}-th view, the package's grip "
                    "labels; ALOI with the user's own) instead of ALOI + Newcastle, alone and with the synthetic "
