@@ -29,10 +29,10 @@ _LOG_2PI_2 = 2 * np.log(2 * np.pi)
 
 def _log_joint(xs: np.ndarray, ys: np.ndarray, pis: np.ndarray, means: np.ndarray, covs: np.ndarray) -> np.ndarray:
     """(K, n): log pi_j + the log-density of 2-D Gaussian j (its 2 x 2 inverse written out)
-    at the points (``xs``, ``ys``), all components at once.  Laid out component by row, so that reducing over the components is
-    a sum of rows: the same arithmetic as one column per component (for fewer than 8
-    components, which numpy's sum along a row adds one by one), without numpy's slow
-    reductions along a short last axis."""
+    at the points (``xs``, ``ys``), all components at once.  Laid out component by row, so
+    that reducing over the components is a sum of rows: the same arithmetic as one column
+    per component (for fewer than 8 components, which numpy's sum along a row adds one by
+    one), without numpy's slow reductions along a short last axis."""
     a, b, c = covs[:, 0, 0, None], covs[:, 0, 1, None], covs[:, 1, 1, None]
     det = a * c - b * b
     dx, dy = xs - means[:, 0, None], ys - means[:, 1, None]

@@ -315,22 +315,25 @@ def realtime(ctx: Context, augment: str | None = None, grips: int | None = None,
     if photos is not None:
         runs[0]["photos"] = {k: metrics["photos"][k] for k in ("accuracy", "per_grip")}
     n_seeds = cfg.realtime.seeds if seeds is None else max(1, int(seeds))
-    for s in tqdm(range(1, n_seeds), desc="networks for the spread", disable=not ctx.progress, leave=False):
-        other = prepare_realtime(cfg, False, augmentations=names, grips=grips, train_seed=cfg.seed + s,
+
+    def another(c: Config, s: int) -> tuple[RealtimeSetup, dict[str, Any]]:
+        """The network of seed ``cfg.seed + s`` trained under ``c``, and its test on the same frames."""
+        other = prepare_realtime(c, False, augmentations=names, grips=grips, train_seed=cfg.seed + s,
                                  library=library, mix=mix)
         m, _ = evaluate(other, memo)
-        runs.append({k: m[k] for k in keys})
+        return other, {k: m[k] for k in keys}
+
+    for s in tqdm(range(1, n_seeds), desc="networks for the spread", disable=not ctx.progress, leave=False):
+        other, run = another(cfg, s)
+        runs.append(run)
         if photos is not None:
             pm, _ = photo_test(RealtimeGripModel.from_setup(other), photos)
             runs[-1]["photos"] = {k: pm[k] for k in ("accuracy", "per_grip")}
     metrics["seeds"] = spread(runs, cfg.seed)
     if unweighted and library is None and cfg.realtime.class_weights:  # what the weighting bought: the same seeds unweighted
-        plain = []
-        for s in tqdm(range(len(runs)), desc="networks with an unweighted loss", disable=not ctx.progress, leave=False):
-            other = prepare_realtime(with_class_weights(cfg, False), False, augmentations=names, grips=grips,
-                                     train_seed=cfg.seed + s)
-            m, _ = evaluate(other, memo)
-            plain.append({k: m[k] for k in keys})
+        plain = [another(with_class_weights(cfg, False), s)[1]
+                 for s in tqdm(range(len(runs)), desc="networks with an unweighted loss", disable=not ctx.progress,
+                               leave=False)]
         metrics["unweighted"] = spread(plain, cfg.seed)
     if photos is not None:
         acc = [r["photos"]["accuracy"] for r in runs]

@@ -510,7 +510,7 @@ def weakest_grip_sentence(rec: ResultRecord, library: Any, webcam: Any, train_ob
 
 
 def class_weight_sentence(rec: ResultRecord) -> str:
-    """What weighting the loss by grip frequency changed, from this run's networks trained both
+    """What weighting the loss by inverse grip frequency changed, from this run's networks trained both
     ways (the same data and seeds); empty where the run trained only one way."""
     if "unweighted" not in rec.metrics:
         return ""
@@ -543,8 +543,8 @@ def before_after_table(rec: ResultRecord) -> pd.DataFrame:
         return [r["accuracy_mean"], r["accuracy_seen_mean"], r["accuracy_novel_mean"], *r["per_grip_min"].values()]
 
     weighted = rec.metrics.get("training", {}).get("class_weights", False)
-    rows = {"before (first pipeline, clean training images, unweighted loss)": [b["accuracy"], b["accuracy_seen"], b["accuracy_novel"],
-                                                               *b["per_grip"].values()]}
+    rows = {"before (first pipeline, clean training images, unweighted loss)":
+            [b["accuracy"], b["accuracy_seen"], b["accuracy_novel"], *b["per_grip"].values()]}
     if "unweighted" in rec.metrics:
         rows[f"now, unweighted loss (mean of {len(rec.metrics['unweighted']['runs'])} networks; per grip the worst)"] = \
             now(rec.metrics["unweighted"])

@@ -193,7 +193,7 @@ def training_set(config: Config, tt: GraspDataset, train: np.ndarray, prep: Prep
 
 
 def with_class_weights(config: Config, on: bool) -> Config:
-    """``config`` with the real-time network's loss weighted by grip frequency (``on``) or not."""
+    """``config`` with the real-time network's loss weighted by inverse grip frequency (``on``) or not."""
     return dataclasses.replace(config, realtime=dataclasses.replace(config.realtime, class_weights=bool(on)))
 
 
