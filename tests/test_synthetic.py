@@ -225,3 +225,40 @@ def test_webcam_variants_differ_from_the_turntable():
         assert d is not None and 0.8 * nominal < d < 1.1 * nominal  # the object's front, not the axis
         assert abs(c["depth_bias"]) <= synthetic.DEPTH_SENSOR["bias"]
     assert checked >= 8
+
+
+_DIGEST = """
+import hashlib, sys
+from visgrasp_lite.config import SceneConfig, TurntableConfig, WebcamConfig
+from visgrasp_lite.data import synthetic
+tt_cfg = TurntableConfig(objects_per_family=1, n_views=4, image_size=48)
+sets = [synthetic.generate_turntable(tt_cfg, 2, progress=False, n_jobs=1),
+        synthetic.generate_webcam(WebcamConfig(objects_per_family=1, views_per_object=1, width=96, height=72), tt_cfg, 2,
+                                  progress=False),
+        synthetic.generate_scenes(SceneConfig(objects_per_family=1, views_per_object=1, width=96, height=72), 2,
+                                  progress=False, n_jobs=1)]
+h = hashlib.sha256()
+for ds in sets:
+    for a in (ds.images, ds.depth, ds.masks):
+        h.update(a.tobytes())
+    for r in ds.rectangles or []:
+        h.update(r.tobytes())
+print(h.hexdigest())
+"""
+
+
+@pytest.mark.parametrize("coretype", ["Prescott", "Sandybridge"])
+def test_synthetic_sets_do_not_depend_on_the_blas_kernel(coretype):
+    """OpenBLAS picks its kernels (and so the order and fusing of a product's sums) by the CPU: the
+    generator's products are summed term by term so that every machine renders the same bytes.
+    Forcing another kernel in a second process must not change them (with ``@`` it did)."""
+    import os
+    import subprocess
+    import sys
+
+    def digest(**env: str) -> str:
+        run = subprocess.run([sys.executable, "-c", _DIGEST], env={**os.environ, **env}, capture_output=True, text=True,
+                             check=True)
+        return run.stdout.strip().splitlines()[-1]
+
+    assert digest() == digest(OPENBLAS_CORETYPE=coretype)

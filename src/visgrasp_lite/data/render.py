@@ -9,6 +9,7 @@ needs no compiled ray-tracing engine; units are centimetres throughout.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -16,10 +17,59 @@ import numpy as np
 INF = np.inf
 
 
+def matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a @ b`` for a short inner dimension (3 here, or a few primitives), summed term by term in
+    index order from NumPy's elementwise products: the same bits on every CPU.  ``@`` calls BLAS,
+    whose kernel (and with it the order and fusing of the sums) is chosen by the CPU, so the
+    synthetic images differed from one machine to another (``OPENBLAS_CORETYPE`` shows it on one
+    machine; a test checks it)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    k = a.shape[-1]
+    if b.shape[0] != k:
+        raise ValueError(f"matmul: shapes {a.shape} and {b.shape} do not align")
+    term = (lambda i: a[..., i, None] * b[i]) if a.ndim >= 2 and b.ndim == 2 else (lambda i: a[..., i] * b[i])
+    out = term(0)
+    for i in range(1, k):
+        out = out + term(i)
+    return out
+
+
+def norm(v: np.ndarray) -> float:
+    """The length of one vector, summed in a fixed order (``np.linalg.norm`` of a vector calls BLAS's
+    dot, whose kernel depends on the CPU: see :func:`matmul`)."""
+    v = np.asarray(v, float)
+    return float(np.sqrt(np.sum(v * v)))
+
+
+def power(x: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """``x ** p`` element by element; where an exponent is a whole number (every material's
+    shininess here) by repeated squaring, so the same bits on every CPU (NumPy's float64 power
+    takes a vector library's routine on some CPUs)."""
+    x, p = np.asarray(x, float), np.broadcast_to(np.asarray(p, float), np.shape(x))
+    out = np.empty_like(x)
+    for e in np.unique(p):
+        m = p == e
+        if e != int(e) or e < 0:
+            out[m] = x[m] ** e
+            continue
+        base, k, acc = x[m], int(e), np.ones(int(m.sum()))
+        while k:
+            if k & 1:
+                acc = acc * base
+            base, k = base * base, k >> 1
+        out[m] = acc
+    return out
+
+
+def _rowdot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The dot product of each row of ``a`` with the same row of ``b``, (n, 3) -> (n,)."""
+    return (a * b).sum(1)
+
+
 def rotation(axis: str, deg: float) -> np.ndarray:
     """A 3x3 rotation about ``x``, ``y`` or ``z`` by ``deg`` degrees."""
-    a = np.deg2rad(deg)
-    c, s = np.cos(a), np.sin(a)
+    a = math.radians(deg)
+    c, s = math.cos(a), math.sin(a)  # the C library's, not NumPy's CPU-dispatched loops (see :func:`matmul`)
     if axis == "x":
         return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
     if axis == "y":
@@ -32,10 +82,10 @@ def rotation(axis: str, deg: float) -> np.ndarray:
 def frame_from_axis(axis: np.ndarray) -> np.ndarray:
     """A rotation whose third column is ``axis``: maps a local z-axis onto ``axis``."""
     z = np.asarray(axis, float)
-    z = z / np.linalg.norm(z)
+    z = z / norm(z)
     helper = np.array([1.0, 0, 0]) if abs(z[0]) < 0.9 else np.array([0, 1.0, 0])
     x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
+    x /= norm(x)
     y = np.cross(z, x)
     return np.stack([x, y, z], axis=1)
 
@@ -90,8 +140,8 @@ class Primitive:
         import copy
 
         out = copy.copy(self)
-        out.rot = rot @ self.rot
-        out.pos = rot @ self.pos + pos
+        out.rot = matmul(rot, self.rot)
+        out.pos = matmul(rot, self.pos) + pos
         return out
 
     # local bounding sphere: centre and radius
@@ -100,7 +150,7 @@ class Primitive:
 
     def world_bound(self) -> tuple[np.ndarray, float]:
         c, r = self.local_bound()
-        return self.rot @ c + self.pos, r
+        return matmul(self.rot, c) + self.pos, r
 
     def intersect_local(self, o: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Nearest positive hit distance (inf on a miss) and local normals of rays o + t d."""
@@ -117,9 +167,9 @@ class Ellipsoid(Primitive):
     def intersect_local(self, o, d):
         r = np.asarray(self.radii, float)
         os_, ds = o / r, d / r
-        a = np.einsum("ij,ij->i", ds, ds)
-        b = 2 * np.einsum("ij,ij->i", os_, ds)
-        c = np.einsum("ij,ij->i", os_, os_) - 1
+        a = _rowdot(ds, ds)
+        b = 2 * _rowdot(os_, ds)
+        c = _rowdot(os_, os_) - 1
         disc = b * b - 4 * a * c
         t = np.full(len(o), INF)
         ok = disc >= 0
@@ -143,7 +193,7 @@ class Frustum(Primitive):
     height: float = 1.0
 
     def local_bound(self):
-        return np.array([0, 0, self.height / 2]), float(np.hypot(max(self.r0, self.r1), self.height / 2))
+        return np.array([0, 0, self.height / 2]), math.hypot(max(self.r0, self.r1), self.height / 2)
 
     def intersect_local(self, o, d):
         h, r0 = self.height, self.r0
@@ -186,7 +236,7 @@ class Box(Primitive):
     half: tuple[float, float, float] = (1.0, 1.0, 1.0)
 
     def local_bound(self):
-        return np.zeros(3), float(np.linalg.norm(self.half))
+        return np.zeros(3), norm(self.half)
 
     def intersect_local(self, o, d):
         hb = np.asarray(self.half, float)
@@ -243,17 +293,17 @@ class Camera:
     def basis(self) -> np.ndarray:
         """Rows: right, down, forward (image x, image y, optical axis) in world coordinates."""
         f = np.asarray(self.target, float) - np.asarray(self.eye, float)
-        f /= np.linalg.norm(f)
+        f /= norm(f)
         r = np.cross(f, self.up)
-        if np.linalg.norm(r) < 1e-9:  # looking straight down: pick a stable right vector
+        if norm(r) < 1e-9:  # looking straight down: pick a stable right vector
             r = np.array([1.0, 0.0, 0.0])
-        r /= np.linalg.norm(r)
+        r /= norm(r)
         dn = np.cross(f, r)
         return np.stack([r, dn, f])
 
     @property
     def focal_px(self) -> float:
-        return 0.5 * self.height / np.tan(np.deg2rad(self.fov_deg) / 2)
+        return 0.5 * self.height / math.tan(math.radians(self.fov_deg) / 2)
 
     def rays(self) -> tuple[np.ndarray, np.ndarray]:
         """The origin and unit ray directions (H*W, 3) through pixel centres (computed once per pose)."""
@@ -276,7 +326,7 @@ class Camera:
         """Pixel coordinates (n, 2 as x, y) and optical-axis depth (n,) of world points."""
         b = self.basis()
         rel = np.atleast_2d(pts) - np.asarray(self.eye, float)
-        cam = rel @ b.T
+        cam = matmul(rel, b.T)
         z = cam[:, 2]
         uv = cam[:, :2] / z[:, None] * self.focal_px + np.array([self.width / 2, self.height / 2])
         return uv, z
@@ -302,21 +352,21 @@ def render(primitives: list[Primitive], camera: Camera, lights: list[Light], amb
     # bounding-sphere culling for all primitives at once
     to_c = np.array([p.world_bound()[0] for p in primitives]) - origin
     radii = np.array([p.world_bound()[1] for p in primitives])
-    tc = d @ to_c.T  # (n_rays, P)
+    tc = matmul(d, to_c.T)  # (n_rays, P)
     dist2 = (to_c * to_c).sum(1)[None, :] - tc * tc
     near = dist2 <= (radii * radii)[None, :]
     for i, prim in enumerate(primitives):
         idx = np.flatnonzero(near[:, i])
         if idx.size == 0:
             continue
-        o_l = (origin - prim.pos) @ prim.rot  # world -> local: R^T (x - pos)
-        d_l = d[idx] @ prim.rot
+        o_l = matmul(origin - prim.pos, prim.rot)  # world -> local: R^T (x - pos)
+        d_l = matmul(d[idx], prim.rot)
         t, n_l = prim.intersect_local(np.broadcast_to(o_l, d_l.shape).copy(), d_l)
         closer = t < best[idx]
         sel = idx[closer]
         best[sel] = t[closer]
         owner[sel] = i
-        normal[sel] = n_l[closer] @ prim.rot.T
+        normal[sel] = matmul(n_l[closer], prim.rot.T)
     hit = owner >= 0
     rgb = np.zeros((n_rays, 3))
     if hit.any():
@@ -332,23 +382,23 @@ def render(primitives: list[Primitive], camera: Camera, lights: list[Light], amb
         for i in np.unique(owner[hidx]):
             m = owner[hidx] == i
             prim = primitives[i]
-            albedo[m] = prim.material.albedo((p[m] - prim.pos) @ prim.rot)
+            albedo[m] = prim.material.albedo(matmul(p[m] - prim.pos, prim.rot))
             spec_k[m] = prim.material.specular
             shin[m] = prim.material.shininess
         view = -d[hidx]
         col = ambient * albedo
         for light in lights:
             ldir = np.asarray(light.direction, float)
-            ldir = ldir / np.linalg.norm(ldir)
-            lam = np.clip(n @ ldir, 0, None)
+            ldir = ldir / norm(ldir)
+            lam = np.clip(matmul(n, ldir), 0, None)
             hv = view + ldir
             hv /= np.linalg.norm(hv, axis=1, keepdims=True)
-            spec = np.clip((n * hv).sum(1), 0, None) ** shin * spec_k * (lam > 0)
+            spec = power(np.clip((n * hv).sum(1), 0, None), shin) * spec_k * (lam > 0)
             lc = np.asarray(light.color) * light.intensity
             col += (albedo * lam[:, None] + spec[:, None]) * lc
         rgb[hidx] = col
     fwd = camera.basis()[2]
-    depth = np.where(hit, best * (d @ fwd), 0.0)
+    depth = np.where(hit, best * matmul(d, fwd), 0.0)
     if object_mask_ids is None:
         mask = hit
     else:

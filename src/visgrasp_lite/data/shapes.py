@@ -17,12 +17,13 @@ network's correct grasp of a cup at an angle nobody labelled would be scored a m
 from __future__ import annotations
 
 import colorsys
+import math
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
-from .render import Box, Ellipsoid, Frustum, Material, Primitive, frame_from_axis, rotation
+from .render import Box, Ellipsoid, Frustum, Material, Primitive, frame_from_axis, matmul, norm, rotation
 
 
 @dataclass
@@ -35,7 +36,7 @@ class GraspCandidate:
     plate: float
 
     def transformed(self, rot: np.ndarray, pos: np.ndarray) -> "GraspCandidate":
-        return GraspCandidate(rot @ self.center + pos, rot @ self.axis, self.opening, self.plate)
+        return GraspCandidate(matmul(rot, self.center) + pos, matmul(rot, self.axis), self.opening, self.plate)
 
 
 @dataclass
@@ -56,7 +57,7 @@ class ObjectSpec:
 
 
 def _loguniform(rng: np.random.Generator, lo: float, hi: float) -> float:
-    return float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
+    return math.exp(rng.uniform(math.log(lo), math.log(hi)))
 
 
 def _color(rng: np.random.Generator, hue: float | None = None, sat=(0.45, 0.95), val=(0.55, 1.0)):
@@ -81,7 +82,7 @@ def _axis_cyl(r: float, length: float, center: np.ndarray, axis: np.ndarray, mat
 
 def _dirs(n: int, offset: float = 0.0) -> list[np.ndarray]:
     """n horizontal unit vectors spread over 180 degrees."""
-    return [np.array([np.cos(a), np.sin(a), 0.0]) for a in offset + np.arange(n) * np.pi / n]
+    return [np.array([math.cos(a), math.sin(a), 0.0]) for a in offset + np.arange(n) * np.pi / n]
 
 
 ANGLE_STEP_DEG = 30.0  # between the labelled directions of a grasp across a round body
@@ -166,10 +167,10 @@ def _handle(center: np.ndarray, radius: float, tube: float, mat: Material, n: in
     """A half ring (mug handle) in the x-z plane, as short cylinders with round joints."""
     prims: list[Primitive] = []
     angles = np.deg2rad(np.linspace(start, stop, n))
-    pts = [center + radius * (np.cos(a) * axis_out + np.sin(a) * np.array([0, 0, 1.0])) for a in angles]
+    pts = [center + radius * (math.cos(a) * axis_out + math.sin(a) * np.array([0, 0, 1.0])) for a in angles]
     for p, q in zip(pts[:-1], pts[1:]):
         seg = q - p
-        prims.append(_axis_cyl(tube, float(np.linalg.norm(seg)), (p + q) / 2, seg, mat))
+        prims.append(_axis_cyl(tube, norm(seg), (p + q) / 2, seg, mat))
     prims += [Ellipsoid(material=mat, radii=(tube,) * 3, pos=p) for p in pts]
     return prims
 
@@ -177,10 +178,10 @@ def _handle(center: np.ndarray, radius: float, tube: float, mat: Material, n: in
 def _ring_prims(R: float, tube: float, z: float, mat: Material, n: int = 12) -> list[Primitive]:
     prims: list[Primitive] = []
     angles = np.arange(n) * 2 * np.pi / n
-    pts = [np.array([R * np.cos(a), R * np.sin(a), z]) for a in angles]
+    pts = [np.array([R * math.cos(a), R * math.sin(a), z]) for a in angles]
     for p, q in zip(pts, pts[1:] + pts[:1]):
         seg = q - p
-        prims.append(_axis_cyl(tube, float(np.linalg.norm(seg)), (p + q) / 2, seg, mat))
+        prims.append(_axis_cyl(tube, norm(seg), (p + q) / 2, seg, mat))
     prims += [Ellipsoid(material=mat, radii=(tube,) * 3, pos=p) for p in pts]
     return prims
 
@@ -195,10 +196,10 @@ def mug(rng):
     prims = [_zcyl(r, h, 0.0, mat), _zcyl(r - 0.35, 0.05, h, inside)]
     prims += _handle(np.array([r, 0, h * 0.55]), hr, tube, mat)
     # across the body, the jaws clear of the handle (+x); on the rim away from the handle
-    grasps = [GraspCandidate(np.array([0, 0, h * 0.5]), np.array([np.cos(a), np.sin(a), 0.0]), 2 * r, 2.0)
+    grasps = [GraspCandidate(np.array([0, 0, h * 0.5]), np.array([math.cos(a), math.sin(a), 0.0]), 2 * r, 2.0)
               for a in np.deg2rad(np.arange(60.0, 121.0, ANGLE_STEP_DEG))]
     for a in _around(r, 1.2, np.pi * 0.75, np.pi * 1.25, n_min=2):
-        radial = np.array([np.cos(a), np.sin(a), 0.0])
+        radial = np.array([math.cos(a), math.sin(a), 0.0])
         grasps.append(GraspCandidate(radial * r + np.array([0, 0, h]), radial, 1.6, 1.2))
     grasps.append(GraspCandidate(np.array([r + 0.7 * hr, 0, h * 0.55 + 0.7 * hr]), _Y, 2 * tube + 0.6, 1.2))  # handle
     return ObjectSpec("mug", (2 * r, 2 * r, h), prims, grasps, {"radius": r, "height": h})
@@ -213,7 +214,7 @@ def cup(rng):
     prims = [_zcyl(r0, h, 0.0, mat, r1=r1), _zcyl(r1 - 0.25, 0.05, h, inside)]
     grasps = [GraspCandidate(np.array([0, 0, h * 0.5]), a, r0 + r1, 2.0) for a in _round_dirs(rng.uniform(0, np.pi))]
     start = rng.uniform(0, 2 * np.pi)
-    grasps += [GraspCandidate(np.array([r1 * np.cos(a), r1 * np.sin(a), h]), np.array([np.cos(a), np.sin(a), 0]), 1.4, 1.2)
+    grasps += [GraspCandidate(np.array([r1 * math.cos(a), r1 * math.sin(a), h]), np.array([math.cos(a), math.sin(a), 0]), 1.4, 1.2)
                for a in _around(r1, 1.2, start, start + 2 * np.pi)]
     return ObjectSpec("cup", (2 * r1, 2 * r1, h), prims, grasps, {"r_bottom": r0, "r_top": r1, "height": h})
 
@@ -283,7 +284,7 @@ def ring(rng):
     grasps = []
     start = rng.uniform(0, 2 * np.pi, 2)[0]  # two draws, as before the band was labelled all round
     for a in _around(R, 1.0, start, start + 2 * np.pi):
-        radial = np.array([np.cos(a), np.sin(a), 0.0])
+        radial = np.array([math.cos(a), math.sin(a), 0.0])
         grasps.append(GraspCandidate(radial * R + np.array([0, 0, tube]), radial, 2 * tube + 0.4, 1.0))
     return ObjectSpec("ring", (2 * (R + tube), 2 * (R + tube), 2 * tube), prims, grasps, {"R": R, "tube": tube})
 

@@ -27,7 +27,7 @@ from ..paths import cache_dir, save_npz_atomic
 from . import shapes
 from .base import GraspDataset
 from .labels import GRIPS4, grip_from_dimensions
-from .render import Camera, Light, Material, Plane, Primitive, render, rotation
+from .render import Camera, Light, Material, Plane, Primitive, matmul, norm, render, rotation
 
 GENERATOR_VERSION = "2"
 FAMILY_NAMES = tuple(shapes.FAMILIES)
@@ -237,7 +237,7 @@ def project_grasps(grasps: list[shapes.GraspCandidate], camera: Camera, clearanc
         span = uv[2] - uv[1]
         px_per_cm = camera.focal_px / z[0]
         expected = (g.opening + clearance_cm) * px_per_cm
-        length = float(np.linalg.norm(span))
+        length = norm(span)
         if length < 0.5 * expected or length < 2:
             continue  # the jaw axis points at the camera: not a top-down grasp in this view
         rects.append(_rect_corners(uv[0], span / length, length, max(g.plate * px_per_cm, 2.0)))
@@ -256,13 +256,13 @@ def _negatives(pos: list[np.ndarray], mask: np.ndarray, rng: np.random.Generator
     out = []
     for r in pos[:2]:
         c = r.mean(0)
-        u = (r[1] - r[0]) / (np.linalg.norm(r[1] - r[0]) + 1e-9)
-        opening = np.linalg.norm(r[1] - r[0])
-        plate = np.linalg.norm(r[2] - r[1])
+        u = (r[1] - r[0]) / (norm(r[1] - r[0]) + 1e-9)
+        opening = norm(r[1] - r[0])
+        plate = norm(r[2] - r[1])
         out.append(_rect_corners(c, np.array([-u[1], u[0]]), opening * 0.5, plate))
         for _ in range(10):
             shift = rng.uniform(-1, 1, 2)
-            shift = shift / (np.linalg.norm(shift) + 1e-9) * rng.uniform(1.2, 2.0) * opening
+            shift = shift / (norm(shift) + 1e-9) * rng.uniform(1.2, 2.0) * opening
             cand = r + shift
             cx, cy = np.round(cand.mean(0)).astype(int)
             if 0 <= cx < w and 0 <= cy < h and not mask[cy, cx] and _inside(cand, w, h):
@@ -293,7 +293,7 @@ def _render_scene_object(job: tuple[int, int, int, SceneConfig]) -> list[dict[st
             rz = rotation("z", yaw)
             spread = 4.0 * (1 - attempt / 8)
             pos = np.array([rng.uniform(-spread, spread), rng.uniform(-spread, spread), 0.0])
-            prims, grasps = obj.placed(rz @ base, rz @ offset + pos)
+            prims, grasps = obj.placed(matmul(rz, base), matmul(rz, offset) + pos)
             tcol = rng.uniform(0.75, 0.95, 3)
             table = Plane(material=Material(color=tuple(tcol), pattern="grain", color2=tuple(tcol * rng.uniform(0.85, 0.95)),
                                             scale=float(rng.uniform(2, 6)), specular=0.05), extent=300.0)
