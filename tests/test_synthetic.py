@@ -241,24 +241,40 @@ h = hashlib.sha256()
 for ds in sets:
     for a in (ds.images, ds.depth, ds.masks):
         h.update(a.tobytes())
-    for r in ds.rectangles or []:
+    for r in (ds.rectangles or []) + (ds.negatives or []):
         h.update(r.tobytes())
 print(h.hexdigest())
 """
 
 
-@pytest.mark.parametrize("coretype", ["Prescott", "Sandybridge"])
-def test_synthetic_sets_do_not_depend_on_the_blas_kernel(coretype):
-    """OpenBLAS picks its kernels (and so the order and fusing of a product's sums) by the CPU: the
-    generator's products are summed term by term so that every machine renders the same bytes.
-    Forcing another kernel in a second process must not change them (with ``@`` it did)."""
+# each forces one library that picks its code by the CPU onto another path: OpenBLAS's kernel,
+# NumPy's vectorised loops (AVX2 and FMA off), OpenCV's
+_OTHER_PATHS = [{"OPENBLAS_CORETYPE": "Prescott"}, {"OPENBLAS_CORETYPE": "Sandybridge"},
+                {"NPY_DISABLE_CPU_FEATURES": "X86_V3"}, {"OPENCV_CPU_DISABLE": "AVX2,FMA3,AVX"}]
+
+
+@pytest.mark.parametrize("env", _OTHER_PATHS, ids=lambda e: "-".join(f"{k}={v}" for k, v in e.items()))
+def test_synthetic_sets_do_not_depend_on_the_cpus_code_paths(env):
+    """BLAS, NumPy and OpenCV pick their kernels by the CPU (and BLAS with them the order and
+    fusing of a product's sums): the generator sums its products term by term and computes the
+    grain's sine itself, so that every machine renders the same bytes.  Forcing another path in a
+    second process must not change them (with ``@``, OpenBLAS's Prescott kernel did)."""
     import os
     import subprocess
     import sys
 
-    def digest(**env: str) -> str:
-        run = subprocess.run([sys.executable, "-c", _DIGEST], env={**os.environ, **env}, capture_output=True, text=True,
-                             check=True)
-        return run.stdout.strip().splitlines()[-1]
+    def run(code: str, **extra: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-c", code], env={**os.environ, **extra}, capture_output=True, text=True)
 
-    assert digest() == digest(OPENBLAS_CORETYPE=coretype)
+    if run("import numpy, cv2", **env).returncode:
+        pytest.skip(f"this CPU's libraries refuse {env}")
+    here, there = run(_DIGEST), run(_DIGEST, **env)
+    assert here.returncode == 0 and there.returncode == 0, here.stderr + there.stderr
+    assert here.stdout.strip().splitlines()[-1] == there.stdout.strip().splitlines()[-1]
+
+
+def test_the_grain_sine_is_numpys_to_rounding():
+    from visgrasp_lite.data.render import sine
+
+    x = np.concatenate([np.random.default_rng(0).uniform(-1e4, 1e4, 20000), np.arange(-8, 9) * np.pi / 2])
+    assert np.abs(sine(x) - np.sin(x)).max() < 1e-9

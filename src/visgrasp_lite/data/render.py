@@ -18,18 +18,17 @@ INF = np.inf
 
 
 def matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``a @ b`` for a short inner dimension (3 here, or a few primitives), summed term by term in
-    index order from NumPy's elementwise products: the same bits on every CPU.  ``@`` calls BLAS,
-    whose kernel (and with it the order and fusing of the sums) is chosen by the CPU, so the
-    synthetic images differed from one machine to another (``OPENBLAS_CORETYPE`` shows it on one
-    machine; a test checks it)."""
+    """``a @ b`` for the renderer's products, whose inner dimension is 3 (``a`` 1-D or 2-D, ``b``
+    1-D or 2-D), summed term by term in index order from NumPy's elementwise products and sums,
+    in float64.  ``@`` calls BLAS, whose kernel (and with it the order and fusing of the sums)
+    is chosen by the CPU, so the synthetic images differed from one machine to another
+    (``OPENBLAS_CORETYPE`` shows it on one machine; ``tests/test_synthetic.py`` checks it)."""
     a, b = np.asarray(a, float), np.asarray(b, float)
-    k = a.shape[-1]
-    if b.shape[0] != k:
-        raise ValueError(f"matmul: shapes {a.shape} and {b.shape} do not align")
-    term = (lambda i: a[..., i, None] * b[i]) if a.ndim >= 2 and b.ndim == 2 else (lambda i: a[..., i] * b[i])
+    if b.ndim not in (1, 2) or a.ndim not in (1, 2) or a.shape[-1] != b.shape[0] or not a.shape[-1]:
+        raise ValueError(f"matmul: shapes {a.shape} and {b.shape} (1-D or 2-D, a non-empty inner dimension)")
+    term = (lambda i: a[..., i, None] * b[i]) if a.ndim == 2 and b.ndim == 2 else (lambda i: a[..., i] * b[i])
     out = term(0)
-    for i in range(1, k):
+    for i in range(1, a.shape[-1]):
         out = out + term(i)
     return out
 
@@ -42,23 +41,48 @@ def norm(v: np.ndarray) -> float:
 
 
 def power(x: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """``x ** p`` element by element; where an exponent is a whole number (every material's
-    shininess here) by repeated squaring, so the same bits on every CPU (NumPy's float64 power
-    takes a vector library's routine on some CPUs)."""
-    x, p = np.asarray(x, float), np.broadcast_to(np.asarray(p, float), np.shape(x))
+    """``x ** p`` element by element (``p`` broadcast to ``x``'s shape), where an exponent is a
+    non-negative whole number (every material's shininess here) by repeated squaring: products
+    only, so the same bits whatever the CPU (NumPy's float64 power takes a vector library's
+    routine on CPUs with AVX-512).  Not bit-equal to ``**`` (tens of ulp apart at ``p = 80``);
+    other exponents go to ``**``."""
+    x = np.asarray(x, float)
+    p = np.broadcast_to(np.asarray(p, float), x.shape)
     out = np.empty_like(x)
     for e in np.unique(p):
         m = p == e
-        if e != int(e) or e < 0:
+        if not (np.isfinite(e) and e >= 0 and e == int(e)):
             out[m] = x[m] ** e
             continue
         base, k, acc = x[m], int(e), np.ones(int(m.sum()))
         while k:
             if k & 1:
                 acc = acc * base
-            base, k = base * base, k >> 1
+            k >>= 1
+            if k:
+                base = base * base
         out[m] = acc
     return out
+
+
+# sin r = r (1 - r^2/3! + r^4/5! - ...) to the r^15 term: within 1e-11 of sin on [-pi/2, pi/2]
+_SIN_TAYLOR = tuple((-1.0) ** j / math.factorial(2 * j + 1) for j in range(8))
+
+
+def sine(x: np.ndarray) -> np.ndarray:
+    """sin ``x`` from additions, multiplications and exact roundings only (``x`` less a whole
+    number of pi, then a polynomial), for the tables' wood grain: NumPy's float64 ``sin`` takes a
+    vector library's routine on CPUs with AVX-512 and the C library's elsewhere, whose last bits
+    differ; within 1e-9 of ``np.sin`` for |x| up to 1e4 (a test checks it)."""
+    x = np.asarray(x, float)
+    k = np.rint(x / np.pi)
+    r = x - k * np.pi
+    r2 = r * r
+    acc = np.full_like(r, _SIN_TAYLOR[-1])
+    for c in _SIN_TAYLOR[-2::-1]:
+        acc = acc * r2 + c
+    s = r * acc
+    return np.where(np.remainder(k, 2) == 0, s, -s)
 
 
 def _rowdot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -69,7 +93,7 @@ def _rowdot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def rotation(axis: str, deg: float) -> np.ndarray:
     """A 3x3 rotation about ``x``, ``y`` or ``z`` by ``deg`` degrees."""
     a = math.radians(deg)
-    c, s = math.cos(a), math.sin(a)  # the C library's, not NumPy's CPU-dispatched loops (see :func:`matmul`)
+    c, s = math.cos(a), math.sin(a)  # the C library's (its FMA variant on every CPU with FMA), not NumPy's loops
     if axis == "x":
         return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
     if axis == "y":
@@ -118,7 +142,7 @@ class Material:
             inside = k % 2 == 0
         elif self.pattern == "grain":  # wood-like table grain in the local x-y plane
             x, y = p_local[:, 0], p_local[:, 1]
-            w = 0.5 + 0.5 * np.sin(x * 2 * np.pi / self.scale + 2.5 * np.sin(y * 0.21) + 1.3 * np.sin(x * 0.05 + y * 0.13))
+            w = 0.5 + 0.5 * sine(x * 2 * np.pi / self.scale + 2.5 * sine(y * 0.21) + 1.3 * sine(x * 0.05 + y * 0.13))
             return c1 * (1 - w[:, None]) + c2 * w[:, None]
         elif self.pattern == "dark":
             return np.broadcast_to(c1 * 0.25, (n, 3))
