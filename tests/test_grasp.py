@@ -140,3 +140,13 @@ def test_row_nanmedian_is_numpys_nanmedian_bit_for_bit(d):
     got = row_nanmedian(d)
     assert got.dtype == want.dtype and got.shape == want.shape
     assert np.array_equal(got, want, equal_nan=True)
+
+
+def test_a_half_turn_whose_edges_nearly_coincide_is_still_the_same_grasp():
+    """Hypothesis found it: in floating point GEOS overlapped these two in a few points (IoU 0);
+    the corners of the turned copy differ from the original's by a few ulp."""
+    r = GraspRectangle.from_params(74.0, 130.0, 149.96875, 140.75, 78.875)
+    turned = GraspRectangle.from_params(*r.center, r.angle + 180, r.width, r.height)
+    assert np.abs(r.polygon.intersection(turned.polygon).area) < 1  # the floating-point overlay's failure
+    assert iou(r, turned) == pytest.approx(1.0)
+    assert cornell_match(turned, [r])

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Iterable, Sequence
 
 import numpy as np
+import shapely
 from shapely.geometry import MultiPoint, Polygon
 
 from ..data.rectangles import RectangleError, check_corners
@@ -109,10 +110,17 @@ class GraspRectangle:
         return f"GraspRectangle(x={x:.1f}, y={y:.1f}, theta={t:.1f}, w={w:.1f}, h={h:.1f})"
 
 
+IOU_GRID_PX = 1e-6  # the grid (px) the overlap is computed on: far below any rectangle's precision
+
+
 def iou(a: GraspRectangle, b: GraspRectangle) -> float:
-    """Intersection over union of two rotated rectangles."""
-    pa, pb = a.polygon, b.polygon
-    inter = pa.intersection(pb).area
+    """Intersection over union of two rotated rectangles.  The overlap is computed on a grid of
+    :data:`IOU_GRID_PX` (GEOS's fixed-precision overlay): in floating point, two rectangles whose
+    edges nearly coincide (a rectangle and its half turn, corners a few ulp apart) overlapped in
+    a few points, IoU 0 (found by hypothesis, a test keeps the case); both rectangles are snapped to
+    the grid, so the overlap never exceeds either area, and the areas move by about 1e-8 of their size."""
+    pa, pb = (shapely.set_precision(r.polygon, IOU_GRID_PX) for r in (a, b))  # the areas on the same grid
+    inter = shapely.intersection(pa, pb, grid_size=IOU_GRID_PX).area
     union = pa.area + pb.area - inter
     return float(inter / union) if union > 0 else 0.0
 
