@@ -1,4 +1,7 @@
 import dataclasses
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -228,7 +231,7 @@ def test_webcam_variants_differ_from_the_turntable():
 
 
 _DIGEST = """
-import hashlib, sys
+import hashlib
 from visgrasp_lite.config import SceneConfig, TurntableConfig, WebcamConfig
 from visgrasp_lite.data import synthetic
 tt_cfg = TurntableConfig(objects_per_family=1, n_views=4, image_size=48)
@@ -259,10 +262,6 @@ def test_synthetic_sets_do_not_depend_on_the_cpus_code_paths(env):
     fusing of a product's sums): the generator sums its products term by term and computes the
     grain's sine itself, so that every machine renders the same bytes.  Forcing another path in a
     second process must not change them (with ``@``, OpenBLAS's Prescott kernel did)."""
-    import os
-    import subprocess
-    import sys
-
     def run(code: str, **extra: str) -> subprocess.CompletedProcess:
         return subprocess.run([sys.executable, "-c", code], env={**os.environ, **extra}, capture_output=True, text=True)
 
