@@ -1,3 +1,5 @@
+from pathlib import Path
+
 import pytest
 
 from visgrasp_lite.config import PROFILES, get_config, profile_name
@@ -66,8 +68,6 @@ def test_a_setting_every_profile_shares_with_the_thesis_is_not_listed(monkeypatc
 
 
 def test_coverage_lists_every_part_and_the_readme_matches():
-    from pathlib import Path
-
     from visgrasp_lite import coverage
 
     items = coverage.collect(get_config("fast"))
@@ -78,3 +78,25 @@ def test_coverage_lists_every_part_and_the_readme_matches():
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     block = readme.split(coverage.README_START)[1].split(coverage.README_END)[0].strip()
     assert block == coverage.markdown(get_config("fast")), "README list is stale: python -m visgrasp_lite.coverage README.md"
+
+
+def test_readmes_profile_table_matches_the_config():
+    """The README's table of profiles is written by hand: every size it gives is the config's."""
+    import re
+
+    from visgrasp_lite.data.shapes import FAMILIES
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    rows = {m.group(1): m.group(2) for m in re.finditer(r"^\| `(smoke|fast|full)` \|[^|]*\|(.*)\|\s*$", readme, re.M)}
+    assert set(rows) == set(PROFILES), f"README's profile table lists {sorted(rows)}"
+    nf = len(FAMILIES)
+    for name, cells in rows.items():
+        c = get_config(name)
+        turntable, scenes = (s.strip() for s in cells.split("|"))
+        tt = re.match(r"(\d+)(?: families)? x (\d+) objects x (\d+) views.*, (\d+) px$", turntable)
+        sc = re.match(r"(\d+) x (\d+)(?: objects)? x (\d+) views, (\d+)x(\d+)$", scenes)
+        assert tt and sc, f"{name}: cannot read {turntable!r} / {scenes!r}"
+        assert tuple(map(int, tt.groups())) == (nf, c.turntable.objects_per_family, c.turntable.n_views,
+                                                c.turntable.image_size), f"README's {name} turntable: {turntable!r}"
+        assert tuple(map(int, sc.groups())) == (nf, c.scenes.objects_per_family, c.scenes.views_per_object,
+                                                c.scenes.width, c.scenes.height), f"README's {name} scenes: {scenes!r}"
