@@ -85,6 +85,8 @@ def test_a_dependency_is_reused_only_when_everything_matches(toy, tmp_path):
     for field, value, why in (("code", "another", "another code version"),
                               ("data_fingerprint", "fp-other", "other data"), ("seed", 4, "seed 4, not 3"),
                               ("threads", 99, "99 torch threads"),
+                              ("device", {"device": "cpu", "name": "another CPU", "torch_isa": "AVX512",
+                                          "blas": "openblas SkylakeX"}, "made on CPU kernels"),
                               ("config", {"profile": "fast"}, "another config")):
         data = json.loads(stored.read_text())
         data[field] = value

@@ -59,3 +59,36 @@ def test_file_names_keep_parameter_variants_apart():
     assert a == "fcrn__synthetic-scenes__fast__split=shape.json"
     assert b == "fcrn__synthetic-scenes__fast__hypotheses=1-5__split=image.json"
     assert record_filename("x", "d", "p", {"path": "../../etc"}).count("/") == 0
+
+
+def test_a_cpu_record_says_which_kernels_made_it():
+    """The CPU's model, torch's instruction set and OpenBLAS's kernel go into every CPU record and its line:
+    the same code and data have trained to other numbers on another CPU."""
+    import dataclasses
+
+    from visgrasp_lite.devices import describe as describe_device
+
+    dev = describe_device()
+    assert dev["device"] == "cpu" and dev["name"]
+    import torch
+    assert dev["torch_isa"] == torch.backends.cpu.get_cpu_capability()
+    rec = dataclasses.replace(_record(), device=dev)
+    assert f"on {dev['name']} (torch {dev['torch_isa']}" in describe(rec)
+    old = dataclasses.replace(_record(), device={"device": "cpu", "name": "x86_64"})  # a record made before
+    assert "x86_64" not in describe(old) and "torch " not in describe(old)
+
+
+def test_openblass_kernel_is_read_from_the_running_library():
+    """Forcing OpenBLAS's kernel (OPENBLAS_CORETYPE) shows in the record's CPU facts, so a record says the kernel
+    its numpy products ran on, not what the CPU would pick."""
+    import os
+    import subprocess
+    import sys
+
+    code = "from visgrasp_lite.devices import cpu_facts; print(cpu_facts().get('blas', ''))"
+    env = {**os.environ, "OPENBLAS_CORETYPE": "Prescott"}
+    forced = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout
+    default = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    if not default.strip():
+        pytest.skip("threadpoolctl reads no BLAS here")
+    assert forced != default, (forced, default)

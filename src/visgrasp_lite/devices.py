@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+from pathlib import Path
 from typing import Any, Iterator
 
 import torch
@@ -73,12 +74,59 @@ def to_device(x: Any, device: torch.device | None = None) -> Any:
 
 
 def describe(device: torch.device | None = None) -> dict[str, str]:
-    """The device's type and its name (the GPU's model, or the CPU's), for the record."""
+    """The device's type and its name (the GPU's model, or the CPU's), for the record; on the
+    CPU also :func:`cpu_facts`' kernels, since the numbers move with them."""
     dev = device or current_device()
     if dev.type == "cuda":
         return {"device": str(dev), "name": torch.cuda.get_device_name(dev)}
     if dev.type == "mps":
         return {"device": "mps", "name": "Apple MPS"}
+    return {"device": "cpu", **cpu_facts()}
+
+
+def cpu_facts() -> dict[str, str]:
+    """What a CPU's numbers depend on besides the code, the data and the thread count: the CPU's
+    model (with its family and model numbers on Linux), the instruction set torch's kernels run
+    on (``torch_isa``: DEFAULT, AVX2, AVX512, ...) and the kernel numpy's OpenBLAS chose
+    (``blas``).  The same code and data trained on another of these has given other numbers (the
+    README's caching paragraph); the synthetic data do not depend on them."""
     import platform
 
-    return {"device": "cpu", "name": platform.processor() or platform.machine() or "cpu"}
+    facts = {"name": _cpu_model() or platform.processor() or platform.machine() or "cpu"}
+    capability = getattr(torch.backends.cpu, "get_cpu_capability", None)
+    if capability is not None:
+        facts["torch_isa"] = str(capability())
+    try:
+        from threadpoolctl import threadpool_info
+
+        def numpys(path: str) -> bool:  # numpy.libs/ (Linux, Windows wheels) or numpy/.dylibs/ (macOS)
+            folder = Path(path).parent
+            return folder.name == "numpy.libs" or folder.parent.name == "numpy"
+
+        # numpy's own OpenBLAS (scipy loads another copy, listed first when it was imported first)
+        blas = [i for i in threadpool_info() if i.get("user_api") == "blas" and numpys(str(i.get("filepath", "")))]
+    except Exception:  # threadpoolctl cannot read a library: the record goes without
+        blas = []
+    if blas:
+        facts["blas"] = " ".join(str(v) for v in (blas[0].get("internal_api"), blas[0].get("architecture")) if v)
+    return facts
+
+
+def _cpu_model() -> str | None:
+    """The first CPU's model name, family and model from ``/proc/cpuinfo`` (None elsewhere)."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
+            text = f.read(65536)
+    except OSError:
+        return None
+    fields: dict[str, str] = {}
+    for line in text.split("\n\n")[0].splitlines():
+        key, sep, value = line.partition(":")
+        if sep:
+            fields.setdefault(key.strip(), value.strip())
+    name = fields.get("model name")
+    if not name:
+        return None
+    if "cpu family" in fields and "model" in fields:
+        name += f" (family {fields['cpu family']}, model {fields['model']})"
+    return name

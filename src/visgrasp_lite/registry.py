@@ -231,6 +231,14 @@ def _threads() -> int:
     return torch.get_num_threads()
 
 
+def _cpu_kernels(device: Mapping[str, Any]) -> dict[str, Any]:
+    """The kernels a CPU record was made on (torch's instruction set, OpenBLAS's kernel), or {}
+    for a GPU record or one that does not name them."""
+    if device.get("device", "cpu") != "cpu" or not device.get("torch_isa"):
+        return {}
+    return {k: device.get(k) for k in ("torch_isa", "blas")}
+
+
 def _normal(x: Any) -> Any:
     """JSON's view of a value (tuples become lists), for comparing with stored records."""
     return json.loads(json.dumps(x, default=str))
@@ -259,6 +267,12 @@ def _matching_record(path: Path, exp: "Experiment", config: Config, params: Mapp
         (rec.code == source_fingerprint(), "another code version"),
         (rec.threads == _threads(), f"{rec.threads} torch threads, not {_threads()}"),
     ]
+    stored_kernels = _cpu_kernels(rec.device or {})
+    if stored_kernels:  # made on a CPU whose kernels the record names (records made before did not)
+        from .devices import cpu_facts
+
+        here = _cpu_kernels({"device": "cpu", **cpu_facts()})
+        checks.append((stored_kernels == here, f"made on CPU kernels {stored_kernels}, not {here}"))
     if grid is not None:  # the same device, and the same workers asked for (so the same threads per cell)
         stored_dev = rec.device.get("device", "cpu") if rec.device else "cpu"
         asked, stored_asked = requested_workers(grid), (rec.grid or {}).get("requested_workers")

@@ -242,6 +242,9 @@ def describe(record: ResultRecord) -> str:
                     f"each; {g.get('computed')} computed, {g.get('reused')} reused)")
     if record.device and record.device.get("device", "cpu") != "cpu":
         threads += f", on {record.device.get('device')} ({record.device.get('name')})"
+    elif record.device and record.device.get("torch_isa"):  # the CPU's kernels, where the record has them
+        blas = f", BLAS {record.device['blas']}" if record.device.get("blas") else ""
+        threads += f", on {record.device.get('name')} (torch {record.device['torch_isa']}{blas})"
     deps = "".join(f"; {d['experiment']} {'reused from ' + d['file'] if d.get('reused') else 'computed in this run'}"
                    for d in record.depends_on)
     return (f"{record.experiment} on {record.dataset}{params}, profile {record.profile}, seed {record.seed}, "
