@@ -66,11 +66,12 @@ def test_a_cpu_record_says_which_kernels_made_it():
     the same code and data have trained to other numbers on another CPU."""
     import dataclasses
 
+    import torch
+
     from visgrasp_lite.devices import describe as describe_device
 
     dev = describe_device()
     assert dev["device"] == "cpu" and dev["name"]
-    import torch
     assert dev["torch_isa"] == torch.backends.cpu.get_cpu_capability()
     rec = dataclasses.replace(_record(), device=dev)
     assert f"on {dev['name']} (torch {dev['torch_isa']}" in describe(rec)
