@@ -310,8 +310,9 @@ def test_majority_sentence_names_the_designs_at_or_below_it():
 
 def test_chapter_five_fcrn_is_chapter_fours_with_its_grasp_weight_and_the_difference_is_listed():
     """The multi-task and fusion experiments train chapter 4's FCRN recipe with the grasp term's
-    foreground weight of the fusion section: weighted in the CPU profiles, plain L2 (the
-    thesis) in full; the differences table lists the setting."""
+    foreground weight and epochs of the fusion section: weighted in the CPU profiles, plain L2
+    (the thesis) in full; fast's 12 epochs, full's 60 (the thesis's 5.3.4); the differences
+    table lists both settings."""
     from dataclasses import replace
 
     from visgrasp_lite.config import differences, get_config
@@ -321,9 +322,13 @@ def test_chapter_five_fcrn_is_chapter_fours_with_its_grasp_weight_and_the_differ
         cfg = get_config(profile)
         fc = chapter_fcrn(cfg)
         assert fc.fg_weight == cfg.fusion.grasp_fg_weight
-        assert replace(fc, fg_weight=cfg.fcrn.fg_weight) == cfg.fcrn
+        assert fc.epochs == (cfg.fusion.fcrn_epochs or cfg.fcrn.epochs)
+        assert replace(fc, fg_weight=cfg.fcrn.fg_weight, epochs=cfg.fcrn.epochs) == cfg.fcrn
+    assert chapter_fcrn(get_config("smoke")).epochs == get_config("smoke").fcrn.epochs  # 0: the fcrn section's
+    assert (chapter_fcrn(get_config("fast")).epochs, chapter_fcrn(get_config("full")).epochs) == (12, 60)
     assert get_config("fast").fusion.grasp_fg_weight > 0 and get_config("full").fusion.grasp_fg_weight == 0
     assert get_config("fast").fcrn.fg_weight == 0  # chapter 4's CPU recipe is plain L2
     table = differences(("fusion", "fcrn"))
     assert table.loc["fusion.grasp_fg_weight", "fast"] == 20.0 and table.loc["fusion.grasp_fg_weight", "thesis"] == 0
+    assert table.loc["fusion.fcrn_epochs", "fast"] == 12 and table.loc["fusion.fcrn_epochs", "thesis"] == 60
     assert "fcrn.fg_weight" not in table.index  # every profile trains chapter 4's FCRN on the plain L2

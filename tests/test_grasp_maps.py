@@ -670,17 +670,17 @@ def test_a_small_set_trains_for_the_steps_a_large_one_gets():
     from visgrasp_lite.grasp.detector import fold_epochs
 
     fast = get_config("fast").fcrn
-    assert fold_epochs(fast, 432) == fast.epochs == 12  # the scenes' folds as they were
-    assert fold_epochs(fast, 60) == 87 and fold_epochs(fast, 59) == 88  # the Cornell subset's
-    assert fold_epochs(fast, 10_000) == 12
-    assert fold_epochs(replace(fast, min_image_steps=0), 60) == 12
+    assert fold_epochs(fast, 432) == fast.epochs == 16  # the scenes' folds as they are
+    assert fold_epochs(fast, 60) == 116 and fold_epochs(fast, 59) == 118  # the Cornell subset's
+    assert fold_epochs(fast, 10_000) == 16
+    assert fold_epochs(replace(fast, min_image_steps=0), 60) == 16
     assert get_config("smoke").fcrn.min_image_steps == get_config("full").fcrn.min_image_steps == 0
     from visgrasp_lite.grasp.experiments import recipe_variants
 
     rows = {name: vcfg for name, vcfg, *_ in recipe_variants(fast)}
-    fewer = next(v for name, v in rows.items() if name.startswith("6 epochs"))
-    assert fold_epochs(fewer, 432) == 6  # the recipe's epochs row trains its epochs, not the steps' floor
-    assert all(fold_epochs(v, 432) == 12 for name, v in rows.items() if not name.startswith("6 epochs"))
+    fewer = next(v for name, v in rows.items() if name.startswith("8 epochs"))
+    assert fold_epochs(fewer, 432) == 8  # the recipe's epochs row trains its epochs, not the steps' floor
+    assert all(fold_epochs(v, 432) == 16 for name, v in rows.items() if not name.startswith("8 epochs"))
 
 
 def test_fold_networks_of_a_small_set_train_for_the_fold_epochs_in_the_small_set_views(tmp_path, monkeypatch):

@@ -96,6 +96,32 @@ def test_a_dependency_is_reused_only_when_everything_matches(toy, tmp_path):
     assert ResultRecord.load(stored).code not in ("another", "")  # rewritten by the run
 
 
+def test_a_stored_records_provenance_says_what_differs_from_this_build(toy, tmp_path):
+    """registry.provenance: what a chapter prints beside a committed record; each sentence turns
+    when the code, the CPU's kernels or the data differ from this build's."""
+    from dataclasses import replace
+
+    from visgrasp_lite.devices import cpu_kernels
+
+    rec, _ = registry.run("toy-base", profile="smoke", out=tmp_path, progress=False)
+    if rec.device.get("device") != "cpu":
+        pytest.skip("the toy ran on a GPU")
+    assert cpu_kernels(rec.device) == cpu_kernels() and cpu_kernels()
+    lines = registry.provenance(rec, rec.data_fingerprint)
+    assert lines == ["made with the code of this build", "made on this build's CPU kernels",
+                     "read the same data as this build"]
+    other = replace(rec, code="0123", data_fingerprint="fp-other",
+                    device={**rec.device, "torch_isa": "AVX512", "blas": "openblas SkylakeX"})
+    code, kernels, data = registry.provenance(other, rec.data_fingerprint)
+    assert code.startswith("made with other code (0123)") and "rerun its command" in code
+    assert kernels.startswith("made on other CPU kernels") and "AVX512" in kernels
+    assert data.startswith("read other data (fp-other)")
+    old = replace(rec, device={"device": "cpu", "name": "x86_64"})  # made before records named their kernels
+    assert registry.provenance(old)[1:] == ["its record does not name its CPU's kernels"]
+    gpu = replace(rec, device={"device": "cuda:0", "name": "NVIDIA H100"})
+    assert cpu_kernels(gpu.device) == {} and "made on NVIDIA H100" in registry.provenance(gpu)[1]
+
+
 def test_every_part_lists_its_experiments():
     names = set(registry.available())
     assert {"dataset-summary", "cnn-cv", "sift-vs-cnn", "transfer", "realtime", "control", "fcrn",

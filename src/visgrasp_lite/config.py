@@ -139,8 +139,8 @@ class FCRNConfig:
 @dataclass(frozen=True)
 class FusionConfig:
     """Thesis chapter 5: the multi-task FCRN (5.2.1) and the grip classifiers A1 to A6 (5.2.2).
-    The FCRN itself is the ``fcrn`` section's recipe with M = ``hypotheses`` and the grasp
-    term's foreground weight ``grasp_fg_weight``."""
+    The FCRN itself is the ``fcrn`` section's recipe with M = ``hypotheses``, the grasp
+    term's foreground weight ``grasp_fg_weight`` and ``fcrn_epochs`` epochs."""
 
     input_size: int  # classifier input, px (the thesis: 224; maps 112 resized to it)
     epochs: int  # classifier training epochs (the thesis: 40)
@@ -149,6 +149,7 @@ class FusionConfig:
     depth_weight: float = 0.5  # loss = 1 x grasp (Eq 4.4) + depth_weight x depth (Eq 4.2), 5.2.1
     grip_weight: float = 10.0  # A2's third task: + grip_weight x cross-entropy (the thesis: not stated)
     grasp_fg_weight: float = 0.0  # the grasp term's foreground weight in this chapter's FCRNs (0: Eq 4.2's plain L2)
+    fcrn_epochs: int = 0  # epochs of this chapter's FCRNs (multi-task and single-task); 0: the fcrn section's
     class_from: str = "encoder"  # A2's grip head pools "encoder" features (the thesis) or the first "decoder" layer
     freeze_backbone: bool = False  # classifiers: train only new layers (first convolution, head, voter)
     optimizer: str = "sgd"
@@ -226,8 +227,10 @@ class Config:
 # The FCRN recipe of the CPU profiles; the FCRN chapter's fcrn-recipe experiment measures what
 # the skips, the schedule, the epochs, the foreground weight and the thesis's augmented copies
 # buy (at M = 1, and at the largest M in the rows about the loss, the epochs and the copies).
-# The loss is Eq 4.2's plain L2 and fast trains 12 epochs: this book's earlier recipe (a
-# foreground weight of 20, 7 epochs) held M = 5 below M = 1, which that table shows.
+# The loss is Eq 4.2's plain L2 and fast trains 16 epochs: this book's earlier recipe (a
+# foreground weight of 20, 7 epochs) held M = 5 below M = 1, which that table shows; 12 epochs
+# (the recipe until stop 51) gave image-wise M = 1 73.6 %, M = 5 75.9 %, any-right 90.7 %, and 16
+# gave 78.2, 83.8 and 90.7 % (fast, seed 0, 2 folds, this AMD EPYC; benchmarks/TIMINGS.md).
 _CPU_FCRN: dict[str, Any] = dict(skips=True, freeze_encoder=True, decoder_width=128, augment=False,
                                  lr=2e-3, schedule="onecycle")
 
@@ -261,10 +264,11 @@ _SIZES: dict[str, dict[str, Any]] = {
         classical=ClassicalConfig(n_words=200, sift_step=12),
         transfer=TransferConfig(image_size=96, finetune_folds=1, finetune_epochs=3, view_step=4, batch_size=16,
                                 finetune_woc=False),
-        fcrn=FCRNConfig(input_size=96, epochs=12, folds=2, min_image_steps=12 * 432, small_set_views=8,
-                        **_CPU_FCRN),  # the scenes' 12 epochs of 432 training crops: the Cornell subset's 60 crops
-        #                                a fold get 87 epochs, the same steps, each crop in its 8 dihedral views
-        fusion=FusionConfig(input_size=64, epochs=6, folds=2, **_CPU_FUSION),
+        fcrn=FCRNConfig(input_size=96, epochs=16, folds=2, min_image_steps=16 * 432, small_set_views=8,
+                        **_CPU_FCRN),  # the scenes' 16 epochs of 432 training crops: the Cornell subset's 60 crops
+        #                                a fold get 116 epochs, the same steps, each crop in its 8 dihedral views
+        fusion=FusionConfig(input_size=64, epochs=6, folds=2, fcrn_epochs=12, **_CPU_FUSION),  # 12: the epochs the
+        #                                fusion chapter was sized and measured with (the fcrn section had 12 then)
         realtime=RealtimeConfig(copies=3, epochs=10, ablation_copies=1, ablation_view_step=3, seeds=2,
                                 real_view_step=2),
     ),
@@ -278,7 +282,7 @@ _SIZES: dict[str, dict[str, Any]] = {
         fcrn=FCRNConfig(input_size=256, epochs=50, folds=5, hypotheses=(1, 5, 10), batch_size=5, batch_size_single=20,
                         weight_decay=5e-4,
                         dropout=0.5),
-        fusion=FusionConfig(input_size=224, epochs=40, folds=5),
+        fusion=FusionConfig(input_size=224, epochs=40, folds=5, fcrn_epochs=60),
         realtime=RealtimeConfig(copies=3, ablation_copies=3, seeds=5),
     ),
 }
@@ -372,6 +376,7 @@ THESIS_SETTINGS: dict[str, ThesisSetting] = {
     "fusion.momentum": ThesisSetting(0.9, "5.3.3"),
     "fusion.input_size": ThesisSetting(224, "5.3.3", "RGB 224, maps and depth 112 resized to 224"),
     "fusion.epochs": ThesisSetting(40, "5.3.3"),
+    "fusion.fcrn_epochs": ThesisSetting(60, "5.3.4", "the multi-task FCRN: 60 rather than chapter 4's 50"),
     "fusion.folds": ThesisSetting(NOT_STATED, "5.3.2", "\"the same splits\" as chapter 3; their number is not given"),
     "fusion.folds_total": ThesisSetting(NOT_STATED, "5.3.2"),
     "fusion.grip_weight": ThesisSetting(NOT_STATED, "5.2.2", "A2's three-task loss weights are not given"),
@@ -402,8 +407,8 @@ FIXED_DIFFERENCES: tuple[tuple[tuple[str, ...], str, str, str, str], ...] = (
     (("fcrn",), "grasp data", "Cornell, 885 images of 240 objects (4.4.1)",
      "synthetic grasp scenes (Cornell when given)", "4.4.1"),
     (("fusion",), "multi-task FCRN", "ResNet-50 encoder trained, 320 px centre crop, Adam lr 1e-3, 60 epochs, "
-     "batch 5, 5 augmented copies per image", "the fcrn section's recipe (object-centred crop, M = 5) with the grasp term weighted by "
-     "fusion.grasp_fg_weight; "
+     "batch 5, 5 augmented copies per image", "the fcrn section's recipe (object-centred crop, M = 5) for fusion.fcrn_epochs "
+     "epochs, with the grasp term weighted by fusion.grasp_fg_weight; "
      "no augmentation (depth is not transformed with the image)", "5.2.1, 5.3.1"),
     (("fusion",), "classifier augmentation", "rotation +-60 degrees, translation +-20 px, scale 0.9-1.1, illumination; "
      "5 copies per image (4250 images)", "none: each image once", "5.3.3"),

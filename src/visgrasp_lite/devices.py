@@ -13,7 +13,7 @@ from __future__ import annotations
 import contextlib
 import os
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Iterator, Mapping
 
 import torch
 
@@ -110,6 +110,16 @@ def cpu_facts() -> dict[str, str]:
     if blas:
         facts["blas"] = " ".join(str(v) for v in (blas[0].get("internal_api"), blas[0].get("architecture")) if v)
     return facts
+
+
+def cpu_kernels(device: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The kernels a CPU record's ``device`` names (torch's instruction set and OpenBLAS's kernel,
+    those of this process when ``device`` is None), or {} for a GPU record or one that names none
+    (records made before stop 50): what decides whether a CPU's numbers can match another's."""
+    device = {"device": "cpu", **cpu_facts()} if device is None else device
+    if device.get("device", "cpu") != "cpu" or not device.get("torch_isa"):
+        return {}
+    return {k: device.get(k) for k in ("torch_isa", "blas")}
 
 
 def _cpu_model() -> str | None:

@@ -231,14 +231,6 @@ def _threads() -> int:
     return torch.get_num_threads()
 
 
-def _cpu_kernels(device: Mapping[str, Any]) -> dict[str, Any]:
-    """The kernels a CPU record was made on (torch's instruction set, OpenBLAS's kernel), or {}
-    for a GPU record or one that does not name them."""
-    if device.get("device", "cpu") != "cpu" or not device.get("torch_isa"):
-        return {}
-    return {k: device.get(k) for k in ("torch_isa", "blas")}
-
-
 def _normal(x: Any) -> Any:
     """JSON's view of a value (tuples become lists), for comparing with stored records."""
     return json.loads(json.dumps(x, default=str))
@@ -267,11 +259,11 @@ def _matching_record(path: Path, exp: "Experiment", config: Config, params: Mapp
         (rec.code == source_fingerprint(), "another code version"),
         (rec.threads == _threads(), f"{rec.threads} torch threads, not {_threads()}"),
     ]
-    stored_kernels = _cpu_kernels(rec.device or {})
-    if stored_kernels:  # made on a CPU whose kernels the record names (records made before did not)
-        from .devices import cpu_facts
+    from .devices import cpu_kernels  # (torch is imported only when needed)
 
-        here = _cpu_kernels({"device": "cpu", **cpu_facts()})
+    stored_kernels = cpu_kernels(rec.device or {})
+    if stored_kernels:  # made on a CPU whose kernels the record names (records made before did not)
+        here = cpu_kernels()
         checks.append((stored_kernels == here, f"made on CPU kernels {stored_kernels}, not {here}"))
     if grid is not None:  # the same device, and the same workers asked for (so the same threads per cell)
         stored_dev = rec.device.get("device", "cpu") if rec.device else "cpu"
@@ -283,6 +275,32 @@ def _matching_record(path: Path, exp: "Experiment", config: Config, params: Mapp
         if not ok:
             return None, f"{path.name}: {why}"
     return rec, ""
+
+
+def provenance(rec: ResultRecord, data_fingerprint: str | None = None) -> list[str]:
+    """What a chapter prints beside a stored (e.g. committed) record it shows instead of running
+    it: whether this build's code made it, on this build's CPU kernels, and, given this build's
+    ``data_fingerprint`` of the same data, whether it read the same data."""
+    from .devices import cpu_kernels
+
+    here_code = source_fingerprint()
+    lines = ["made with the code of this build" if rec.code == here_code else
+             f"made with other code ({rec.code or 'not recorded'}) than this build's ({here_code}): "
+             f"rerun its command to refresh it"]
+    made, here = cpu_kernels(rec.device or {}), cpu_kernels()
+    if rec.device and rec.device.get("device", "cpu") != "cpu":
+        lines.append(f"made on {rec.device.get('name') or rec.device.get('device')}, not on this CPU: "
+                     f"its numbers may differ from a run here")
+    elif not made:
+        lines.append("its record does not name its CPU's kernels")
+    else:
+        lines.append("made on this build's CPU kernels" if made == here else
+                     f"made on other CPU kernels ({made}) than this build's ({here}): its numbers may differ "
+                     f"from a run here")
+    if data_fingerprint is not None:
+        lines.append("read the same data as this build" if rec.data_fingerprint == data_fingerprint else
+                     f"read other data ({rec.data_fingerprint}) than this build's ({data_fingerprint})")
+    return lines
 
 
 @dataclass(frozen=True)

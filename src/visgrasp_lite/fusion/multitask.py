@@ -177,9 +177,10 @@ class MultiTaskDetector(GraspDetector):
 
 def chapter_fcrn(config) -> FCRNConfig:
     """The FCRN recipe of this chapter's networks: the ``fcrn`` section's, with the grasp term's
-    foreground weight ``fusion.grasp_fg_weight`` and no augmented copies (depth is not
-    transformed with the image)."""
-    return replace(config.fcrn, fg_weight=config.fusion.grasp_fg_weight, copies=0)
+    foreground weight ``fusion.grasp_fg_weight``, ``fusion.fcrn_epochs`` epochs (where set) and
+    no augmented copies (depth is not transformed with the image)."""
+    fu = config.fusion
+    return replace(config.fcrn, fg_weight=fu.grasp_fg_weight, copies=0, epochs=fu.fcrn_epochs or config.fcrn.epochs)
 
 
 def fold_detector(fc: FCRNConfig, fu, prep: Prepared, train: np.ndarray, seed: int, model_dir: str | os.PathLike,
