@@ -71,6 +71,16 @@ def test_file_names_carry_non_default_results_parameters(toy, tmp_path):
     assert b.params == {"k": 7} and b.config["params"] == {"k": 7, "tag": "x"} and b.metrics["k2"] == 49
 
 
+def _other_kernels() -> dict[str, str]:
+    """CPU kernels other than this machine's (AVX-512 and SkylakeX here, AVX2 and Haswell on an
+    AVX-512 machine), so that the tests below mean the same on every CPU."""
+    from visgrasp_lite.devices import cpu_kernels
+
+    here = cpu_kernels()
+    return ({"torch_isa": "AVX2", "blas": "openblas Haswell"} if here.get("torch_isa") == "AVX512"
+            else {"torch_isa": "AVX512", "blas": "openblas SkylakeX"})
+
+
 def test_a_dependency_is_reused_only_when_everything_matches(toy, tmp_path):
     cfg = get_config("smoke", seed=2)
     first, _ = registry.run("toy-user", config=cfg, out=tmp_path, progress=False)
@@ -85,8 +95,8 @@ def test_a_dependency_is_reused_only_when_everything_matches(toy, tmp_path):
     for field, value, why in (("code", "another", "another code version"),
                               ("data_fingerprint", "fp-other", "other data"), ("seed", 4, "seed 4, not 3"),
                               ("threads", 99, "99 torch threads"),
-                              ("device", {"device": "cpu", "name": "another CPU", "torch_isa": "AVX512",
-                                          "blas": "openblas SkylakeX"}, "made on CPU kernels"),
+                              ("device", {"device": "cpu", "name": "another CPU", **_other_kernels()},
+                               "made on CPU kernels"),
                               ("config", {"profile": "fast"}, "another config")):
         data = json.loads(stored.read_text())
         data[field] = value
@@ -111,10 +121,10 @@ def test_a_stored_records_provenance_says_what_differs_from_this_build(toy, tmp_
     assert lines == ["made with the code of this build", "made on this build's CPU kernels",
                      "read the same data as this build"]
     other = replace(rec, code="0123", data_fingerprint="fp-other",
-                    device={**rec.device, "torch_isa": "AVX512", "blas": "openblas SkylakeX"})
+                    device={**rec.device, **_other_kernels()})
     code, kernels, data = registry.provenance(other, rec.data_fingerprint)
     assert code.startswith("made with other code (0123)") and "rerun its command" in code
-    assert kernels.startswith("made on other CPU kernels") and "AVX512" in kernels
+    assert kernels.startswith("made on other CPU kernels") and _other_kernels()["torch_isa"] in kernels
     assert data.startswith("read other data (fp-other)")
     old = replace(rec, device={"device": "cpu", "name": "x86_64"})  # made before records named their kernels
     assert registry.provenance(old)[1:] == ["its record does not name its CPU's kernels"]
