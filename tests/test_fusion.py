@@ -324,11 +324,15 @@ def test_chapter_five_fcrn_is_chapter_fours_with_its_grasp_weight_and_the_differ
         assert fc.fg_weight == cfg.fusion.grasp_fg_weight
         assert fc.epochs == (cfg.fusion.fcrn_epochs or cfg.fcrn.epochs)
         assert replace(fc, fg_weight=cfg.fcrn.fg_weight, epochs=cfg.fcrn.epochs) == cfg.fcrn
-    assert chapter_fcrn(get_config("smoke")).epochs == get_config("smoke").fcrn.epochs  # 0: the fcrn section's
+    smoke = get_config("smoke")
+    assert chapter_fcrn(smoke).epochs == smoke.fcrn.epochs == smoke.fusion.fcrn_epochs  # set, so the table shows it
+    unset = replace(smoke, fcrn=replace(smoke.fcrn, epochs=3), fusion=replace(smoke.fusion, fcrn_epochs=0))
+    assert chapter_fcrn(unset).epochs == 3  # 0: the fcrn section's
     assert (chapter_fcrn(get_config("fast")).epochs, chapter_fcrn(get_config("full")).epochs) == (12, 60)
     assert get_config("fast").fusion.grasp_fg_weight > 0 and get_config("full").fusion.grasp_fg_weight == 0
     assert get_config("fast").fcrn.fg_weight == 0  # chapter 4's CPU recipe is plain L2
     table = differences(("fusion", "fcrn"))
     assert table.loc["fusion.grasp_fg_weight", "fast"] == 20.0 and table.loc["fusion.grasp_fg_weight", "thesis"] == 0
     assert table.loc["fusion.fcrn_epochs", "fast"] == 12 and table.loc["fusion.fcrn_epochs", "thesis"] == 60
+    assert table.loc["fusion.fcrn_epochs", "smoke"] == 1
     assert "fcrn.fg_weight" not in table.index  # every profile trains chapter 4's FCRN on the plain L2

@@ -26,3 +26,18 @@ def test_a_projection_scales_the_measured_seconds_and_says_not_run_without_a_rec
     full = grid_plans(get_config("full"))[0]
     assert abs(row["hours"] - 2.0 * plan.cells * full.work / plan.work / 3600) < 1e-9
     assert abs(estimate(tmp_path, "fast", "full", workers=4)[0]["hours"] - row["hours"] / 4) < 1e-9
+
+
+def test_the_fusion_chapters_plans_count_its_own_fcrn_epochs():
+    """fusion.fcrn_epochs (fast 12, full 60), not the fcrn section's (16, 50), sizes chapter 08's grids."""
+    from dataclasses import replace
+
+    for profile in ("fast", "full"):
+        cfg = get_config(profile)
+        plans = {p.experiment: p for p in grid_plans(cfg)}
+        doubled = {p.experiment: p for p in grid_plans(replace(cfg, fusion=replace(cfg.fusion,
+                                                                             fcrn_epochs=2 * cfg.fusion.fcrn_epochs)))}
+        assert abs(doubled["multitask"].work / plans["multitask"].work - 2.0) < 1e-9
+        assert doubled["fusion"].work > plans["fusion"].work and doubled["fcrn"].work == plans["fcrn"].work
+        other = {p.experiment: p for p in grid_plans(replace(cfg, fcrn=replace(cfg.fcrn, epochs=2 * cfg.fcrn.epochs)))}
+        assert other["multitask"].work == plans["multitask"].work  # set fcrn_epochs: the fcrn section's do not count

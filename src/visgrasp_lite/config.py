@@ -252,7 +252,7 @@ _SIZES: dict[str, dict[str, Any]] = {
         transfer=TransferConfig(image_size=64, finetune_folds=1, finetune_epochs=1, view_step=2),
         fcrn=FCRNConfig(input_size=64, epochs=1, folds=2, hypotheses=(1, 3), batch_size=8, workers=1,
                         timing_images=2, **_CPU_FCRN),
-        fusion=FusionConfig(input_size=32, epochs=1, folds=1, **_CPU_FUSION),
+        fusion=FusionConfig(input_size=32, epochs=1, folds=1, fcrn_epochs=1, **_CPU_FUSION),
         realtime=RealtimeConfig(copies=1, ablation_copies=1, ablation_view_step=3, real_view_step=12,
                                 photo_reference_sizes=(96,)),
     ),
@@ -409,7 +409,7 @@ FIXED_DIFFERENCES: tuple[tuple[tuple[str, ...], str, str, str, str], ...] = (
     (("fusion",), "multi-task FCRN", "ResNet-50 encoder trained, 320 px centre crop, Adam lr 1e-3, 60 epochs, "
      "batch 5, 5 augmented copies per image", "the fcrn section's recipe (object-centred crop, M = 5) for fusion.fcrn_epochs "
      "epochs, with the grasp term weighted by fusion.grasp_fg_weight; "
-     "no augmentation (depth is not transformed with the image)", "5.2.1, 5.3.1"),
+     "no augmentation (depth is not transformed with the image)", "5.2.1, 5.3.4"),
     (("fusion",), "classifier augmentation", "rotation +-60 degrees, translation +-20 px, scale 0.9-1.1, illumination; "
      "5 copies per image (4250 images)", "none: each image once", "5.3.3"),
     (("fusion",), "grip data", "Cornell with DeGol et al.'s labels (5.3.1)",

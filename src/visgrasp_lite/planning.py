@@ -54,14 +54,15 @@ def grid_plans(cfg: Config) -> list[GridPlan]:
     n_sc = 0.8 * _scene_images(cfg)
     px = (f.input_size / 96) ** 2  # relative to the fast profile's crops
     m = len(f.hypotheses)
+    fe = fu.fcrn_epochs or f.epochs  # the fusion chapter's FCRNs train their own epochs where set
     fcrn_cells = 3 * f.folds  # image-wise, object-wise, between-shape
     return [
         GridPlan("cnn-cv", "synthetic-turntable", "CNN cells", "02_cnn", cnn_cells, n_tt * (main + variants)),
         GridPlan("fcrn", "synthetic-scenes", "FCRN folds", "07_fcrn", fcrn_cells, fcrn_cells * m * n_sc * f.epochs * px),
         GridPlan("multitask", "synthetic-scenes", "multitask folds", "08_fusion", 2 * fu.folds,
-                 2 * fu.folds * 2 * n_sc * f.epochs * px),
+                 2 * fu.folds * 2 * n_sc * fe * px),
         GridPlan("fusion", "synthetic-scenes", "fusion folds", "08_fusion", 2 * fu.folds,
-                 2 * fu.folds * n_sc * (f.epochs * px + 7 * fu.epochs * (fu.input_size / 64) ** 2)),
+                 2 * fu.folds * n_sc * (fe * px + 7 * fu.epochs * (fu.input_size / 64) ** 2)),
     ]
 
 

@@ -259,7 +259,7 @@ def _matching_record(path: Path, exp: "Experiment", config: Config, params: Mapp
         (rec.code == source_fingerprint(), "another code version"),
         (rec.threads == _threads(), f"{rec.threads} torch threads, not {_threads()}"),
     ]
-    from .devices import cpu_kernels  # (torch is imported only when needed)
+    from .devices import cpu_kernels
 
     stored_kernels = cpu_kernels(rec.device or {})
     if stored_kernels:  # made on a CPU whose kernels the record names (records made before did not)

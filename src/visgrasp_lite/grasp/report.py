@@ -56,7 +56,7 @@ def _images(rec: ResultRecord) -> int:
 
 
 def _setup(rec: ResultRecord) -> str:
-    """A run's data and recipe in a few words: "540 scenes, batch 8, lr 0.002, 12 epochs"."""
+    """A run's data and recipe in a few words: "540 scenes, batch 8, lr 0.002, 16 epochs"."""
     p = rec.metrics["protocol"]
     return f"{_images(rec)} scenes, batch {p['batch_size']}, lr {p['lr']:g}, {p['epochs']} epochs"
 
