@@ -72,8 +72,8 @@ def test_file_names_carry_non_default_results_parameters(toy, tmp_path):
 
 
 def _other_kernels() -> dict[str, str]:
-    """CPU kernels other than this machine's (AVX-512 and SkylakeX here, AVX2 and Haswell on an
-    AVX-512 machine), so that the tests below mean the same on every CPU."""
+    """CPU kernels other than this machine's (AVX-512 / SkylakeX on an AVX2 machine, AVX2 /
+    Haswell on an AVX-512 one), so that the tests below mean the same on every CPU."""
     from visgrasp_lite.devices import cpu_kernels
 
     here = cpu_kernels()
