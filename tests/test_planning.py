@@ -41,3 +41,22 @@ def test_the_fusion_chapters_plans_count_its_own_fcrn_epochs():
         assert doubled["fusion"].work > plans["fusion"].work and doubled["fcrn"].work == plans["fcrn"].work
         other = {p.experiment: p for p in grid_plans(replace(cfg, fcrn=replace(cfg.fcrn, epochs=2 * cfg.fcrn.epochs)))}
         assert other["multitask"].work == plans["multitask"].work  # set fcrn_epochs: the fcrn section's do not count
+
+
+def test_the_plans_and_the_fusion_chapter_read_one_rule_for_its_fcrn_epochs():
+    """Unset (0), fusion.fcrn_epochs falls back to the fcrn section's epochs in the plans as in
+    the networks the chapter trains (Config.fusion_fcrn_epochs, read by both)."""
+    from dataclasses import replace
+
+    from visgrasp_lite.fusion.multitask import chapter_fcrn
+
+    cfg = get_config("fast")
+    for fusion_epochs, fcrn_epochs in ((0, 7), (0, 14), (5, 7)):
+        c = replace(cfg, fcrn=replace(cfg.fcrn, epochs=fcrn_epochs),
+                    fusion=replace(cfg.fusion, fcrn_epochs=fusion_epochs))
+        assert c.fusion_fcrn_epochs() == chapter_fcrn(c).epochs == (fusion_epochs or fcrn_epochs)
+    unset = replace(cfg, fusion=replace(cfg.fusion, fcrn_epochs=0))
+    twice = replace(unset, fcrn=replace(unset.fcrn, epochs=2 * unset.fcrn.epochs))
+    a = {p.experiment: p for p in grid_plans(unset)}
+    b = {p.experiment: p for p in grid_plans(twice)}
+    assert abs(b["multitask"].work / a["multitask"].work - 2.0) < 1e-9  # the fcrn section's epochs now count

@@ -223,6 +223,11 @@ class Config:
         """The same sizes with another seed."""
         return dataclasses.replace(self, seed=int(seed))
 
+    def fusion_fcrn_epochs(self) -> int:
+        """The epochs of the fusion chapter's FCRNs (multi-task and single-task):
+        ``fusion.fcrn_epochs`` where set, else the ``fcrn`` section's."""
+        return self.fusion.fcrn_epochs or self.fcrn.epochs
+
 
 # The FCRN recipe of the CPU profiles; the FCRN chapter's fcrn-recipe experiment measures what
 # the skips, the schedule, the epochs, the foreground weight and the thesis's augmented copies

@@ -54,7 +54,7 @@ def grid_plans(cfg: Config) -> list[GridPlan]:
     n_sc = 0.8 * _scene_images(cfg)
     px = (f.input_size / 96) ** 2  # relative to the fast profile's crops
     m = len(f.hypotheses)
-    fe = fu.fcrn_epochs or f.epochs  # the fusion chapter's FCRNs train their own epochs where set
+    fe = cfg.fusion_fcrn_epochs()  # the fusion chapter's FCRNs train their own epochs where set
     fcrn_cells = 3 * f.folds  # image-wise, object-wise, between-shape
     return [
         GridPlan("cnn-cv", "synthetic-turntable", "CNN cells", "02_cnn", cnn_cells, n_tt * (main + variants)),

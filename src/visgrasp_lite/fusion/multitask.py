@@ -180,7 +180,7 @@ def chapter_fcrn(config) -> FCRNConfig:
     foreground weight ``fusion.grasp_fg_weight``, ``fusion.fcrn_epochs`` epochs (where set) and
     no augmented copies (depth is not transformed with the image)."""
     fu = config.fusion
-    return replace(config.fcrn, fg_weight=fu.grasp_fg_weight, copies=0, epochs=fu.fcrn_epochs or config.fcrn.epochs)
+    return replace(config.fcrn, fg_weight=fu.grasp_fg_weight, copies=0, epochs=config.fusion_fcrn_epochs())
 
 
 def fold_detector(fc: FCRNConfig, fu, prep: Prepared, train: np.ndarray, seed: int, model_dir: str | os.PathLike,
