@@ -738,3 +738,25 @@ def test_per_family_pools_the_folds_and_scores_the_top_ranked_hypothesis():
     assert out["cube"]["opening_px"] == pytest.approx(12.0)  # the image without a rectangle adds no size
     assert per_family([fold0], np.array(["ring"] * 4), rects) is None
     assert per_family([fold0], None, rects) is None
+
+
+def test_the_largest_rectangle_of_a_crop_and_view_is_found_once_per_fit(tiny_scenes, monkeypatch):
+    """M = 1 trains on each crop's largest rectangle (4.4.2): with cached features, fit finds it
+    once per crop and view, not at every step (its areas were about a quarter of a step's time);
+    M > 1 still draws a rectangle at random at every step."""
+    from dataclasses import replace
+
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.grasp import detector as det_mod
+
+    cfg = replace(get_config("smoke").fcrn, dihedral=2, epochs=6, batch_size=2, batch_size_single=2)
+    prep = det_mod.prepare(tiny_scenes, cfg.input_size)
+    idx = np.array([k for k in range(len(prep.images)) if len(prep.rects[k])])[:6]
+    calls = []
+    found = det_mod.largest
+    monkeypatch.setattr(det_mod, "largest", lambda rects: (calls.append(len(rects)), found(rects))[1])
+    det_mod.GraspDetector(cfg, 1).fit(prep, idx, seed=0, progress=False)
+    assert 0 < len(calls) <= 2 * len(idx) < cfg.epochs * len(idx)  # one per (crop, view) at most, not one per step
+    calls.clear()
+    det_mod.GraspDetector(cfg, 2).fit(prep, idx, seed=0, progress=False)
+    assert not calls  # M = 2: a random rectangle, never the largest

@@ -307,9 +307,15 @@ class GraspDetector:
                 rects = [r + [copy_rects[c][i] for c in range(cfg.copies)] for r, i in zip(rects, idx)]
                 views += cfg.copies
             made: dict[tuple[int, int, int], Any] = {}  # each target encoded once: (crop, view, rectangle)
+            biggest: dict[tuple[int, int], int] = {}  # the largest rectangle of (crop, view), found once
 
             def target(p: int, v: int) -> Any:
-                j = choose(rects[p][v])
+                if choose is largest:  # the same rectangle every epoch (its area: about a third of the step)
+                    if (p, v) not in biggest:
+                        biggest[p, v] = largest(rects[p][v])
+                    j = biggest[p, v]
+                else:  # a random rectangle each step, drawn from the run's stream
+                    j = choose(rects[p][v])
                 if (p, v, j) not in made:
                     made[p, v, j] = self._target(data, int(idx[p]), rects[p][v][j], v)
                 return made[p, v, j]
