@@ -742,7 +742,7 @@ def test_per_family_pools_the_folds_and_scores_the_top_ranked_hypothesis():
 
 def test_the_largest_rectangle_of_a_crop_and_view_is_found_once_per_fit(tiny_scenes, monkeypatch):
     """M = 1 trains on each crop's largest rectangle (4.4.2): with cached features, fit finds it
-    once per crop and view, not at every step (its areas were about a quarter of a step's time);
+    once per crop and view, not at every step (its shapely areas took 7 of a fast M = 1 network's 25 s);
     M > 1 still draws a rectangle at random at every step."""
     from dataclasses import replace
 
