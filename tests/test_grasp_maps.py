@@ -14,7 +14,7 @@ from visgrasp_lite.grasp.loss import meta_loss
 from visgrasp_lite.grasp.ranking import fit_gmm, rank_hypotheses
 from visgrasp_lite.models.fcrn import FCRN
 
-from .conftest import assert_refuses_foreign_files
+from .conftest import assert_refuses_foreign_files, needs_cornell
 
 CODEC = BeliefMapCodec((128, 128))
 
@@ -760,3 +760,28 @@ def test_the_largest_rectangle_of_a_crop_and_view_is_found_once_per_fit(tiny_sce
     calls.clear()
     det_mod.GraspDetector(cfg, 2).fit(prep, idx, seed=0, progress=False)
     assert not calls  # M = 2: a random rectangle, never the largest
+
+
+@needs_cornell
+def test_a_real_dataset_evaluates_fcrn_real_folds_and_the_scenes_fcrn_folds(tmp_path, monkeypatch):
+    """fcrn.real_folds sets the folds evaluated on Cornell (fast: all five, each image tested
+    once); the synthetic scenes keep fcrn.folds, and a folds parameter overrides both."""
+    from dataclasses import replace
+
+    from visgrasp_lite import registry
+    from visgrasp_lite.config import get_config
+
+    from .conftest import CORNELL_DIR
+
+    assert (get_config("fast").fcrn.real_folds, get_config("fast").fcrn.folds) == (5, 2)
+    smoke = get_config("smoke")
+    cfg = replace(smoke, fcrn=replace(smoke.fcrn, epochs=1, min_image_steps=0, real_folds=3))
+    monkeypatch.setenv("VISGRASP_RESULTS", str(tmp_path))
+    kw = dict(config=cfg, data={"cornell": str(CORNELL_DIR)}, progress=False, save=False, hypotheses=[1],
+              split="image", peer=False)
+    rec, _ = registry.run("fcrn", dataset="cornell", **kw)
+    assert rec.metrics["image"]["M1"]["folds"] == 3 and rec.metrics["image"]["M1"]["test_images"] == 45
+    rec, _ = registry.run("fcrn", dataset="cornell", folds=1, **kw)
+    assert rec.metrics["image"]["M1"]["folds"] == 1
+    rec, _ = registry.run("fcrn", dataset="synthetic-scenes", **kw)
+    assert rec.metrics["image"]["M1"]["folds"] == cfg.fcrn.folds == 2

@@ -132,6 +132,8 @@ class FCRNConfig:
     #                           more epochs (a small set), features cached once, as fcrn.dihedral's
     only_clear_maps: bool = False  # True: a map decodes only when clear, its weaker plate at 35 % of the stronger
     #                                (this book's earlier reading); False: at 10 %, the clear maps ranked first
+    real_folds: int = 0  # folds evaluated on a real dataset (the Cornell subset; 0: ``folds``): its 75 images make
+    #                      15-image folds, whose top accuracies swing by 20 points or more from fold to fold
     timing_images: int = 10  # test crops each network of Table 4.1 (every FCRN, GG-CNN) is timed on one at a
     #                          time (its ms per image); Table 5.2 times each fusion design on one test crop
 
@@ -256,7 +258,7 @@ _SIZES: dict[str, dict[str, Any]] = {
         classical=ClassicalConfig(n_words=32, sift_step=16, max_descriptors=4000),
         transfer=TransferConfig(image_size=64, finetune_folds=1, finetune_epochs=1, view_step=2),
         fcrn=FCRNConfig(input_size=64, epochs=1, folds=2, hypotheses=(1, 3), batch_size=8, workers=1,
-                        timing_images=2, **_CPU_FCRN),
+                        timing_images=2, real_folds=2, **_CPU_FCRN),
         fusion=FusionConfig(input_size=32, epochs=1, folds=1, fcrn_epochs=1, **_CPU_FUSION),
         realtime=RealtimeConfig(copies=1, ablation_copies=1, ablation_view_step=3, real_view_step=12,
                                 photo_reference_sizes=(96,)),
@@ -269,7 +271,7 @@ _SIZES: dict[str, dict[str, Any]] = {
         classical=ClassicalConfig(n_words=200, sift_step=12),
         transfer=TransferConfig(image_size=96, finetune_folds=1, finetune_epochs=3, view_step=4, batch_size=16,
                                 finetune_woc=False),
-        fcrn=FCRNConfig(input_size=96, epochs=16, folds=2, min_image_steps=16 * 432, small_set_views=8,
+        fcrn=FCRNConfig(input_size=96, epochs=16, folds=2, min_image_steps=16 * 432, small_set_views=8, real_folds=5,
                         **_CPU_FCRN),  # the scenes' 16 epochs of 432 training crops: the Cornell subset's 60 crops
         #                                a fold get 116 epochs, the same steps, each crop in its 8 dihedral views
         fusion=FusionConfig(input_size=64, epochs=6, folds=2, fcrn_epochs=12, **_CPU_FUSION),  # 12: the epochs the
@@ -284,7 +286,8 @@ _SIZES: dict[str, dict[str, Any]] = {
         cnn=CNNConfig(folds=10, inits=10, epochs=30, table33_folds=10, table33_epochs=30),
         classical=ClassicalConfig(n_words=500, max_descriptors=100000),
         transfer=TransferConfig(image_size=224, finetune_folds=10, finetune_epochs=30, batch_size=50),
-        fcrn=FCRNConfig(input_size=256, epochs=50, folds=5, hypotheses=(1, 5, 10), batch_size=5, batch_size_single=20,
+        fcrn=FCRNConfig(input_size=256, epochs=50, folds=5, real_folds=5, hypotheses=(1, 5, 10), batch_size=5,
+                        batch_size_single=20,
                         weight_decay=5e-4,
                         dropout=0.5),
         fusion=FusionConfig(input_size=224, epochs=40, folds=5, fcrn_epochs=60),
@@ -361,6 +364,7 @@ THESIS_SETTINGS: dict[str, ThesisSetting] = {
     "fcrn.min_image_steps": ThesisSetting(0, "4.4.2", "50 epochs of every set"),
     "fcrn.small_set_views": ThesisSetting(1, "4.4.2", "4.4.2's augmentation for every set, no dihedral views"),
     "fcrn.folds": ThesisSetting(5, "4.4.3", "5 image- and object-wise folds, 2 between-shape"),
+    "fcrn.real_folds": ThesisSetting(5, "4.4.3", "Cornell's 5 image- and object-wise folds"),
     "fcrn.hypotheses": ThesisSetting((1, 5, 10), "Table 4.1"),
     "fcrn.batch_size": ThesisSetting(5, "4.4.2", "for M > 1"),
     "fcrn.batch_size_single": ThesisSetting(20, "4.4.2", "for M = 1"),

@@ -39,7 +39,7 @@ PEER_SPLITS = ("image", "object")  # GG-CNN is scored where Table 4.1's peers ar
                     Param("pretrain", str, None, "pretrain each network on every image of this dataset, then "
                                                  "fine-tune it on each fold (sim-to-real)", choices=("synthetic-scenes",)),
                     Param("folds", int, None, "evaluate only the first N folds of each split (default: the "
-                                              "profile's)"),
+                                              "profile's fcrn.folds, fcrn.real_folds on a real dataset)"),
                     Param("train_on", str, "folds", "folds: train and score every fold; all: train on every image "
                                                     "(nothing scored) and save the network", choices=("folds", "all")),
                     Param("save_model_to", str, None, "save a network to this file: with train_on=all the one of "
@@ -99,6 +99,8 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
     kinds = list(split or (SPLITS if ctx.dataset.startswith("synthetic") else ("image", "object")))
     if folds is not None:
         fc = replace(fc, folds=folds)
+    elif not ctx.dataset.startswith("synthetic") and fc.real_folds:  # a real set's folds (Cornell's subset: all
+        fc = replace(fc, folds=fc.real_folds)                          # five in fast, each image tested once)
     splits = {kind: list(grasp_splits(ds, kind, fc, ctx.config.seed)) for kind in kinds}
     fc = for_set(fc, [_with_rects(prep, f.train) for fs in splits.values() for f in fs])
     protocol["dihedral"] = fc.dihedral

@@ -43,8 +43,8 @@ def coverage(config) -> list:
                    f"image-wise, object-wise and between-shape columns with M = {hyps}"
                    + ("" if 10 in f.hypotheses else " (M = 10 image-wise in a named fast-size run committed in "
                                                      "book/records, and in the full profile)")
-                   + f", {f.folds} fold(s) of each evaluated with the spread, on synthetic scenes and the Cornell "
-                   "subset (real only and sim-to-real); GG-CNN rerun on the same folds; the other peers quoted; "
+                   + f", {f.folds} fold(s) of each evaluated with the spread on synthetic scenes and "
+                   f"{f.real_folds or f.folds} on the Cornell subset (real only and sim-to-real); GG-CNN rerun on the same folds; the other peers quoted; "
                    "named fast-size runs on four and sixteen times the scenes (book/records) beside the grid, "
                    "with the accuracy against the number of scenes"),
         ThesisItem("Table 4.2", "4.5.2", "reproduced", "07_fcrn",
