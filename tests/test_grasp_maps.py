@@ -781,6 +781,7 @@ def test_a_real_dataset_evaluates_fcrn_real_folds_and_the_scenes_fcrn_folds(tmp_
               split="image", peer=False)
     rec, _ = registry.run("fcrn", dataset="cornell", **kw)
     assert rec.metrics["image"]["M1"]["folds"] == 3 and rec.metrics["image"]["M1"]["test_images"] == 45
+    assert rec.metrics["protocol"]["folds"] == 3  # the record's protocol names the folds evaluated
     rec, _ = registry.run("fcrn", dataset="cornell", folds=1, **kw)
     assert rec.metrics["image"]["M1"]["folds"] == 1
     rec, _ = registry.run("fcrn", dataset="synthetic-scenes", **kw)

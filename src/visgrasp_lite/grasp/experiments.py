@@ -103,7 +103,7 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
         fc = replace(fc, folds=fc.real_folds)                          # five in fast, each image tested once)
     splits = {kind: list(grasp_splits(ds, kind, fc, ctx.config.seed)) for kind in kinds}
     fc = for_set(fc, [_with_rects(prep, f.train) for fs in splits.values() for f in fs])
-    protocol["dihedral"] = fc.dihedral
+    protocol.update(dihedral=fc.dihedral, folds=fc.folds)  # the folds evaluated (a parameter or fcrn.real_folds)
     precompute_features(prep, fc)  # computed once here, sent to every worker with the crops
     jobs, where = [], []
     for kind in kinds:
