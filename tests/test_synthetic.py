@@ -211,7 +211,8 @@ def test_webcam_variants_differ_from_the_turntable():
     background = cam.images[~cam.masks]
     assert background.mean() > 30  # not a black studio background
     assert {"distance_scale", "blur_sigma", "noise", "clutter"} <= set(cam.meta["conditions"][0])
-    assert all(0.7 <= c["distance_scale"] <= 1.3 for c in cam.meta["conditions"])
+    near, far = synthetic.WEBCAM_DISTANCE  # the range the real-time chapter prints
+    assert all(near <= c["distance_scale"] <= far for c in cam.meta["conditions"])
     # the depth channel: metres, the object nearer than the wall behind it, a few pixels with no reading
     assert cam.depth.shape == cam.masks.shape and cam.depth.dtype == np.float32
     share_none = float((cam.depth == 0).mean())

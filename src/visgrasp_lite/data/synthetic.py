@@ -138,6 +138,8 @@ def _object_table(library) -> list[dict[str, Any]]:
 # ----------------------------------------------------------------------------- webcam
 
 DEPTH_SENSOR = {"relative_noise": 0.01, "dropout": 0.03, "bias": 0.03}
+# the webcam's distance to the object, as a factor of the turntable camera's (uniform)
+WEBCAM_DISTANCE = (0.7, 1.3)
 """The webcam's depth channel, like a consumer RGB-D camera's: each pixel off by Gaussian noise of
 1 % of its depth, 3 % of pixels with no reading (0), and the whole frame's depths off by one
 calibration factor drawn uniformly within +-3 %."""
@@ -156,7 +158,7 @@ def _depth_reading(depth_cm: np.ndarray, rng: np.random.Generator) -> tuple[np.n
 def generate_webcam(cfg: WebcamConfig, turntable: TurntableConfig, seed: int,
                     progress: bool = True) -> GraspDataset:
     """The library objects as a webcam on the hand would see them: a table and a wall behind,
-    sometimes clutter, other light, distance off by up to 30 %, blur and sensor noise; with a
+    sometimes clutter, other light, distance off by up to 30 % (:data:`WEBCAM_DISTANCE`), blur and sensor noise; with a
     depth channel (metres) as an RGB-D camera would read it (:data:`DEPTH_SENSOR`; the thesis's
     webcam had none: its 5.4.2 and 6.2 name depth for the hand's distance as future work)."""
     library = draw_library(cfg.objects_per_family, seed)
@@ -171,7 +173,7 @@ def generate_webcam(cfg: WebcamConfig, turntable: TurntableConfig, seed: int,
         for v in range(cfg.views_per_object):
             rng = np.random.default_rng([seed, _STREAM["webcam"], oid, v])
             angle = float(rng.uniform(0, 360))
-            scale = float(rng.uniform(0.7, 1.3))
+            scale = float(rng.uniform(*WEBCAM_DISTANCE))
             cam = turntable_camera(turntable, scale, cfg.width, cfg.height)
             cam.fov_deg = turntable.fov_deg * 1.4
             tcol = rng.uniform(0.3, 0.8, 3)
