@@ -30,11 +30,12 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-# Wall seconds of each chapter in a measured fast build (one after another), used to start the
-# longest ready chapters first when no earlier build's _build/chapter_times.json is there.
-EXPECTED_S = {"08_fusion": 325, "07_fcrn": 305, "02_cnn": 266, "05_realtime": 254, "04_transfer": 133,
-              "03_sift_vs_cnn": 117, "01_data": 77, "06_beliefmaps": 9, "00_reproduced": 3, "09_full_profile": 5,
-              "00_glance": 10}
+# Wall seconds of each chapter in a measured fast build (one after another: 57f538e on the family-26
+# AMD EPYC, 2026-12-24), used to start the longest ready chapters first when no earlier build's
+# _build/chapter_times.json is there.
+EXPECTED_S = {"07_fcrn": 845, "05_realtime": 285, "08_fusion": 236, "02_cnn": 147, "04_transfer": 75,
+              "03_sift_vs_cnn": 71, "01_data": 10, "06_beliefmaps": 4, "00_glance": 3, "00_reproduced": 1,
+              "09_full_profile": 1}
 # "*": after every chapter that does not itself wait for all (the pages made from this build's records)
 DEPENDS = {"03_sift_vs_cnn": ("02_cnn",), "04_transfer": ("02_cnn",), "09_full_profile": ("*",), "00_glance": ("*",)}
 
