@@ -312,3 +312,105 @@ def test_records_count_what_the_loader_dropped(tmp_path):
     r = rec.data_report
     assert r["no_positive_rectangles"] == 1 and r["rectangles_outside"] == 1 and r["all_zero_depth"] == 1
     assert r["labels_without_image"] == 1 and r["nonfinite_depth"] == 120 * 160
+
+
+def test_a_folders_images_keep_names_ending_in_d_and_leave_out_only_cornell_depth(tmp_path):
+    """Only the Cornell-named depth TIFF of an image beside it is left out: 'bread.png' or
+    'red.jpg' are images (they were once dropped for ending in 'd')."""
+    from visgrasp_lite.grasp.commands import images_in
+
+    for name in ("bread.png", "red.jpg", "pcd0100r.png", "pcd0100d.tiff", "cloud.tiff", "x_grasps.png"):
+        cv2.imwrite(str(tmp_path / name), np.zeros((40, 40, 3), np.uint8))
+    assert [p.name for p in images_in(tmp_path)] == ["bread.png", "cloud.tiff", "pcd0100r.png", "red.jpg",
+                                                     "x_grasps.png"]
+    assert "x_grasps.png" not in [p.name for p in images_in(tmp_path, "_grasps.png")]  # a command's own drawings
+
+
+def test_images_whose_names_differ_only_in_their_extension_get_outputs_that_do_not_overwrite(tmp_path, capsys):
+    from visgrasp_lite.cli import main
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.grasp.commands import out_names
+    from visgrasp_lite.grasp.detector import GraspDetector, build_fcrn
+
+    names = out_names([Path("a.png"), Path("a.jpg"), Path("b.png")], ".json")
+    assert names == {Path("a.png"): "a.png.json", Path("a.jpg"): "a.jpg.json", Path("b.png"): "b.json"}
+    cfg = get_config("smoke").fcrn
+    model = GraspDetector(cfg, 1, build_fcrn(cfg, 1, pretrained=False)).save(tmp_path / "m.pt")
+    folder = tmp_path / "in"
+    folder.mkdir()
+    for name in ("a.png", "a.jpg", "b.png"):
+        cv2.imwrite(str(folder / name), np.full((64, 80, 3), 90, np.uint8))
+    assert main(["predict-grasp", str(folder), "--model", str(model), "--out", str(folder), "--draw"]) == 0
+    made = sorted(p.name for p in folder.iterdir() if p.name.endswith(".json"))
+    assert made == ["a.jpg.json", "a.png.json", "b.json"]
+    drawn = sorted(p.name for p in folder.iterdir() if "_grasps" in p.name)
+    assert len(drawn) == 3
+    # run again into the same folder: its own drawings are not taken for images
+    assert main(["predict-grasp", str(folder), "--model", str(model), "--out", str(folder), "--draw"]) == 0
+    assert "3 of 3 images predicted" in capsys.readouterr().out
+    # --out naming a file is one line, and nothing is written
+    (tmp_path / "taken").write_text("a file")
+    assert main(["predict-grasp", str(folder), "--model", str(model), "--out", str(tmp_path / "taken")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "taken" in err[0] and "not a folder" in err[0]
+
+
+def test_a_phones_portrait_jpeg_is_read_upright(tmp_path):
+    """A camera stores a portrait photo as a landscape JPEG with an EXIF orientation tag;
+    read_rgb turns it as the tag says (IMREAD_UNCHANGED alone would not)."""
+    import io as _io
+
+    from PIL import Image
+
+    from visgrasp_lite.data.io import read_rgb
+
+    a = np.zeros((40, 80, 3), np.uint8)
+    a[:, :40] = 255  # the left half white
+    im = Image.fromarray(a)
+    exif = im.getexif()
+    exif[0x0112] = 6  # rotate 90 degrees clockwise to view
+    buf = _io.BytesIO()
+    im.save(buf, "JPEG", exif=exif.tobytes(), quality=95)
+    path = tmp_path / "portrait.jpg"
+    path.write_bytes(buf.getvalue())
+    img = read_rgb(path)
+    assert img.shape == (80, 40, 3)
+    assert img[:40].mean() > 200 and img[40:].mean() < 50  # the white half now on top
+
+
+def test_a_16_bit_depth_tiff_is_read_as_millimetres(tmp_path):
+    from visgrasp_lite.data.io import read_depth_tiff
+
+    mm = np.full((30, 40), 1250, np.uint16)
+    mm[0, 0] = 0  # no reading
+    cv2.imwrite(str(tmp_path / "d16.tiff"), mm)
+    d = read_depth_tiff(tmp_path / "d16.tiff")
+    assert d.dtype == np.float32 and d[5, 5] == pytest.approx(1.25) and d[0, 0] == 0
+    metres = np.full((30, 40), 1.25, np.float32)
+    cv2.imwrite(str(tmp_path / "d32.tiff"), metres)
+    assert read_depth_tiff(tmp_path / "d32.tiff")[5, 5] == pytest.approx(1.25)  # Cornell's float metres unchanged
+
+
+def test_a_csv_saved_with_a_byte_order_mark_is_read(tmp_path):
+    from visgrasp_lite.data.turntable_sets import read_grip_csv
+
+    path = tmp_path / "labels.csv"
+    path.write_bytes("object,grasp\n1,pinch\n2,tripod\n".encode("utf-8-sig"))  # as a spreadsheet saves UTF-8
+    assert read_grip_csv(path) == {1: "pinch", 2: "tripod"}
+
+
+def test_a_model_path_that_cannot_be_written_fails_before_training(tmp_path, capsys):
+    from visgrasp_lite.cli import main
+    from visgrasp_lite.results import check_model_path
+
+    assert check_model_path(tmp_path / "new" / "m.pt") == tmp_path / "new" / "m.pt"  # its folder is made
+    with pytest.raises(ValueError, match="names a folder"):
+        check_model_path(tmp_path)
+    (tmp_path / "plain").write_text("a file")
+    with pytest.raises(ValueError, match="cannot write a model file"):
+        check_model_path(tmp_path / "plain" / "m.pt")
+    for experiment in ("fcrn", "realtime"):  # refused at the start: no data is made, nothing trains
+        rc = main(["run", experiment, "--profile", "smoke", "--out", str(tmp_path / "res"), "--no-progress",
+                   "--param", f"save_model_to={tmp_path / 'plain' / 'm.pt'}"])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert rc != 0 and "cannot write a model file" in err[-1] and "plain" in err[-1]

@@ -63,6 +63,12 @@ def test_an_unreadable_stored_cell_is_computed_again(tmp_path):
     store.path(("a", 0)).write_bytes(b"not an npz")
     with pytest.warns(UserWarning, match="unreadable stored cell"):
         assert store.load(("a", 0)) == (False, None)
+    for cut in (0.5, 0.9):  # a truncated file (a full disk, a killed copy) is a zip without its end
+        store.save(("a", 0), {"x": 1, "y": np.arange(50)})
+        data = store.path(("a", 0)).read_bytes()
+        store.path(("a", 0)).write_bytes(data[: int(cut * len(data))])
+        with pytest.warns(UserWarning, match="unreadable stored cell"):
+            assert store.load(("a", 0)) == (False, None)
 
 
 def test_a_cell_is_stored_when_another_run_clears_the_folder_while_it_is_written(tmp_path, monkeypatch):

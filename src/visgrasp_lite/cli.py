@@ -260,6 +260,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (DataError, ValueError, FileNotFoundError) as e:
         print(f"visgrasp: error: {e}", file=sys.stderr)
         return 1
+    except OSError as e:  # a file the run could not write or read: one line that names it
+        where = f"{e.filename}: " if getattr(e, "filename", None) else ""
+        print(f"visgrasp: error: {where}{e.strerror or e}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

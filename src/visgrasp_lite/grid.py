@@ -32,6 +32,7 @@ import os
 import shutil
 import time
 import warnings
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
@@ -223,7 +224,7 @@ class CellStore:
             return False, None
         try:
             return True, loads_cell(p)
-        except (OSError, ValueError, KeyError, TypeError) as e:
+        except (OSError, ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile) as e:  # truncated, flipped bits
             warnings.warn(f"{p}: unreadable stored cell {list(coords)} ({e}); computing it again", stacklevel=2)
             return False, None
 

@@ -152,6 +152,23 @@ def check_writable(directory: str | os.PathLike | None = None) -> Path:
     return out
 
 
+def check_model_path(path: str | os.PathLike) -> Path:
+    """The file a network is to be saved to (``save_model_to``), checked before the training that
+    makes it, so that a bad path is an error at the start and not the loss of the trained network
+    at the end: not a folder, in a folder that exists or can be made and that takes a file."""
+    p = Path(path)
+    if p.is_dir():
+        raise ValueError(f"{p}: save_model_to names a folder; give the model file's name")
+    try:
+        p.parent.mkdir(parents=True, exist_ok=True)
+        probe = p.parent / f".write-test-{os.getpid()}"
+        probe.write_text("ok")
+        probe.unlink()
+    except OSError as e:
+        raise ValueError(f"{p}: cannot write a model file there ({e.strerror or e})") from None
+    return p
+
+
 def record_filename(experiment: str, dataset: str, profile: str, params: Mapping[str, Any] | None = None,
                     seed: int = 0) -> str:
     """``{experiment}__{dataset}__{profile}[__{key}={value}...][__seed={seed}].json``: one file

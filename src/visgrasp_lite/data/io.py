@@ -25,7 +25,8 @@ def image_mode(img: np.ndarray) -> str:
 
 
 def read_rgb(path: str | os.PathLike, modes: dict[str, int] | None = None) -> np.ndarray:
-    """An 8-bit RGB image (H, W, 3) from a grey, RGB or RGBA file of 8 or 16 bits;
+    """An 8-bit RGB image (H, W, 3) from a grey, RGB or RGBA file of 8 or 16 bits, turned as its
+    EXIF orientation says (a phone's portrait JPEG stands upright; 8-bit grey and RGB files);
     :class:`DataError` for a missing, corrupt or truncated file.  ``modes`` counts how the
     images read were stored (:func:`image_mode`), so a loader can report mixed channels."""
     path = Path(path)
@@ -45,6 +46,8 @@ def read_rgb(path: str | os.PathLike, modes: dict[str, int] | None = None) -> np
     if modes is not None:
         key = image_mode(img)
         modes[key] = modes.get(key, 0) + 1
+    if img.dtype == np.uint8 and (img.ndim == 2 or img.shape[2] == 3):  # decoded again as OpenCV turns it by EXIF
+        img = cv2.imdecode(data, cv2.IMREAD_GRAYSCALE if img.ndim == 2 else cv2.IMREAD_COLOR)
     if img.dtype == np.uint16:
         img = (img.astype(np.uint32) * 255 // 65535).astype(np.uint8)  # 16-bit: the same brightness in 8 bits
     elif img.dtype != np.uint8:
@@ -65,7 +68,7 @@ def read_text(path: str | os.PathLike, what: str) -> str:
     or not text (``what`` says what the file should hold)."""
     path = Path(path)
     try:
-        return path.read_text()
+        return path.read_text(encoding="utf-8-sig")  # UTF-8, with or without the byte-order mark spreadsheets write
     except UnicodeDecodeError:
         raise DataError(f"{path}: not a text file ({what})") from None
     except OSError as e:
@@ -77,8 +80,9 @@ def _png_complete(data: np.ndarray) -> bool:
 
 
 def read_depth_tiff(path: str | os.PathLike) -> np.ndarray:
-    """A float32 depth image in metres from a TIFF (non-finite values read as 0, no reading);
-    :class:`DataError` if unreadable."""
+    """A float32 depth image in metres from a TIFF (non-finite values read as 0, no reading): a
+    float TIFF is read as metres (Cornell's), an integer one as millimetres (as Kinect, RealSense
+    and OpenNI cameras write 16-bit depth); :class:`DataError` if unreadable."""
     return read_depth_tiff_checked(path)[0]
 
 
@@ -96,5 +100,7 @@ def read_depth_tiff_checked(path: str | os.PathLike) -> tuple[np.ndarray, int]:
     if img.ndim != 2:
         raise DataError(f"{path}: depth image should have one channel, has shape {img.shape}")
     d = img.astype(np.float32)
+    if np.issubdtype(img.dtype, np.integer):
+        d /= 1000.0  # millimetres
     bad = int((~np.isfinite(d)).sum())
     return np.nan_to_num(d, nan=0.0, posinf=0.0, neginf=0.0), bad

@@ -12,6 +12,7 @@ from ..data import load_dataset
 from ..grasp.detector import GraspDetector, caches_features, precompute_features
 from ..grasp.evaluation import aggregate, evaluate
 from ..registry import Context, Outcome, Param, ParamError, experiment
+from ..results import check_model_path
 from ..timing import median_ms
 from ..training import init_seed
 from . import thesis
@@ -137,6 +138,8 @@ def fusion(ctx: Context, designs: tuple[str, ...] | None = None, split: tuple[st
     """Per fold kind and design: ``accuracy`` (top-1, %), per-grip accuracy, the confusion
     matrix (summed over folds), ``seconds_per_image`` (one image at a time, with the FCRN
     where the design uses it) and ``train_seconds``; means over folds with every fold's value."""
+    if save_model_to:
+        check_model_path(save_model_to)
     fc, fu = chapter_fcrn(ctx.config), ctx.config.fusion
     names = list(designs or DESIGNS + (BASELINE,))
     ds, prep = _load(ctx)

@@ -20,20 +20,32 @@ def _configure(p) -> None:
     p.add_argument("image", help="an RGB image (PNG or JPEG), or a folder of them (Cornell's pcdXXXXr.png and the "
                                  "like; a depth TIFF named by the Cornell rule, pcdXXXXd.tiff, is used when present)")
     p.add_argument("--model", required=True, help="a model saved by 'visgrasp run fcrn --param save_model_to=PATH'")
-    p.add_argument("--depth", help="for one image: a depth TIFF (metres) to centre the crop on the object")
+    p.add_argument("--depth", help="for one image: a depth TIFF (float metres, or 16-bit millimetres) to centre the "
+                                   "crop on the object")
     p.add_argument("--out", help="write one JSON of ranked rectangles per image into this folder "
-                                 "(named after the image); without it, one image's JSON goes to stdout")
+                                 "(named after the image, with its extension where two names differ only in it); without it, "
+                                 "one image's JSON goes to stdout")
     p.add_argument("--draw", action="store_true", help="with --out: also draw the ranked rectangles into a PNG per image")
 
 
-def images_in(path: Path) -> list[Path]:
-    """The images to predict: ``path`` itself, or the image files of a folder (depth TIFFs
-    named ``*d.tiff`` excluded), sorted."""
+def is_depth_of_another(path: Path) -> bool:
+    """Whether ``path`` is the Cornell-named depth TIFF of an image beside it (``pcdXXXXd.tiff``
+    for ``pcdXXXXr.png``): the file :func:`depth_beside` would pick for that image."""
+    if path.suffix.lower() != ".tiff" or not path.stem.endswith("d"):
+        return False
+    return any(path.with_name(path.stem[:-1] + "r" + suffix).is_file() for suffix in IMAGE_SUFFIXES)
+
+
+def images_in(path: Path, skip_suffix: str | None = None) -> list[Path]:
+    """The images to predict: ``path`` itself, or the image files of a folder, sorted: the
+    Cornell-named depth TIFFs of images beside them are left out, and so are the files whose
+    names end in ``skip_suffix`` (the drawings a command wrote into the same folder)."""
     if path.is_file():
         return [path]
     if not path.is_dir():
         raise FileNotFoundError(f"{path}: no such image or folder")
-    found = sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES and not p.stem.endswith("d"))
+    found = sorted(p for p in path.iterdir() if p.is_file() and p.suffix.lower() in IMAGE_SUFFIXES
+                   and not is_depth_of_another(p) and not (skip_suffix and p.name.endswith(skip_suffix)))
     if not found:
         raise FileNotFoundError(f"{path}: no images ({', '.join(IMAGE_SUFFIXES)}) in this folder")
     return found
@@ -48,9 +60,21 @@ def depth_beside(image: Path) -> Path | None:
     return None
 
 
-def out_name(image: Path, suffix: str) -> str:
-    """A file name for an image's output that stays inside the output folder."""
-    return Path(image.name).stem.replace("/", "_").replace("\\", "_").lstrip(".") + suffix
+def out_name(image: Path, suffix: str, full: bool = False) -> str:
+    """A file name for an image's output that stays inside the output folder: the image's name
+    without its extension (``full``: with it, for images whose names differ only there)."""
+    name = Path(image.name).name if full else Path(image.name).stem
+    return name.replace("/", "_").replace("\\", "_").lstrip(".") + suffix
+
+
+def out_names(images: list[Path], suffix: str) -> dict[Path, str]:
+    """Each image's output name (:func:`out_name`), unique within the list: images whose names
+    differ only in their extension (``a.png``, ``a.jpg``) keep it (``a.png.json``, ``a.jpg.json``),
+    so that no output overwrites another."""
+    stems: dict[str, int] = {}
+    for p in images:
+        stems[out_name(p, "")] = stems.get(out_name(p, ""), 0) + 1
+    return {p: out_name(p, suffix, full=stems[out_name(p, "")] > 1) for p in images}
 
 
 def draw(img: np.ndarray, ranked: list[dict], path: Path) -> None:
@@ -73,20 +97,31 @@ def predict_each(args, load: Callable[[str], Any], predict: Callable[[Any, np.nd
     the Cornell naming), ``predict(model, image, depth, path)`` a JSON document, and print it or write
     it (and with ``--draw`` a picture) into ``args.out``.  A bad input is one line naming the
     file; returns the exit code (0, 1 when some image failed, 2 when nothing could start)."""
+    import cv2
+
     from ..data.io import DataError, read_depth_tiff, read_rgb
 
+    out = Path(args.out) if args.out else None
     try:
         model = load(args.model)
-        images = images_in(Path(args.image))
+        same_folder = out is not None and Path(args.image).is_dir() and out.resolve() == Path(args.image).resolve()
+        images = images_in(Path(args.image), draw_suffix if same_folder else None)
     except (ValueError, FileNotFoundError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     if len(images) > 1 and not args.out:
         print(f"error: {args.image} holds {len(images)} images: give --out DIR for their JSON files", file=sys.stderr)
         return 2
-    out = Path(args.out) if args.out else None
     if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
+        if out.exists() and not out.is_dir():
+            print(f"error: {out}: --out names a file, not a folder", file=sys.stderr)
+            return 2
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            print(f"error: {out}: cannot make the output folder ({e.strerror or e})", file=sys.stderr)
+            return 2
+    json_names, draw_names = out_names(images, ".json"), out_names(images, draw_suffix)
     failed = 0
     for path in images:
         try:
@@ -105,12 +140,21 @@ def predict_each(args, load: Callable[[str], Any], predict: Callable[[Any, np.nd
             print(f"error: {e}", file=sys.stderr)
             failed += 1
             continue
+        except (RuntimeError, cv2.error) as e:  # the network or OpenCV refused this image: name it, go on
+            first = (str(e).strip().splitlines() or [""])[0][:200]
+            print(f"error: {path}: could not be predicted ({type(e).__name__}: {first})", file=sys.stderr)
+            failed += 1
+            continue
         if out is None:
             print(json.dumps(doc, indent=2))
-        else:
-            (out / out_name(path, ".json")).write_text(json.dumps(doc, indent=2))
+            continue
+        try:
+            (out / json_names[path]).write_text(json.dumps(doc, indent=2))
             if args.draw:
-                drawer(img, doc, out / out_name(path, draw_suffix))
+                drawer(img, doc, out / draw_names[path])
+        except OSError as e:
+            print(f"error: {out / json_names[path]}: cannot write ({e.strerror or e})", file=sys.stderr)
+            failed += 1
     if out is not None:
         print(f"{len(images) - failed} of {len(images)} images predicted; JSON in {out}")
     return 1 if failed else 0

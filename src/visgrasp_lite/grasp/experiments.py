@@ -13,6 +13,7 @@ import torch
 from ..data import load_dataset
 from ..models.pretrained import normalize
 from ..registry import Context, Outcome, Param, ParamError, experiment
+from ..results import check_model_path
 from ..timing import median_ms
 from ..training import init_seed, make_optimizer, step
 from . import thesis
@@ -65,6 +66,8 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
     fold); ``GG-CNN`` the peer's on the same folds.  Every network of a fold starts from the
     seed of (run seed, fold).  ``scene_views``, ``epochs``, ``batch_size`` and ``lr`` change
     the data or the recipe of a run away from its profile (the protocol records them)."""
+    if save_model_to:
+        check_model_path(save_model_to)
     config, fc = scaled(ctx, scene_views, pretrain, epochs=epochs, batch_size=batch_size, lr=lr)
     note = scaled_note(scene_views, epochs=epochs, batch_size=batch_size, lr=lr)
     fc = fc if skips is None else replace(fc, skips=skips)

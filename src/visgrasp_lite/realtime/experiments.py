@@ -18,6 +18,7 @@ from ..data.labels import with_grips
 from ..timing import opencv_one_thread
 from ..training import predict_proba
 from ..registry import Context, Outcome, Param, experiment
+from ..results import check_model_path
 from . import thesis
 from .augment import AUGMENTATIONS, box_found, mask_box, parse_augmentations
 from .controller import shortest_trigger
@@ -281,6 +282,8 @@ def realtime(ctx: Context, augment: str | None = None, grips: int | None = None,
     of its objects held out and scored on their own photographs), with ``mix`` on the synthetic
     library as well; the test frames are the same.  Where Cornell is located, every network is
     also scored on its photographs (:func:`~visgrasp_lite.realtime.photos.photo_test`)."""
+    if save_model_to:
+        check_model_path(save_model_to)
     names = parse_augmentations(augment) if augment is not None else None
     cfg = ctx.config
     library = real_library(cfg, ctx.dataset, ctx.data, ctx.progress) if ctx.dataset in ("coil100", "aloi") else None
