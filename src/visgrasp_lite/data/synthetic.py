@@ -138,11 +138,13 @@ def _object_table(library) -> list[dict[str, Any]]:
 # ----------------------------------------------------------------------------- webcam
 
 DEPTH_SENSOR = {"relative_noise": 0.01, "dropout": 0.03, "bias": 0.03}
-# the webcam's distance to the object, as a factor of the turntable camera's (uniform)
-WEBCAM_DISTANCE = (0.7, 1.3)
 """The webcam's depth channel, like a consumer RGB-D camera's: each pixel off by Gaussian noise of
 1 % of its depth, 3 % of pixels with no reading (0), and the whole frame's depths off by one
 calibration factor drawn uniformly within +-3 %."""
+
+WEBCAM_DISTANCE = (0.7, 1.3)
+"""The webcam's distance to the object in a frame, as a factor of the turntable camera's, drawn
+uniformly in this range."""
 
 
 def _depth_reading(depth_cm: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, float]:
@@ -158,9 +160,10 @@ def _depth_reading(depth_cm: np.ndarray, rng: np.random.Generator) -> tuple[np.n
 def generate_webcam(cfg: WebcamConfig, turntable: TurntableConfig, seed: int,
                     progress: bool = True) -> GraspDataset:
     """The library objects as a webcam on the hand would see them: a table and a wall behind,
-    sometimes clutter, other light, distance off by up to 30 % (:data:`WEBCAM_DISTANCE`), blur and sensor noise; with a
-    depth channel (metres) as an RGB-D camera would read it (:data:`DEPTH_SENSOR`; the thesis's
-    webcam had none: its 5.4.2 and 6.2 name depth for the hand's distance as future work)."""
+    sometimes clutter, other light, the distance off by up to 30 % (:data:`WEBCAM_DISTANCE`), blur
+    and sensor noise; with a depth channel (metres) as an RGB-D camera would read it
+    (:data:`DEPTH_SENSOR`; the thesis's webcam had none: its 5.4.2 and 6.2 name depth for the
+    hand's distance as future work)."""
     library = draw_library(cfg.objects_per_family, seed)
     clutter_pool = draw_library(max(cfg.objects_per_family, 1), seed + 7919)
     n = len(library) * cfg.views_per_object

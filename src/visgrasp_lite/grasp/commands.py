@@ -22,9 +22,9 @@ def _configure(p) -> None:
     p.add_argument("--model", required=True, help="a model saved by 'visgrasp run fcrn --param save_model_to=PATH'")
     p.add_argument("--depth", help="for one image: a depth TIFF (float metres, or 16-bit millimetres) to centre the "
                                    "crop on the object")
-    p.add_argument("--out", help="write one JSON of ranked rectangles per image into this folder "
-                                 "(named after the image, with its extension where two names differ only in it); without it, "
-                                 "one image's JSON goes to stdout")
+    p.add_argument("--out", help="write one JSON of ranked rectangles per image into this folder (named after "
+                                 "the image, with its extension where two names differ only in it); without it, one "
+                                 "image's JSON goes to stdout")
     p.add_argument("--draw", action="store_true", help="with --out: also draw the ranked rectangles into a PNG per image")
 
 

@@ -310,7 +310,7 @@ class GraspDetector:
             biggest: dict[tuple[int, int], int] = {}  # the largest rectangle of (crop, view), found once
 
             def target(p: int, v: int) -> Any:
-                if choose is largest:  # the same rectangle every epoch (the area search: 28 % of an M = 1 step, measured)
+                if choose is largest:  # the same rectangle every epoch (its area search was 28 % of an M = 1 step)
                     if (p, v) not in biggest:
                         biggest[p, v] = largest(rects[p][v])
                     j = biggest[p, v]
