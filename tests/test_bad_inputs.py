@@ -414,3 +414,27 @@ def test_a_model_path_that_cannot_be_written_fails_before_training(tmp_path, cap
                    "--param", f"save_model_to={tmp_path / 'plain' / 'm.pt'}"])
         err = capsys.readouterr().err.strip().splitlines()
         assert rc != 0 and "cannot write a model file" in err[-1] and "plain" in err[-1]
+
+
+def test_data_check_names_every_unreadable_image_at_once(tmp_path, capsys):
+    """The loaders stop at the first unreadable file; `data check` then lists every one, so a
+    damaged copy is mended in one pass, not one file per run."""
+    from visgrasp_lite.cli import main
+
+    root = _cornell_folder(tmp_path)
+    folder = root / "01"
+    (folder / "pcd0100r.png").write_bytes(b"\x89PNG broken")
+    (folder / "pcd0102r.png").write_bytes((folder / "pcd0102r.png").read_bytes()[:200])  # truncated
+    (folder / "pcd0103d.tiff").write_text("not a tiff")
+    assert main(["data", "check", "--kind", "cornell", str(root)]) != 0
+    err = capsys.readouterr().err
+    assert "3 unreadable files" in err
+    for name in ("pcd0100r.png", "pcd0102r.png", "pcd0103d.tiff"):
+        assert name in err, name
+    (folder / "pcd0100r.png").unlink()
+    (folder / "pcd0100cpos.txt").unlink()
+    (folder / "pcd0100d.tiff").unlink()
+    (folder / "pcd0103d.tiff").unlink()
+    assert main(["data", "check", "--kind", "cornell", str(root)]) != 0  # one bad file: the loader's own line
+    err = capsys.readouterr().err
+    assert "pcd0102r.png" in err and "unreadable files" not in err

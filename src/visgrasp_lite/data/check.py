@@ -7,6 +7,9 @@ from pathlib import Path
 from typing import Any
 
 from .base import GraspDataset
+from .io import DataError
+
+_IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
 
 
 def check_dataset(kind: str, path: str | os.PathLike, progress: bool = False) -> dict[str, Any]:
@@ -16,7 +19,14 @@ def check_dataset(kind: str, path: str | os.PathLike, progress: bool = False) ->
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        ds = _load(kind, Path(path), progress)
+        try:
+            ds = _load(kind, Path(path), progress)
+        except DataError:  # the loader stops at the first bad file: name every unreadable one at once
+            bad = unreadable_files(Path(path))
+            if len(bad) <= 1:
+                raise
+            raise DataError(f"{path}: {len(bad)} unreadable files (the loader stopped at the first):\n  "
+                            + "\n  ".join(bad)) from None
     rep = dict(ds.meta.get("report", {}))
     out: dict[str, Any] = {"kind": kind, "path": str(path), "images": len(ds), "objects": int(len(ds.objects)),
                            "image_shape": list(ds.images.shape[1:]), "classes": list(ds.classes),
@@ -93,6 +103,20 @@ def problems(kind: str, root: Path, rep: dict[str, Any]) -> list[dict[str, str]]
             add(f"object {obj}", "no grip label: left out")
         for f in rep.get("other_files", [])[:50] if isinstance(rep.get("other_files"), list) else []:
             add(f, "not an image of this layout: ignored")
+    return out
+
+
+def unreadable_files(root: Path) -> list[str]:
+    """Every image or depth file under ``root`` that cannot be read, each as the reader's one-line
+    error (a depth TIFF is read as depth when its name is Cornell's ``*d.tiff``)."""
+    from .io import read_depth_tiff, read_rgb
+
+    out = []
+    for p in sorted(q for q in root.rglob("*") if q.is_file() and q.suffix.lower() in _IMAGE_SUFFIXES):
+        try:
+            (read_depth_tiff if p.suffix.lower() == ".tiff" and p.stem.endswith("d") else read_rgb)(p)
+        except DataError as e:
+            out.append(str(e))
     return out
 
 
