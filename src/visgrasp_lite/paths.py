@@ -15,6 +15,12 @@ from typing import Any, Iterable, Mapping
 DATASETS = ("coil100", "aloi", "cornell")
 ENV_VARS = {name: f"VISGRASP_{name.upper()}" for name in DATASETS}
 CACHE_ENV = "VISGRASP_CACHE"
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")  # the files read as images
+
+
+def is_cornell_depth_name(path: Path) -> bool:
+    """Whether ``path`` is named as Cornell names its depth images (``pcdXXXXd.tiff``)."""
+    return path.suffix.lower() == ".tiff" and path.stem.endswith("d")
 
 
 @dataclass(frozen=True)

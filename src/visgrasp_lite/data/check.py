@@ -6,10 +6,9 @@ import os
 from pathlib import Path
 from typing import Any
 
+from ..paths import IMAGE_SUFFIXES, is_cornell_depth_name
 from .base import GraspDataset
 from .io import DataError
-
-_IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
 
 
 def check_dataset(kind: str, path: str | os.PathLike, progress: bool = False) -> dict[str, Any]:
@@ -112,9 +111,9 @@ def unreadable_files(root: Path) -> list[str]:
     from .io import read_depth_tiff, read_rgb
 
     out = []
-    for p in sorted(q for q in root.rglob("*") if q.is_file() and q.suffix.lower() in _IMAGE_SUFFIXES):
+    for p in sorted(q for q in root.rglob("*") if q.is_file() and q.suffix.lower() in IMAGE_SUFFIXES):
         try:
-            (read_depth_tiff if p.suffix.lower() == ".tiff" and p.stem.endswith("d") else read_rgb)(p)
+            (read_depth_tiff if is_cornell_depth_name(p) else read_rgb)(p)
         except DataError as e:
             out.append(str(e))
     return out

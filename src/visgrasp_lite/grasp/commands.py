@@ -10,10 +10,10 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ..paths import IMAGE_SUFFIXES, is_cornell_depth_name
 from ..registry import command
 
 MIN_SIDE = 32  # the smallest image side the predict commands accept, px
-IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
 
 
 def _configure(p) -> None:
@@ -31,7 +31,7 @@ def _configure(p) -> None:
 def is_depth_of_another(path: Path) -> bool:
     """Whether ``path`` is the Cornell-named depth TIFF of an image beside it (``pcdXXXXd.tiff``
     for ``pcdXXXXr.png``): the file :func:`depth_beside` would pick for that image."""
-    if path.suffix.lower() != ".tiff" or not path.stem.endswith("d"):
+    if not is_cornell_depth_name(path):
         return False
     return any(path.with_name(path.stem[:-1] + "r" + suffix).is_file() for suffix in IMAGE_SUFFIXES)
 
