@@ -5,6 +5,7 @@ and the scoring of labelled photographs."""
 from __future__ import annotations
 
 import json
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -344,3 +345,67 @@ def test_in_domain_reference_learns_labels_that_follow_the_looks_leaving_objects
     few = GraspDataset(ds.name, ds.images[:6], ds.labels[:6], ds.classes, ds.object_ids[:6], ds.view_angles[:6],
                        ds.image_ids[:6])
     assert "skipped" in in_domain_reference(few, rows[:6], sizes=(64,))
+
+
+def _coloured_library(seed=1, grips=(0, 2, 1)) -> GraspDataset:
+    """A turntable library on black: objects coloured as :func:`_coloured_photos`' (red, blue,
+    green), each colour with the four-grip label ``grips[colour]``, with their masks."""
+    rng = np.random.default_rng(seed)
+    colours = [(200, 30, 30), (30, 30, 200), (30, 200, 30)]
+    imgs, labels, objs = [], [], []
+    for o in range(9):
+        c = o % 3
+        for v in range(4):
+            img = np.zeros((64, 64, 3), np.uint8)
+            h, w = int(rng.integers(20, 40)), int(rng.integers(20, 40))
+            y, x = int(rng.integers(2, 62 - h)), int(rng.integers(2, 62 - w))
+            img[y:y + h, x:x + w] = np.clip(np.array(colours[c]) + rng.integers(-20, 20, 3), 0, 255)
+            imgs.append(img); labels.append(grips[c]); objs.append(o)
+    n = len(imgs)
+    images = np.stack(imgs)
+    return GraspDataset("toy-library", images, np.array(labels), GRIPS4, np.array(objs), np.zeros(n),
+                        np.array([f"l{i}" for i in range(n)], dtype=object), masks=images.max(-1) > 0)
+
+
+def test_object_cutouts_are_square_around_the_mask_on_the_background_asked_for():
+    from visgrasp_lite.realtime.photos import object_cutouts
+
+    img = np.zeros((1, 50, 60, 3), np.uint8)
+    img[0, 10:30, 20:40] = (200, 30, 30)  # a 20 x 20 object
+    img[0, 0, 0] = (9, 9, 9)  # a speck outside the mask
+    mask = img[..., 0] == 200
+    own, grey = object_cutouts(img, mask, None, margin=0.25)[0], object_cutouts(img, mask, (100, 110, 120), margin=0.25)[0]
+    assert own.shape == grey.shape == (30, 30, 3)  # 20 px and a quarter of it on each side
+    assert tuple(grey[0, 0]) == (100, 110, 120) and tuple(own[0, 0]) == (0, 0, 0) and tuple(grey[15, 15]) == (200, 30, 30)
+    corner = np.zeros((1, 20, 20, 3), np.uint8)
+    corner[0, :8, :8] = 200
+    cut = object_cutouts(corner, corner[..., 0] > 0, (100, 110, 120), margin=0.5)[0]
+    assert cut.shape == (16, 16, 3) and tuple(cut[0, 0]) == (100, 110, 120)  # past the border: the background
+    blank = object_cutouts(np.zeros((1, 8, 8, 3), np.uint8), np.zeros((1, 8, 8), bool), None)[0]
+    assert blank.shape == (8, 8, 3)  # no object: kept whole
+
+
+def test_library_reference_carries_grips_that_follow_the_looks_and_not_arbitrary_ones():
+    from visgrasp_lite.realtime import report
+    from visgrasp_lite.realtime.photos import library_reference
+
+    photos, rows = _coloured_photos()  # red pinch, blue power, green tripod
+    lib = _coloured_library()  # red pinch, blue palmar neutral (power), green tripod
+    like = {"its own": None, "like the photos": (235, 235, 235)}
+    ref = library_reference(photos, rows, lib, sizes=(96,), backgrounds=like)
+    assert set(ref["settings"]) == {"96/its own", "96/like the photos"} and ref["library_images"] == 36
+    assert ref["library_objects"] == 9 and ref["photos"] == 27 and ref["majority"] == pytest.approx(100 / 3)
+    assert ref["library_share"]["power"] == pytest.approx(100 / 3)
+    assert ref["settings"]["96/like the photos"]["accuracy"] >= 90  # the grips follow the colours as the photos' do
+    assert ref["best_accuracy"] >= 90 and "carries the library's grips" in report.library_sentence(ref, {})
+    swapped = library_reference(photos, rows, _coloured_library(grips=(1, 0, 3)), sizes=(96,), step=2, backgrounds=like)
+    assert swapped["library_images"] == 18  # red tripod, blue pinch, green power: wrong on the photos
+    assert swapped["best_accuracy"] < 100 / 3 and "does not close the gap" in report.library_sentence(swapped, {})
+    net = {"small CNN": SimpleNamespace(metrics={"photos": {"accuracy": 50.0}})}  # a record's photo score
+    assert "stays below both" in report.library_sentence(swapped, net)
+    assert "better than the small CNN" in report.library_sentence(ref, net)
+    table = report.library_table(ref)
+    assert list(table.index) == ["96 px, its own", "96 px, like the photos", "majority class"]
+    with pytest.raises(ValueError, match="masks"):
+        library_reference(photos, rows, GraspDataset(lib.name, lib.images, lib.labels, lib.classes, lib.object_ids,
+                                                     lib.view_angles, lib.image_ids), sizes=(64,))

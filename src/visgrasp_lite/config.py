@@ -184,6 +184,8 @@ class RealtimeConfig:
     seeds: int = 1  # networks trained (initialisation and shuffling seeds seed, seed + 1, ...) for the spread
     photo_reference_sizes: tuple[int, ...] = (96, 224)  # crop sizes (px) of the in-domain reference on photos
     #                                                     (realtime.photos.in_domain_reference)
+    photo_library_step: int = 4  # the library reference on photos learns from every n-th image of the real
+    #                              library (realtime.photos.library_reference)
     real_view_step: int = 1  # trained on a real turntable set (COIL-100, ALOI): every n-th 5-degree view
     refine_iters: int = 2  # GrabCut rounds refining the snapshot's mask in the system's test pipeline (0: none);
     #                        the training frames keep the edge pipeline's masks (realtime.system.system_pipeline)

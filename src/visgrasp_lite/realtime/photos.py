@@ -181,14 +181,10 @@ def in_domain_reference(photos: GraspDataset, rows: list[dict[str, Any]], sizes:
     the best of them is chosen on these photos, so it is an optimistic reference, not a result.
     It tells how far the labels can be learnt from the objects' looks on this set at all,
     beside what the real-time network learnt elsewhere."""
-    import cv2
-    import torch
     from sklearn.linear_model import LogisticRegression
     from sklearn.model_selection import LeaveOneGroupOut, cross_val_predict
     from sklearn.pipeline import make_pipeline
     from sklearn.preprocessing import StandardScaler
-
-    from ..models.pretrained import LiteClassifier, normalize
 
     crops, idx = box_crops(photos, rows)
     y = photos.labels[idx]
@@ -202,22 +198,117 @@ def in_domain_reference(photos: GraspDataset, rows: list[dict[str, Any]], sizes:
     out: dict[str, Any] = {"photos": int(len(y)), "objects": int(len(np.unique(groups))), "sizes": [int(v) for v in sizes],
                            "Cs": [float(c) for c in Cs],
                            "majority": float(100 * max(np.mean(y == k) for k in range(len(GRIPS3)))), "settings": {}}
-    net = LiteClassifier(len(GRIPS3)).eval()  # its ImageNet trunk; the new head is not used
+    net = imagenet_trunk()
     for size in sizes:
-        square = np.stack([cv2.resize(c, (size, size), interpolation=cv2.INTER_AREA if c.shape[0] > size else cv2.INTER_CUBIC)
-                           for c in crops])
-        with torch.no_grad():
-            feats = np.concatenate([net.forward_features(normalize(square[s:s + 16])).numpy()
-                                    for s in range(0, len(square), 16)])
+        feats = imagenet_features(net, crops, size)
         for C in Cs:
             clf = make_pipeline(StandardScaler(), LogisticRegression(C=C, max_iter=5000))
             pred = cross_val_predict(clf, feats, y, groups=groups, cv=LeaveOneGroupOut())
-            out["settings"][f"{size}/{C:g}"] = {
-                "size": int(size), "C": float(C), "accuracy": float(100 * np.mean(pred == y)),
-                "per_grip": {g: float(100 * np.mean(pred[y == k] == k)) if (y == k).any() else float("nan")
-                             for k, g in enumerate(GRIPS3)},
-                "predicted": {g: int(np.sum(pred == k)) for k, g in enumerate(GRIPS3)}}
+            out["settings"][f"{size}/{C:g}"] = {"size": int(size), "C": float(C), **_scores(pred, y)}
     accs = {k: v["accuracy"] for k, v in out["settings"].items()}
     best = max(accs, key=accs.get)
     out.update(best=best, best_accuracy=accs[best], min_accuracy=min(accs.values()))
+    return out
+
+
+def imagenet_trunk() -> Any:
+    """The pretrained EfficientNet-Lite0 (this book's ImageNet backbone) in evaluation mode; its
+    new head is not used, only :meth:`forward_features`."""
+    from ..models.pretrained import LiteClassifier
+
+    return LiteClassifier(len(GRIPS3)).eval()
+
+
+def imagenet_features(net: Any, crops: list[np.ndarray], size: int, batch: int = 16) -> np.ndarray:
+    """ImageNet features (N, D) of uint8 RGB crops, each resized to ``size`` x ``size`` (area
+    interpolation when shrinking, cubic when enlarging), from ``net`` (:func:`imagenet_trunk`)."""
+    import cv2
+    import torch
+
+    from ..models.pretrained import normalize
+
+    square = np.stack([cv2.resize(c, (size, size), interpolation=cv2.INTER_AREA if c.shape[0] > size else cv2.INTER_CUBIC)
+                       for c in crops])
+    net = net.to(memory_format=torch.channels_last)  # about 1.5 times faster on this CPU at 224 px
+    with torch.no_grad():
+        return np.concatenate([net.forward_features(normalize(square[s:s + batch]).contiguous(
+            memory_format=torch.channels_last)).numpy() for s in range(0, len(square), batch)])
+
+
+def _scores(pred: np.ndarray, y: np.ndarray) -> dict[str, Any]:
+    """Three-grip accuracy, per-grip recall and the grips predicted, of predictions ``pred``
+    (grip indices into :data:`GRIPS3`) against labels ``y``."""
+    return {"accuracy": float(100 * np.mean(pred == y)),
+            "per_grip": {g: float(100 * np.mean(pred[y == k] == k)) if (y == k).any() else float("nan")
+                         for k, g in enumerate(GRIPS3)},
+            "predicted": {g: int(np.sum(pred == k)) for k, g in enumerate(GRIPS3)}}
+
+
+def object_cutouts(images: np.ndarray, masks: np.ndarray, background: tuple[int, int, int] | None,
+                   margin: float = 0.15) -> list[np.ndarray]:
+    """Each turntable image's object (its mask's box) cut out square with ``margin`` of the
+    box's longest side around it, as :func:`box_crops` cuts a photo's snapshot box; outside the
+    mask the pixels are ``background`` (an RGB colour), or the image's own with None.  An image
+    whose mask is empty is kept whole."""
+    out = []
+    for img, m in zip(images, masks):
+        ys, xs = np.nonzero(m)
+        if background is not None:
+            img = np.where(m[..., None], img, np.asarray(background, np.uint8)).astype(np.uint8)
+        if not len(ys):
+            out.append(img)
+            continue
+        h, w = ys.max() + 1 - ys.min(), xs.max() + 1 - xs.min()
+        s = max(1, int(round(max(h, w) * (1 + 2 * margin))))
+        y0, x0 = int(round((ys.min() + ys.max() + 1 - s) / 2)), int(round((xs.min() + xs.max() + 1 - s) / 2))
+        pad = max(0, -x0, -y0, x0 + s - img.shape[1], y0 + s - img.shape[0])
+        if pad:
+            fill = [(pad, pad), (pad, pad), (0, 0)]
+            img = (np.pad(img, fill, mode="edge") if background is None else
+                   np.stack([np.pad(img[..., c], fill[:2], constant_values=background[c]) for c in range(3)], -1))
+        out.append(img[y0 + pad:y0 + pad + s, x0 + pad:x0 + pad + s])
+    return out
+
+
+def library_reference(photos: GraspDataset, rows: list[dict[str, Any]], library: GraspDataset,
+                      sizes: tuple[int, ...] = (224,), C: float = 0.1, step: int = 1,
+                      backgrounds: dict[str, tuple[int, int, int] | None] | None = None) -> dict[str, Any]:
+    """Whether a pretrained backbone would carry a real library's grips to these photos where
+    the small CNN does not: ImageNet features (:func:`imagenet_features`) of every ``step``-th
+    image of ``library`` (a real turntable set with four-grip labels, e.g. COIL-100's shipped
+    ones, collapsed to three), its object cut out (:func:`object_cutouts`) on each of
+    ``backgrounds`` (default: its own, and a light grey like a table), a logistic regression
+    (scikit-learn, standardised features, ``C``) trained on all of them, then each photo's
+    snapshot-box crop (:func:`box_crops`) predicted.  One result per size and background;
+    nothing is chosen on the photos (one ``C``, fixed)."""
+    from sklearn.linear_model import LogisticRegression
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+
+    from ..data.labels import grip4_to_grip3
+
+    backgrounds = {"its own": None, "light grey": (200, 200, 200)} if backgrounds is None else backgrounds
+    if library.masks is None:
+        raise ValueError(f"{library.name}: the library reference needs the objects' masks")
+    crops, idx = box_crops(photos, rows)
+    y = photos.labels[idx]
+    ok = y >= 0
+    crops, y = [c for c, k in zip(crops, ok) if k], y[ok]
+    keep = np.flatnonzero(library.labels >= 0)[::max(1, int(step))]
+    y_lib = np.array([GRIPS3.index(grip4_to_grip3(library.classes[int(library.labels[i])])) for i in keep])
+    out: dict[str, Any] = {"library": library.name, "library_images": int(len(keep)),
+                           "library_objects": int(len(np.unique(library.object_ids[keep]))),
+                           "library_share": {g: float(100 * np.mean(y_lib == k)) for k, g in enumerate(GRIPS3)},
+                           "photos": int(len(y)), "C": float(C), "sizes": [int(v) for v in sizes],
+                           "majority": float(100 * max(np.mean(y == k) for k in range(len(GRIPS3)))), "settings": {}}
+    net = imagenet_trunk()
+    for size in sizes:
+        test = imagenet_features(net, crops, size)
+        for name, bg in backgrounds.items():
+            train = imagenet_features(net, object_cutouts(library.images[keep], library.masks[keep], bg), size)
+            clf = make_pipeline(StandardScaler(), LogisticRegression(C=C, max_iter=5000)).fit(train, y_lib)
+            out["settings"][f"{size}/{name}"] = {"size": int(size), "background": name,
+                                                 **_scores(clf.predict(test), y)}
+    accs = [v["accuracy"] for v in out["settings"].values()]
+    out.update(best_accuracy=max(accs), min_accuracy=min(accs))
     return out

@@ -704,3 +704,34 @@ def in_domain_sentence(ref: dict[str, Any], recs: dict[str, ResultRecord], margi
     tail = (f"; the real-time network's best variant ({best}), trained on other images, gets "
             f"{fmt(recs[best].metrics['photos']['accuracy'])}." if best else ".")
     return head + verdict + tail
+
+
+def library_table(ref: dict[str, Any]) -> pd.DataFrame:
+    """One row per crop size and background of
+    :func:`~visgrasp_lite.realtime.photos.library_reference`: accuracy on the photos, per-grip
+    recall and the grips predicted, with the majority class beside."""
+    rows = {f"{v['size']} px, {v['background']}": {"photos (%)": v["accuracy"],
+                                                   **{f"{g} recall (%)": r for g, r in v["per_grip"].items()},
+                                                   **{f"predicted {g}": n for g, n in v["predicted"].items()}}
+            for v in ref.get("settings", {}).values()}
+    rows["majority class"] = {"photos (%)": ref.get("majority", np.nan)}
+    return pd.DataFrame(rows).T.infer_objects().round(1)
+
+
+def library_sentence(ref: dict[str, Any], recs: dict[str, ResultRecord]) -> str:
+    """Whether ImageNet features learnt from the real library beat the majority class and the
+    real-time network's best variant on the photos, from this run's numbers."""
+    best = best_photo_variant(recs) if recs else None
+    net = recs[best].metrics["photos"]["accuracy"] if best else float("nan")
+    lo, hi, maj = ref["min_accuracy"], ref["best_accuracy"], ref["majority"]
+    head = (f"Learnt from {ref['library_images']} {ref['library']} images of {ref['library_objects']} objects with its "
+            f"grip labels, ImageNet features and a logistic regression get {fmt(lo, '')} to {fmt(hi)} on the "
+            f"{ref['photos']} photos over {len(ref['settings'])} setting(s), against the majority class's {fmt(maj)}")
+    if best:
+        head += f" and the real-time network's best variant ({best}) at {fmt(net)}"
+    if hi > max(maj, net if np.isfinite(net) else -np.inf):
+        return head + ": the pretrained backbone carries the library's grips to the photos better than the small CNN does."
+    return (head + ": " + ("even its best setting stays below both" if best and hi <= min(maj, net) else
+                           "its best setting does not beat " + ("the better of the two" if best else "the majority class")) +
+            ", so a pretrained network on its own does not close the gap: what falls short of the photos' labels is "
+            "the library, its grips and its looks, not only the small CNN that learns from it.")
