@@ -26,7 +26,7 @@ def image_mode(img: np.ndarray) -> str:
 
 def read_rgb(path: str | os.PathLike, modes: dict[str, int] | None = None) -> np.ndarray:
     """An 8-bit RGB image (H, W, 3) from a grey, RGB or RGBA file of 8 or 16 bits, turned as its
-    EXIF orientation says (a phone's portrait JPEG stands upright; 8-bit grey and RGB files);
+    EXIF orientation says (a phone's portrait JPEG stands upright);
     :class:`DataError` for a missing, corrupt or truncated file.  ``modes`` counts how the
     images read were stored (:func:`image_mode`), so a loader can report mixed channels."""
     path = Path(path)
@@ -48,6 +48,8 @@ def read_rgb(path: str | os.PathLike, modes: dict[str, int] | None = None) -> np
         modes[key] = modes.get(key, 0) + 1
     if img.dtype == np.uint8 and (img.ndim == 2 or img.shape[2] == 3):  # decoded again as OpenCV turns it by EXIF
         img = cv2.imdecode(data, cv2.IMREAD_GRAYSCALE if img.ndim == 2 else cv2.IMREAD_COLOR)
+    else:  # OpenCV keeps 16 bits and alpha only unturned: turned here as the tag says
+        img = oriented(img, exif_orientation(path))
     if img.dtype == np.uint16:
         img = (img.astype(np.uint32) * 255 // 65535).astype(np.uint8)  # 16-bit: the same brightness in 8 bits
     elif img.dtype != np.uint8:
@@ -61,6 +63,29 @@ def read_rgb(path: str | os.PathLike, modes: dict[str, int] | None = None) -> np
     if img.shape[2] == 4:
         return cv2.cvtColor(img, cv2.COLOR_BGRA2RGB)
     return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+
+
+def exif_orientation(path: str | os.PathLike) -> int:
+    """An image file's EXIF orientation (1 to 8; 1, upright, when it has none or it cannot be
+    read), from its header through Pillow."""
+    try:
+        from PIL import Image
+
+        with Image.open(path) as im:
+            value = int(im.getexif().get(0x0112, 1))
+    except Exception:  # no EXIF, or a format Pillow does not read: the pixels as stored
+        return 1
+    return value if 1 <= value <= 8 else 1
+
+
+def oriented(img: np.ndarray, orientation: int) -> np.ndarray:
+    """``img`` (H, W[, C]) turned and mirrored as EXIF ``orientation`` says it is viewed: 2
+    mirrored, 3 turned half round, 4 flipped, 5 transposed, 6 turned a quarter clockwise, 7
+    transversed, 8 a quarter anticlockwise (as OpenCV turns 8-bit files, checked by a test)."""
+    turn = {1: lambda a: a, 2: np.fliplr, 3: lambda a: np.rot90(a, 2), 4: np.flipud,
+            5: lambda a: a.swapaxes(0, 1), 6: lambda a: np.rot90(a, -1),
+            7: lambda a: np.rot90(a, 2).swapaxes(0, 1), 8: lambda a: np.rot90(a, 1)}
+    return np.ascontiguousarray(turn.get(int(orientation), turn[1])(img))
 
 
 def read_text(path: str | os.PathLike, what: str) -> str:
