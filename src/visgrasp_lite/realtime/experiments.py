@@ -347,7 +347,8 @@ def realtime(ctx: Context, augment: str | None = None, grips: int | None = None,
     data = fingerprint(setup.webcam.fingerprint(), library.fingerprint() if library is not None else "",
                        photos.fingerprint() if photos is not None else "")
     return Outcome(metrics=metrics, thesis=thesis.REALTIME, data_fingerprint=data,
-                   artifacts={"setup": setup, "rows": rows, "photos": photos, "photo_rows": photo_rows})
+                   artifacts={"setup": setup, "rows": rows, "photos": photos, "photo_rows": photo_rows,
+                              "library": library})
 
 
 def spread(runs: list[dict[str, Any]], seed: int) -> dict[str, Any]:
