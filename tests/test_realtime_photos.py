@@ -397,7 +397,7 @@ def test_library_reference_carries_grips_that_follow_the_looks_and_not_arbitrary
     assert ref["library_objects"] == 9 and ref["photos"] == 27 and ref["majority"] == pytest.approx(100 / 3)
     assert ref["library_share"]["power"] == pytest.approx(100 / 3)
     assert ref["settings"]["96/like the photos"]["accuracy"] >= 90  # the grips follow the colours as the photos' do
-    assert ref["best_accuracy"] >= 90 and "carries the library's grips" in report.library_sentence(ref, {})
+    assert ref["best_accuracy"] >= 90 and "above the majority class" in report.library_sentence(ref, {})
     swapped = library_reference(photos, rows, _coloured_library(grips=(1, 0, 3)), sizes=(96,), step=2, backgrounds=like)
     assert swapped["library_images"] == 18  # red tripod, blue pinch, green power: wrong on the photos
     assert swapped["best_accuracy"] < 100 / 3 and "does not close the gap" in report.library_sentence(swapped, {})

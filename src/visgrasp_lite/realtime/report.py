@@ -730,7 +730,8 @@ def library_sentence(ref: dict[str, Any], recs: dict[str, ResultRecord]) -> str:
     if best:
         head += f" and the real-time network's best variant ({best}) at {fmt(net)}"
     if hi > max(maj, net if np.isfinite(net) else -np.inf):
-        return head + ": the pretrained backbone carries the library's grips to the photos better than the small CNN does."
+        return head + (": the pretrained backbone carries the library's grips to the photos better than the small CNN does."
+                       if best else ": the pretrained backbone carries the library's grips to the photos above the majority class.")
     return (head + ": " + ("even its best setting stays below both" if best and hi <= min(maj, net) else
                            "its best setting does not beat " + ("the better of the two" if best else "the majority class")) +
             ", so a pretrained network on its own does not close the gap: what falls short of the photos' labels is "
