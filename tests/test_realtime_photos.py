@@ -372,11 +372,12 @@ def test_object_cutouts_are_square_around_the_mask_on_the_background_asked_for()
 
     img = np.zeros((1, 50, 60, 3), np.uint8)
     img[0, 10:30, 20:40] = (200, 30, 30)  # a 20 x 20 object
-    img[0, 0, 0] = (9, 9, 9)  # a speck outside the mask
+    img[0, 6, 16] = (9, 9, 9)  # a speck outside the mask, inside the cut-out (rows 5 to 34, columns 15 to 44)
     mask = img[..., 0] == 200
     own, grey = object_cutouts(img, mask, None, margin=0.25)[0], object_cutouts(img, mask, (100, 110, 120), margin=0.25)[0]
     assert own.shape == grey.shape == (30, 30, 3)  # 20 px and a quarter of it on each side
-    assert tuple(grey[0, 0]) == (100, 110, 120) and tuple(own[0, 0]) == (0, 0, 0) and tuple(grey[15, 15]) == (200, 30, 30)
+    assert tuple(own[1, 1]) == (9, 9, 9) and tuple(grey[1, 1]) == (100, 110, 120)  # its own pixels, or the background
+    assert tuple(own[5, 5]) == tuple(grey[5, 5]) == (200, 30, 30) and tuple(own[4, 4]) == (0, 0, 0)  # the object's corner
     corner = np.zeros((1, 20, 20, 3), np.uint8)
     corner[0, :8, :8] = 200
     cut = object_cutouts(corner, corner[..., 0] > 0, (100, 110, 120), margin=0.5)[0]
