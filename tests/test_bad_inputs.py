@@ -378,32 +378,43 @@ def test_a_phones_portrait_jpeg_is_read_upright(tmp_path):
     assert img[:40].mean() > 200 and img[40:].mean() < 50  # the white half now on top
 
 
-def _with_orientation(a: np.ndarray, orientation: int, path, fmt: str = "PNG") -> None:
+def _with_orientation(a: np.ndarray, orientation: int, path) -> None:
+    """``a`` saved by Pillow with EXIF orientation ``orientation`` (PNG or TIFF by the suffix)."""
     from PIL import Image
 
     im = Image.fromarray(a)
-    exif = im.getexif()
-    exif[0x0112] = orientation
-    im.save(path, fmt, exif=exif.tobytes())
+    if str(path).endswith(".tiff"):
+        im.save(path, tiffinfo={0x0112: orientation})
+    else:
+        exif = im.getexif()
+        exif[0x0112] = orientation
+        im.save(path, exif=exif.tobytes())
 
 
+@pytest.mark.parametrize("suffix", [".png", ".tiff"])
 @pytest.mark.parametrize("orientation", range(1, 9))
-def test_rgba_and_16_bit_images_are_turned_by_their_exif_orientation_as_opencv_turns_8_bit_ones(tmp_path, orientation):
-    """OpenCV turns an 8-bit RGB file by its EXIF tag, but reads RGBA and 16-bit files as
-    stored; read_rgb turns those the same way (checked against OpenCV on the RGB file)."""
+def test_rgba_and_16_bit_images_are_turned_once_by_their_exif_orientation(tmp_path, orientation, suffix):
+    """A portrait photo stored on its side with an EXIF orientation tag stands upright whether it
+    is 8-bit RGB, RGBA or 16-bit grey, PNG or TIFF (OpenCV's IMREAD_UNCHANGED leaves a PNG
+    unturned and turns a TIFF; read_rgb must turn each once), as Pillow's exif_transpose turns it."""
+    from PIL import Image, ImageOps
+
     from visgrasp_lite.data.io import read_rgb
 
     rgb = np.zeros((20, 30, 3), np.uint8)
     rgb[:4, :6] = (250, 0, 0)  # a red corner and a green edge: no turn or mirror leaves it alike
     rgb[:, -3:, 1] = 200
-    _with_orientation(rgb, orientation, tmp_path / "rgb.png")
-    opencv = read_rgb(tmp_path / "rgb.png")  # OpenCV's own EXIF handling
-    assert opencv.shape[:2] == ((30, 20) if orientation >= 5 else (20, 30))
-    _with_orientation(np.dstack([rgb, np.full((20, 30), 255, np.uint8)]), orientation, tmp_path / "rgba.png")
-    assert np.array_equal(read_rgb(tmp_path / "rgba.png"), opencv)
-    grey = (rgb[..., 0].astype(np.uint16) * 257)  # 16-bit grey: the red corner as white
-    _with_orientation(grey, orientation, tmp_path / "g16.png")
-    assert np.array_equal(read_rgb(tmp_path / "g16.png")[..., 0], opencv[..., 0])
+    _with_orientation(rgb, orientation, tmp_path / f"rgb{suffix}")
+    with Image.open(tmp_path / f"rgb{suffix}") as im:
+        upright = np.asarray(ImageOps.exif_transpose(im).convert("RGB"))
+    assert upright.shape[:2] == ((30, 20) if orientation >= 5 else (20, 30))
+    assert np.array_equal(read_rgb(tmp_path / f"rgb{suffix}"), upright)
+    alpha = 128 if suffix == ".png" else 255  # (OpenCV reads a TIFF's colours premultiplied by its alpha)
+    _with_orientation(np.dstack([rgb, np.full((20, 30), alpha, np.uint8)]), orientation, tmp_path / f"rgba{suffix}")
+    assert np.array_equal(read_rgb(tmp_path / f"rgba{suffix}"), upright)  # alpha dropped, the colours kept
+    grey = rgb[..., 0].astype(np.uint16) * 257  # 16-bit grey: the red corner as white
+    _with_orientation(grey, orientation, tmp_path / f"g16{suffix}")
+    assert np.array_equal(read_rgb(tmp_path / f"g16{suffix}")[..., 0], upright[..., 0])
 
 
 def test_a_16_bit_depth_tiff_is_read_as_millimetres(tmp_path):

@@ -46,10 +46,13 @@ def read_rgb(path: str | os.PathLike, modes: dict[str, int] | None = None) -> np
     if modes is not None:
         key = image_mode(img)
         modes[key] = modes.get(key, 0) + 1
-    if img.dtype == np.uint8 and (img.ndim == 2 or img.shape[2] == 3):  # decoded again as OpenCV turns it by EXIF
-        img = cv2.imdecode(data, cv2.IMREAD_GRAYSCALE if img.ndim == 2 else cv2.IMREAD_COLOR)
-    else:  # OpenCV keeps 16 bits and alpha only unturned: turned here as the tag says
-        img = oriented(img, exif_orientation(path))
+    if (img.ndim == 2 or img.shape[2] in (1, 3, 4)) and not _is_tiff(data):
+        # decoded again, as OpenCV turns a file by its EXIF orientation (IMREAD_UNCHANGED leaves PNGs and
+        # JPEGs as stored, and turns TIFFs): its bit depth kept, an alpha channel dropped (as it is below)
+        grey = img.ndim == 2 or img.shape[2] == 1
+        turned = cv2.imdecode(data, cv2.IMREAD_ANYDEPTH | (cv2.IMREAD_GRAYSCALE if grey else cv2.IMREAD_COLOR))
+        if turned is not None:
+            img = turned
     if img.dtype == np.uint16:
         img = (img.astype(np.uint32) * 255 // 65535).astype(np.uint8)  # 16-bit: the same brightness in 8 bits
     elif img.dtype != np.uint8:
@@ -65,29 +68,6 @@ def read_rgb(path: str | os.PathLike, modes: dict[str, int] | None = None) -> np
     return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
 
 
-def exif_orientation(path: str | os.PathLike) -> int:
-    """An image file's EXIF orientation (1 to 8; 1, upright, when it has none or it cannot be
-    read), from its header through Pillow."""
-    try:
-        from PIL import Image
-
-        with Image.open(path) as im:
-            value = int(im.getexif().get(0x0112, 1))
-    except Exception:  # no EXIF, or a format Pillow does not read: the pixels as stored
-        return 1
-    return value if 1 <= value <= 8 else 1
-
-
-def oriented(img: np.ndarray, orientation: int) -> np.ndarray:
-    """``img`` (H, W[, C]) turned and mirrored as EXIF ``orientation`` says it is viewed: 2
-    mirrored, 3 turned half round, 4 flipped, 5 transposed, 6 turned a quarter clockwise, 7
-    transversed, 8 a quarter anticlockwise (as OpenCV turns 8-bit files, checked by a test)."""
-    turn = {1: lambda a: a, 2: np.fliplr, 3: lambda a: np.rot90(a, 2), 4: np.flipud,
-            5: lambda a: a.swapaxes(0, 1), 6: lambda a: np.rot90(a, -1),
-            7: lambda a: np.rot90(a, 2).swapaxes(0, 1), 8: lambda a: np.rot90(a, 1)}
-    return np.ascontiguousarray(turn.get(int(orientation), turn[1])(img))
-
-
 def read_text(path: str | os.PathLike, what: str) -> str:
     """A text file's contents; :class:`DataError` naming the file if it is missing, unreadable
     or not text (``what`` says what the file should hold)."""
@@ -98,6 +78,11 @@ def read_text(path: str | os.PathLike, what: str) -> str:
         raise DataError(f"{path}: not a text file ({what})") from None
     except OSError as e:
         raise DataError(f"{path}: cannot read {what} ({e.strerror or e})") from None
+
+
+def _is_tiff(data: np.ndarray) -> bool:
+    """Whether a file's bytes start as a TIFF's (little- or big-endian, classic or BigTIFF)."""
+    return bytes(data[:4]) in (b"II*\x00", b"MM\x00*", b"II+\x00", b"MM\x00+")
 
 
 def _png_complete(data: np.ndarray) -> bool:
