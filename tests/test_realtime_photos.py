@@ -382,6 +382,8 @@ def test_object_cutouts_are_square_around_the_mask_on_the_background_asked_for()
     corner[0, :8, :8] = 200
     cut = object_cutouts(corner, corner[..., 0] > 0, (100, 110, 120), margin=0.5)[0]
     assert cut.shape == (16, 16, 3) and tuple(cut[0, 0]) == (100, 110, 120)  # past the border: the background
+    edge = object_cutouts(corner, corner[..., 0] > 0, None, margin=0.5)[0]
+    assert edge.shape == (16, 16, 3) and tuple(edge[0, 0]) == (200, 200, 200)  # its own: the image's edge repeated
     blank = object_cutouts(np.zeros((1, 8, 8, 3), np.uint8), np.zeros((1, 8, 8), bool), None)[0]
     assert blank.shape == (8, 8, 3)  # no object: kept whole
 
@@ -398,13 +400,21 @@ def test_library_reference_carries_grips_that_follow_the_looks_and_not_arbitrary
     assert ref["library_objects"] == 9 and ref["photos"] == 27 and ref["majority"] == pytest.approx(100 / 3)
     assert ref["library_share"]["power"] == pytest.approx(100 / 3)
     assert ref["settings"]["96/like the photos"]["accuracy"] >= 90  # the grips follow the colours as the photos' do
-    assert ref["best_accuracy"] >= 90 and "above the majority class" in report.library_sentence(ref, {})
+    assert ref["photo_share"]["pinch"] == pytest.approx(100 / 3) and ref["best"] == "96/like the photos"
+    assert ref["best_accuracy"] >= 90 and "reaches the goal" in report.library_sentence(ref, {})
     swapped = library_reference(photos, rows, _coloured_library(grips=(1, 0, 3)), sizes=(96,), step=2, backgrounds=like)
     assert swapped["library_images"] == 18  # red tripod, blue pinch, green power: wrong on the photos
-    assert swapped["best_accuracy"] < 100 / 3 and "does not close the gap" in report.library_sentence(swapped, {})
-    net = {"small CNN": SimpleNamespace(metrics={"photos": {"accuracy": 50.0}})}  # a record's photo score
-    assert "stays below both" in report.library_sentence(swapped, net)
-    assert "better than the small CNN" in report.library_sentence(ref, net)
+    assert swapped["best_accuracy"] < 100 / 3 and "does not reach the goal" in report.library_sentence(swapped, {})
+
+    def record(library: str, accuracy: float) -> SimpleNamespace:  # what the sentence reads of a realtime record
+        return SimpleNamespace(metrics={"training": {"library": library}, "photos": {"accuracy": accuracy}})
+
+    recs = {"mixed": record("toy-library+synthetic-turntable", 99.0), "library only": record("toy-library", 10.0)}
+    assert "('library only') gets 10.0 %" in report.library_sentence(swapped, recs)  # the same library's, not the best
+    assert "beats the small CNN but not the goal" in report.library_sentence(swapped, recs)
+    recs["library only"] = record("toy-library", 50.0)
+    assert "stays below the small CNN" in report.library_sentence(swapped, recs)
+    assert "not computed" in report.library_sentence(library_reference(photos, [dict(r, box=None) for r in rows], lib), {})
     table = report.library_table(ref)
     assert list(table.index) == ["96 px, its own", "96 px, like the photos", "majority class"]
     with pytest.raises(ValueError, match="masks"):

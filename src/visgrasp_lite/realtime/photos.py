@@ -221,7 +221,8 @@ def imagenet_trunk() -> Any:
 
 def imagenet_features(net: Any, crops: list[np.ndarray], size: int, batch: int = 16) -> np.ndarray:
     """ImageNet features (N, D) of uint8 RGB crops, each resized to ``size`` x ``size`` (area
-    interpolation when shrinking, cubic when enlarging), from ``net`` (:func:`imagenet_trunk`)."""
+    interpolation when shrinking, cubic when enlarging), from ``net`` (:func:`imagenet_trunk`),
+    which is put in channels-last memory format in place (the same outputs, to float rounding)."""
     import cv2
     import torch
 
@@ -278,9 +279,11 @@ def library_reference(photos: GraspDataset, rows: list[dict[str, Any]], library:
     image of ``library`` (a real turntable set with four-grip labels, e.g. COIL-100's shipped
     ones, collapsed to three), its object cut out (:func:`object_cutouts`) on each of
     ``backgrounds`` (default: its own, and a light grey like a table), a logistic regression
-    (scikit-learn, standardised features, ``C``) trained on all of them, then each photo's
-    snapshot-box crop (:func:`box_crops`) predicted.  One result per size and background;
-    nothing is chosen on the photos (one ``C``, fixed)."""
+    (scikit-learn, standardised features, ``C``) trained on them, one per size and background,
+    then each photo's snapshot-box crop (:func:`box_crops`; photos without a box are left out)
+    predicted.  One result per size and background, with one ``C`` fixed beforehand; the best of
+    them (``best_accuracy``) is chosen on the photos.  The grips' shares in the library and in the
+    photos are given beside, since a classifier learns the library's mix."""
     from sklearn.linear_model import LogisticRegression
     from sklearn.pipeline import make_pipeline
     from sklearn.preprocessing import StandardScaler
@@ -294,12 +297,15 @@ def library_reference(photos: GraspDataset, rows: list[dict[str, Any]], library:
     y = photos.labels[idx]
     ok = y >= 0
     crops, y = [c for c, k in zip(crops, ok) if k], y[ok]
+    if not crops:
+        return {"library": library.name, "photos": 0, "skipped": "no labelled photo has a snapshot box"}
     keep = np.flatnonzero(library.labels >= 0)[::max(1, int(step))]
     y_lib = np.array([GRIPS3.index(grip4_to_grip3(library.classes[int(library.labels[i])])) for i in keep])
     out: dict[str, Any] = {"library": library.name, "library_images": int(len(keep)),
                            "library_objects": int(len(np.unique(library.object_ids[keep]))),
                            "library_share": {g: float(100 * np.mean(y_lib == k)) for k, g in enumerate(GRIPS3)},
-                           "photos": int(len(y)), "C": float(C), "sizes": [int(v) for v in sizes],
+                           "photos": int(len(y)), "photo_share": {g: float(100 * np.mean(y == k)) for k, g in enumerate(GRIPS3)},
+                           "C": float(C), "sizes": [int(v) for v in sizes],
                            "majority": float(100 * max(np.mean(y == k) for k in range(len(GRIPS3)))), "settings": {}}
     net = imagenet_trunk()
     for size in sizes:
@@ -309,6 +315,7 @@ def library_reference(photos: GraspDataset, rows: list[dict[str, Any]], library:
             clf = make_pipeline(StandardScaler(), LogisticRegression(C=C, max_iter=5000)).fit(train, y_lib)
             out["settings"][f"{size}/{name}"] = {"size": int(size), "background": name,
                                                  **_scores(clf.predict(test), y)}
-    accs = [v["accuracy"] for v in out["settings"].values()]
-    out.update(best_accuracy=max(accs), min_accuracy=min(accs))
+    accs = {k: v["accuracy"] for k, v in out["settings"].items()}
+    best = max(accs, key=accs.get)
+    out.update(best=best, best_accuracy=accs[best], min_accuracy=min(accs.values()))
     return out

@@ -718,21 +718,37 @@ def library_table(ref: dict[str, Any]) -> pd.DataFrame:
     return pd.DataFrame(rows).T.infer_objects().round(1)
 
 
-def library_sentence(ref: dict[str, Any], recs: dict[str, ResultRecord]) -> str:
-    """Whether ImageNet features learnt from the real library beat the majority class and the
-    real-time network's best variant on the photos, from this run's numbers."""
-    best = best_photo_variant(recs) if recs else None
-    net = recs[best].metrics["photos"]["accuracy"] if best else float("nan")
-    lo, hi, maj = ref["min_accuracy"], ref["best_accuracy"], ref["majority"]
-    head = (f"Learnt from {ref['library_images']} {ref['library']} images of {ref['library_objects']} objects with its "
-            f"grip labels, ImageNet features and a logistic regression get {fmt(lo, '')} to {fmt(hi)} on the "
-            f"{ref['photos']} photos over {len(ref['settings'])} setting(s), against the majority class's {fmt(maj)}")
-    if best:
-        head += f" and the real-time network's best variant ({best}) at {fmt(net)}"
-    if hi > max(maj, net if np.isfinite(net) else -np.inf):
-        return head + (": the pretrained backbone carries the library's grips to the photos better than the small CNN does."
-                       if best else ": the pretrained backbone carries the library's grips to the photos above the majority class.")
-    return (head + ": " + ("even its best setting stays below both" if best and hi <= min(maj, net) else
-                           "its best setting does not beat " + ("the better of the two" if best else "the majority class")) +
-            ", so a pretrained network on its own does not close the gap: what falls short of the photos' labels is "
-            "the library, its grips and its looks, not only the small CNN that learns from it.")
+def library_sentence(ref: dict[str, Any], recs: dict[str, ResultRecord], margin: float = PHOTO_MARGIN) -> str:
+    """Whether a logistic regression on frozen ImageNet features, learnt from the real library
+    (:func:`~visgrasp_lite.realtime.photos.library_reference`), reaches the book's goal on the
+    photos (the majority class + ``margin``, every grip predicted) or beats the small CNN trained
+    on the same library alone (the record in ``recs`` whose training library is the reference's),
+    from this run's numbers."""
+    if "settings" not in ref:
+        return f"The library reference was not computed: {ref.get('skipped', 'no photos')}."
+    goal = ref["majority"] + margin
+    best = ref["settings"][ref["best"]]
+    same = [k for k, r in recs.items() if r.metrics.get("training", {}).get("library") == ref["library"]]
+    cnn = recs[same[0]].metrics["photos"]["accuracy"] if same else None
+
+    def shares(d: dict[str, float]) -> str:
+        return ", ".join(f"{g} {v:.0f} %" for g, v in d.items())
+
+    text = (f"Learnt from {ref['library_images']} {ref['library']} images of {ref['library_objects']} objects (their "
+            f"grips {shares(ref['library_share'])}; the photos' {shares(ref['photo_share'])}), a logistic regression on "
+            f"frozen ImageNet features (one C) gets {fmt(ref['min_accuracy'], '')} to {fmt(ref['best_accuracy'])} on the "
+            f"{ref['photos']} photos over {len(ref['settings'])} setting(s), the best chosen on these photos, against the "
+            f"majority class's {fmt(ref['majority'])} and the book's goal of {fmt(goal)}")
+    if cnn is not None:
+        text += f"; the small CNN trained on the same library ('{same[0]}') gets {fmt(cnn)}"
+    if ref["best_accuracy"] >= goal and all(n > 0 for n in best["predicted"].values()):
+        return text + (": its best setting reaches the goal, so a pretrained backbone carries the library's grips to "
+                       "these photos where the small CNN does not.")
+    if cnn is not None and ref["best_accuracy"] > cnn:
+        return text + (": its best setting beats the small CNN but not the goal: a pretrained backbone carries the "
+                       "library's grips somewhat further, not far enough.")
+    untried = " (a pretrained network fine-tuned on the library is not tried here)."
+    if cnn is not None:
+        return text + (": even its best setting stays below the small CNN, so this read-out of a pretrained backbone "
+                       "does not carry the library's grips to these photos any better" + untried)
+    return text + ": its best setting does not reach the goal, every grip predicted" + untried
