@@ -143,13 +143,18 @@ def check_writable(directory: str | os.PathLike | None = None) -> Path:
     (a read-only or full folder is an error before a run starts, not after it)."""
     out = results_dir(directory)
     try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / f".write-test-{os.getpid()}"
-        probe.write_text("ok")
-        probe.unlink()
+        _write_probe(out)
     except OSError as e:
         raise RecordError(f"{out}: cannot write results records here ({e.strerror or e})") from None
     return out
+
+
+def _write_probe(folder: Path) -> None:
+    """Make ``folder`` if needed and write and remove a small file in it; ``OSError`` if it cannot."""
+    folder.mkdir(parents=True, exist_ok=True)
+    probe = folder / f".write-test-{os.getpid()}"
+    probe.write_text("ok")
+    probe.unlink()
 
 
 def check_model_path(path: str | os.PathLike) -> Path:
@@ -160,10 +165,7 @@ def check_model_path(path: str | os.PathLike) -> Path:
     if p.is_dir():
         raise ValueError(f"{p}: save_model_to names a folder; give the model file's name")
     try:
-        p.parent.mkdir(parents=True, exist_ok=True)
-        probe = p.parent / f".write-test-{os.getpid()}"
-        probe.write_text("ok")
-        probe.unlink()
+        _write_probe(p.parent)
     except OSError as e:
         raise ValueError(f"{p}: cannot write a model file there ({e.strerror or e})") from None
     return p

@@ -146,6 +146,17 @@ def scale_sweeps(models: dict[str, RealtimeGripModel], photos: GraspDataset,
     return out
 
 
+def square_cut(img: np.ndarray, x0: int, y0: int, s: int, background: tuple[int, int, int] | None = None) -> np.ndarray:
+    """The ``s`` x ``s`` square of ``img`` (H, W, 3) whose top-left corner is (``x0``, ``y0``);
+    where it passes the border, padded with the image's edge repeated, or with ``background``."""
+    pad = max(0, -x0, -y0, x0 + s - img.shape[1], y0 + s - img.shape[0])
+    if pad:
+        fill = [(pad, pad), (pad, pad), (0, 0)]
+        img = (np.pad(img, fill, mode="edge") if background is None else
+               np.stack([np.pad(img[..., c], fill[:2], constant_values=background[c]) for c in range(3)], -1))
+    return img[y0 + pad:y0 + pad + s, x0 + pad:x0 + pad + s]
+
+
 def box_crops(photos: GraspDataset, rows: list[dict[str, Any]], margin: float = 0.15) -> tuple[list[np.ndarray], np.ndarray]:
     """The object each photo's snapshot box holds (``rows`` from :func:`photo_test`, boxes in the
     photo's pixels), cut out with ``margin`` of the box's longest side around it and made square
@@ -162,10 +173,7 @@ def box_crops(photos: GraspDataset, rows: list[dict[str, Any]], margin: float = 
         side = max(w, h) * (1 + 2 * margin)
         cx, cy = x + w / 2, y + h / 2
         x0, y0 = int(round(cx - side / 2)), int(round(cy - side / 2))
-        s = max(1, int(round(side)))
-        pad = max(0, -x0, -y0, x0 + s - img.shape[1], y0 + s - img.shape[0])
-        big = np.pad(img, ((pad, pad), (pad, pad), (0, 0)), mode="edge") if pad else img
-        crops.append(big[y0 + pad:y0 + pad + s, x0 + pad:x0 + pad + s])
+        crops.append(square_cut(img, x0, y0, max(1, int(round(side)))))
         idx.append(k)
     return crops, np.array(idx, int)
 
@@ -262,12 +270,7 @@ def object_cutouts(images: np.ndarray, masks: np.ndarray, background: tuple[int,
         h, w = ys.max() + 1 - ys.min(), xs.max() + 1 - xs.min()
         s = max(1, int(round(max(h, w) * (1 + 2 * margin))))
         y0, x0 = int(round((ys.min() + ys.max() + 1 - s) / 2)), int(round((xs.min() + xs.max() + 1 - s) / 2))
-        pad = max(0, -x0, -y0, x0 + s - img.shape[1], y0 + s - img.shape[0])
-        if pad:
-            fill = [(pad, pad), (pad, pad), (0, 0)]
-            img = (np.pad(img, fill, mode="edge") if background is None else
-                   np.stack([np.pad(img[..., c], fill[:2], constant_values=background[c]) for c in range(3)], -1))
-        out.append(img[y0 + pad:y0 + pad + s, x0 + pad:x0 + pad + s])
+        out.append(square_cut(img, x0, y0, s, background))
     return out
 
 

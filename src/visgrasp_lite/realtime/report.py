@@ -674,9 +674,14 @@ def in_domain_table(ref: dict[str, Any]) -> pd.DataFrame:
     """One row per setting (crop size, regularisation) of
     :func:`~visgrasp_lite.realtime.photos.in_domain_reference`: leave-one-object-out accuracy,
     per-grip recall and the grips predicted, with the majority class beside."""
-    rows = {f"{v['size']} px, C = {v['C']:g}": {"photos (%)": v["accuracy"],
-                                                **{f"{g} recall (%)": r for g, r in v["per_grip"].items()},
-                                                **{f"predicted {g}": n for g, n in v["predicted"].items()}}
+    return _settings_table(ref, lambda v: f"{v['size']} px, C = {v['C']:g}")
+
+
+def _settings_table(ref: dict[str, Any], name: Any) -> pd.DataFrame:
+    """One row per setting of a photo reference (``name(setting)`` its label): accuracy,
+    per-grip recall and the grips predicted, with the majority class beside."""
+    rows = {name(v): {"photos (%)": v["accuracy"], **{f"{g} recall (%)": r for g, r in v["per_grip"].items()},
+                      **{f"predicted {g}": n for g, n in v["predicted"].items()}}
             for v in ref.get("settings", {}).values()}
     rows["majority class"] = {"photos (%)": ref.get("majority", np.nan)}
     return pd.DataFrame(rows).T.infer_objects().round(1)
@@ -710,12 +715,7 @@ def library_table(ref: dict[str, Any]) -> pd.DataFrame:
     """One row per crop size and background of
     :func:`~visgrasp_lite.realtime.photos.library_reference`: accuracy on the photos, per-grip
     recall and the grips predicted, with the majority class beside."""
-    rows = {f"{v['size']} px, {v['background']}": {"photos (%)": v["accuracy"],
-                                                   **{f"{g} recall (%)": r for g, r in v["per_grip"].items()},
-                                                   **{f"predicted {g}": n for g, n in v["predicted"].items()}}
-            for v in ref.get("settings", {}).values()}
-    rows["majority class"] = {"photos (%)": ref.get("majority", np.nan)}
-    return pd.DataFrame(rows).T.infer_objects().round(1)
+    return _settings_table(ref, lambda v: f"{v['size']} px, {v['background']}")
 
 
 def library_sentence(ref: dict[str, Any], recs: dict[str, ResultRecord], margin: float = PHOTO_MARGIN) -> str:
