@@ -420,3 +420,57 @@ def test_library_reference_carries_grips_that_follow_the_looks_and_not_arbitrary
     with pytest.raises(ValueError, match="masks"):
         library_reference(photos, rows, GraspDataset(lib.name, lib.images, lib.labels, lib.classes, lib.object_ids,
                                                      lib.view_angles, lib.image_ids), sizes=(64,))
+
+
+def test_finetuned_reference_learns_grips_that_follow_the_looks_and_not_arbitrary_ones():
+    from visgrasp_lite.realtime import plots, report
+    from visgrasp_lite.realtime.photos import finetuned_reference
+
+    photos, rows = _coloured_photos()  # red pinch, blue power, green tripod
+    like = {"its own": None, "like the photos": (235, 235, 235)}
+    ref = finetuned_reference(photos, rows, _coloured_library(), size=48, epochs=20, lr=2e-3, batch_size=12,
+                              step=1, backgrounds=like)
+    assert ref["trained_images"] == 72 and ref["library_images"] == 36 and ref["photos"] == 27
+    assert len(ref["curve"]) == len(ref["loss"]) == 20 and ref["final"] == ref["curve"][-1]
+    assert ref["loss"][-1] < ref["loss"][0] and ref["best_accuracy"] == max(c["accuracy"] for c in ref["curve"])
+    assert ref["final"]["accuracy"] >= 90  # the grips follow the colours in both sets: fine-tuning learns them
+
+    def metrics(r: dict, cnn: float) -> dict:  # what the sentence reads of a realtime-finetune record
+        return {"finetuned": r, "small_cnn": {"accuracy": cnn, "per_grip": {g: 50.0 for g in r["photo_share"]},
+                                              "predicted": {g: 9 for g in r["photo_share"]},
+                                              "majority": {"accuracy": r["majority"]}}}
+
+    assert "it reaches the goal" in report.finetune_sentence(metrics(ref, 40.0))
+    swapped = finetuned_reference(photos, rows, _coloured_library(grips=(1, 0, 3)), size=48, epochs=20, lr=2e-3,
+                                  batch_size=12, step=2, backgrounds=like)
+    assert swapped["trained_images"] == 36 and swapped["final"]["accuracy"] < 100 / 3  # learnt, and wrong on the photos
+    assert "stays at or below the small CNN" in report.finetune_sentence(metrics(swapped, 40.0))
+    assert "beats the small CNN but not the goal" in report.finetune_sentence(metrics(swapped, -1.0))
+    table = report.finetune_table(metrics(swapped, 40.0))
+    assert list(table.index)[-2:] == ["small CNN, same library", "majority class"] and len(table) == 22
+    assert table.loc["small CNN, same library", "photos (%)"] == 40.0
+    plots.finetune_figure(metrics(swapped, 40.0))
+    none = finetuned_reference(photos, [dict(r, box=None) for r in rows], _coloured_library(), size=48, epochs=1)
+    assert "not trained" in report.finetune_sentence({"finetuned": none, "small_cnn": metrics(ref, 40.0)["small_cnn"]})
+
+
+@needs_coil
+@needs_cornell
+def test_realtime_finetune_scores_the_small_cnn_and_the_fine_tuned_backbone_on_the_same_boxes(tmp_path, monkeypatch):
+    from visgrasp_lite import registry
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.registry import ParamError
+
+    cfg = get_config("smoke")
+    data = {"coil100": str(COIL_DIR), "cornell": str(CORNELL_DIR)}
+    rec, out = registry.run("realtime-finetune", config=cfg, dataset="coil100", data=data, progress=False, out=tmp_path)
+    ref, cnn = rec.metrics["finetuned"], rec.metrics["small_cnn"]
+    boxes = sum(r["box"] is not None for r in out.artifacts["photo_rows"])
+    assert ref["photos"] == boxes and cnn["majority"]["accuracy"] == pytest.approx(100 * 47 / 75)
+    assert ref["size"] == cfg.realtime.finetune_size and len(ref["curve"]) == cfg.realtime.finetune_epochs
+    assert ref["library"] == rec.metrics["training"]["library"] == "coil100"
+    assert 0 <= ref["final"]["accuracy"] <= 100 and sum(ref["final"]["predicted"].values()) == boxes
+    monkeypatch.delenv("VISGRASP_CORNELL", raising=False)
+    with pytest.raises(ParamError, match="Cornell"):
+        registry.run("realtime-finetune", config=cfg, dataset="coil100", data={"coil100": str(COIL_DIR)},
+                     progress=False, save=False)

@@ -186,6 +186,11 @@ class RealtimeConfig:
     #                                                     (realtime.photos.in_domain_reference)
     photo_library_step: int = 4  # the library reference on photos learns from every n-th image of the real
     #                              library (realtime.photos.library_reference)
+    finetune_size: int = 128  # the ImageNet backbone fine-tuned on the real library (realtime.photos.finetuned_reference,
+    #                           the realtime-finetune experiment, beyond the thesis): its crop size (px), epochs, peak
+    finetune_epochs: int = 8  # learning rate (one-cycle, Adam) and every n-th library image trained on; the sizes
+    finetune_lr: float = 3e-4  # were fixed before the photos were scored (a probe at 128 px, 6 and 8 epochs, 1e-4
+    finetune_step: int = 2  # and 3e-4, and at 224 px: 40 to 48 % after the last epoch)
     real_view_step: int = 1  # trained on a real turntable set (COIL-100, ALOI): every n-th 5-degree view
     refine_iters: int = 2  # GrabCut rounds refining the snapshot's mask in the system's test pipeline (0: none);
     #                        the training frames keep the edge pipeline's masks (realtime.system.system_pipeline)
@@ -263,7 +268,7 @@ _SIZES: dict[str, dict[str, Any]] = {
                         timing_images=2, real_folds=2, **_CPU_FCRN),
         fusion=FusionConfig(input_size=32, epochs=1, folds=1, fcrn_epochs=1, **_CPU_FUSION),
         realtime=RealtimeConfig(copies=1, ablation_copies=1, ablation_view_step=3, real_view_step=12,
-                                photo_reference_sizes=(96,)),
+                                photo_reference_sizes=(96,), finetune_size=64, finetune_epochs=1, finetune_step=4),
     ),
     "fast": dict(
         turntable=TurntableConfig(objects_per_family=8, n_views=24, image_size=128),
@@ -293,7 +298,7 @@ _SIZES: dict[str, dict[str, Any]] = {
                         weight_decay=5e-4,
                         dropout=0.5),
         fusion=FusionConfig(input_size=224, epochs=40, folds=5, fcrn_epochs=60),
-        realtime=RealtimeConfig(copies=3, ablation_copies=3, seeds=5),
+        realtime=RealtimeConfig(copies=3, ablation_copies=3, seeds=5, finetune_size=224, finetune_step=1),
     ),
 }
 

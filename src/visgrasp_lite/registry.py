@@ -303,6 +303,28 @@ def provenance(rec: ResultRecord, data_fingerprint: str | None = None) -> list[s
     return lines
 
 
+NAMED_RECORDS = Path("..") / "book" / "records"  # from a chapter's folder: the named runs committed with the book
+
+
+def named_record(name: str, data_fingerprint: str | None = None,
+                 folder: str | os.PathLike = NAMED_RECORDS) -> ResultRecord | None:
+    """A record committed with the book (a named run too long for its chapter), loaded from
+    ``folder`` and printed with its :func:`provenance`: how and when it was made, whether this
+    build's code made it, on this build's CPU kernels, and, given this build's
+    ``data_fingerprint`` of the same data, from the same data; None, saying so, when it is not
+    there."""
+    from .results import describe
+
+    path = Path(folder) / name
+    if not path.is_file():
+        print(f"{path} not found: run the command above to make it")
+        return None
+    rec = ResultRecord.load(path)
+    print(describe(rec))
+    print("\n".join(provenance(rec, data_fingerprint)))
+    return rec
+
+
 @dataclass(frozen=True)
 class Experiment:
     """A registered experiment: ``func(ctx, **params) -> Outcome``."""

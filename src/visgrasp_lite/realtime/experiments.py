@@ -17,14 +17,14 @@ from ..paths import locate
 from ..data.labels import with_grips
 from ..timing import opencv_one_thread
 from ..training import predict_proba
-from ..registry import Context, Outcome, Param, experiment
+from ..registry import Context, Outcome, Param, ParamError, experiment
 from ..results import check_model_path
 from . import thesis
 from .augment import AUGMENTATIONS, box_found, mask_box, parse_augmentations
 from .controller import shortest_trigger
 from .emg import Calibration, EMGSimulator
 from .snapshot import SnapshotPipeline, mask_iou
-from .photos import photo_test
+from .photos import finetuned_reference, photo_test
 from .predictor import RealtimeGripModel
 from .system import RealtimeSetup, held_out_accuracy, prepare_realtime, real_library, with_class_weights
 from .user import SimulatedUser, correction_by_aim, run_protocol, summarise
@@ -359,6 +359,31 @@ def spread(runs: list[dict[str, Any]], seed: int) -> dict[str, Any]:
                for k in ("accuracy", "accuracy_seen", "accuracy_novel")
                for stat, fn in (("mean", np.mean), ("min", np.min), ("max", np.max))},
             "per_grip_min": {g: float(min(r["per_grip"][g] for r in runs)) for g in runs[0]["per_grip"]}}
+
+
+@experiment("realtime-finetune", "whether the ImageNet backbone fine-tuned on a real library's grips carries them to the "
+                                 "Cornell photographs, beside the small CNN trained on the same library",
+            datasets=("coil100", "aloi"))
+def realtime_finetune(ctx: Context) -> Outcome:
+    """The small CNN trained on the real library alone (as ``realtime --dataset``, from the
+    network cache when it is there) scored on the labelled Cornell photos, which gives each
+    photo's snapshot box; then :func:`~visgrasp_lite.realtime.photos.finetuned_reference` on the
+    same library and boxes, with ``realtime.finetune_*``'s sizes.  Needs Cornell located."""
+    cfg = ctx.config
+    photos = photos_for(ctx)
+    if photos is None:
+        raise ParamError("realtime-finetune scores on the Cornell photographs with DeGol grasp types: locate Cornell "
+                         "(VISGRASP_CORNELL or --data cornell=DIR)")
+    library = real_library(cfg, ctx.dataset, ctx.data, ctx.progress)
+    setup = prepare_realtime(cfg, ctx.progress, library=library)
+    cnn, rows = photo_test(RealtimeGripModel.from_setup(setup), photos, ctx.progress)
+    rt = cfg.realtime
+    ref = finetuned_reference(photos, rows, library, rt.finetune_size, rt.finetune_epochs, rt.finetune_lr,
+                              rt.finetune_step, cfg.seed, progress=ctx.progress)
+    metrics = {"finetuned": ref, "small_cnn": {k: cnn[k] for k in ("accuracy", "per_grip", "predicted", "majority")},
+               "training": setup.training}
+    return Outcome(metrics=metrics, thesis={}, data_fingerprint=fingerprint(library.fingerprint(), photos.fingerprint()),
+                   artifacts={"photos": photos, "photo_rows": rows, "library": library})
 
 
 ABLATION = ("none", "all") + tuple(f"all-{a}" for a in AUGMENTATIONS)

@@ -274,6 +274,36 @@ def object_cutouts(images: np.ndarray, masks: np.ndarray, background: tuple[int,
     return out
 
 
+def _library_and_photos(photos: GraspDataset, rows: list[dict[str, Any]], library: GraspDataset,
+                        step: int) -> tuple[list[np.ndarray], np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+    """What a reference learnt from a real library reads: the labelled photos' snapshot-box crops
+    (:func:`box_crops`) and their grips, every ``step``-th labelled library image and its grip
+    collapsed to three, and the record's header (the library's size, both sets' grip shares and
+    the majority class); an empty crop list when no labelled photo has a box."""
+    from ..data.labels import grip4_to_grip3
+
+    if library.masks is None:
+        raise ValueError(f"{library.name}: a library reference needs the objects' masks")
+    crops, idx = box_crops(photos, rows)
+    y = photos.labels[idx]
+    ok = y >= 0
+    crops, y = [c for c, k in zip(crops, ok) if k], y[ok]
+    keep = np.flatnonzero(library.labels >= 0)[::max(1, int(step))]
+    y_lib = np.array([GRIPS3.index(grip4_to_grip3(library.classes[int(library.labels[i])])) for i in keep], int)
+    head: dict[str, Any] = {"library": library.name, "photos": int(len(y))}
+    if crops:
+        head.update(library_images=int(len(keep)), library_objects=int(len(np.unique(library.object_ids[keep]))),
+                    library_share={g: float(100 * np.mean(y_lib == k)) for k, g in enumerate(GRIPS3)},
+                    photo_share={g: float(100 * np.mean(y == k)) for k, g in enumerate(GRIPS3)},
+                    majority=float(100 * max(np.mean(y == k) for k in range(len(GRIPS3)))))
+    else:
+        head["skipped"] = "no labelled photo has a snapshot box"
+    return crops, y, keep, y_lib, head
+
+
+LIGHT_GREY = (200, 200, 200)  # the second background a library's objects are cut out on: a table's grey
+
+
 def library_reference(photos: GraspDataset, rows: list[dict[str, Any]], library: GraspDataset,
                       sizes: tuple[int, ...] = (224,), C: float = 0.1, step: int = 1,
                       backgrounds: dict[str, tuple[int, int, int] | None] | None = None) -> dict[str, Any]:
@@ -291,25 +321,11 @@ def library_reference(photos: GraspDataset, rows: list[dict[str, Any]], library:
     from sklearn.pipeline import make_pipeline
     from sklearn.preprocessing import StandardScaler
 
-    from ..data.labels import grip4_to_grip3
-
-    backgrounds = {"its own": None, "light grey": (200, 200, 200)} if backgrounds is None else backgrounds
-    if library.masks is None:
-        raise ValueError(f"{library.name}: the library reference needs the objects' masks")
-    crops, idx = box_crops(photos, rows)
-    y = photos.labels[idx]
-    ok = y >= 0
-    crops, y = [c for c, k in zip(crops, ok) if k], y[ok]
+    backgrounds = {"its own": None, "light grey": LIGHT_GREY} if backgrounds is None else backgrounds
+    crops, y, keep, y_lib, out = _library_and_photos(photos, rows, library, step)
     if not crops:
-        return {"library": library.name, "photos": 0, "skipped": "no labelled photo has a snapshot box"}
-    keep = np.flatnonzero(library.labels >= 0)[::max(1, int(step))]
-    y_lib = np.array([GRIPS3.index(grip4_to_grip3(library.classes[int(library.labels[i])])) for i in keep])
-    out: dict[str, Any] = {"library": library.name, "library_images": int(len(keep)),
-                           "library_objects": int(len(np.unique(library.object_ids[keep]))),
-                           "library_share": {g: float(100 * np.mean(y_lib == k)) for k, g in enumerate(GRIPS3)},
-                           "photos": int(len(y)), "photo_share": {g: float(100 * np.mean(y == k)) for k, g in enumerate(GRIPS3)},
-                           "C": float(C), "sizes": [int(v) for v in sizes],
-                           "majority": float(100 * max(np.mean(y == k) for k in range(len(GRIPS3)))), "settings": {}}
+        return out
+    out.update({"C": float(C), "sizes": [int(v) for v in sizes], "settings": {}})
     net = imagenet_trunk()
     for size in sizes:
         test = imagenet_features(net, crops, size)
@@ -321,4 +337,80 @@ def library_reference(photos: GraspDataset, rows: list[dict[str, Any]], library:
     accs = {k: v["accuracy"] for k, v in out["settings"].items()}
     best = max(accs, key=accs.get)
     out.update(best=best, best_accuracy=accs[best], min_accuracy=min(accs.values()))
+    return out
+
+
+def relit_crop(image: np.ndarray, size: int, rng: np.random.Generator) -> np.ndarray:
+    """A random ``size`` x ``size`` cut of ``image`` (uint8 RGB, at least ``size`` on a side),
+    mirrored left to right half the time, its brightness scaled by 0.7 to 1.3, each channel by
+    0.85 to 1.15 and shifted by a few grey levels: the fine-tuning's augmentation, so that
+    the network does not learn the library's exact framing and light."""
+    y0, x0 = (int(rng.integers(0, d - size + 1)) for d in image.shape[:2])
+    im = image[y0:y0 + size, x0:x0 + size]
+    if rng.random() < 0.5:
+        im = im[:, ::-1]
+    im = im.astype(np.float32) * np.float32(rng.uniform(0.7, 1.3)) * rng.uniform(0.85, 1.15, 3).astype(np.float32) \
+        + rng.normal(0, 12, 3).astype(np.float32)
+    return np.clip(im, 0, 255).astype(np.uint8)
+
+
+def finetuned_reference(photos: GraspDataset, rows: list[dict[str, Any]], library: GraspDataset, size: int = 128,
+                        epochs: int = 8, lr: float = 3e-4, step: int = 2, seed: int = 0, batch_size: int = 32,
+                        backgrounds: dict[str, tuple[int, int, int] | None] | None = None,
+                        progress: bool = False) -> dict[str, Any]:
+    """:func:`library_reference` a step further: the pretrained EfficientNet-Lite0 with a new
+    three-grip head (:class:`~visgrasp_lite.models.pretrained.LiteClassifier`), every weight
+    fine-tuned (Adam, a one-cycle rate peaking at ``lr``, the package's one training loop) on every
+    ``step``-th library image, its object cut out on each of ``backgrounds`` (default: its own and
+    a light grey) and resized to 1.15 ``size``, each presentation a :func:`relit_crop`.  After
+    every epoch each photo's snapshot-box crop, resized to ``size``, is predicted.  The result
+    (``final``) is the last epoch's, fixed beforehand; the epochs' ``curve`` is beside it, and its
+    best epoch is chosen on the photos (optimistic)."""
+    import cv2
+    import torch
+
+    from ..models.pretrained import LiteClassifier, normalize
+    from ..training import TrainSettings, fit
+
+    backgrounds = {"its own": None, "light grey": LIGHT_GREY} if backgrounds is None else backgrounds
+    crops, y, keep, y_lib, out = _library_and_photos(photos, rows, library, step)
+    if not crops:
+        return out
+
+    def resized(c: np.ndarray, s: int) -> np.ndarray:
+        return cv2.resize(c, (s, s), interpolation=cv2.INTER_AREA if c.shape[0] > s else cv2.INTER_CUBIC)
+
+    big = int(round(1.15 * size))
+    cuts = [c for bg in backgrounds.values() for c in object_cutouts(library.images[keep], library.masks[keep], bg)]
+    train = np.stack([resized(c, big) for c in cuts])
+    labels = torch.from_numpy(np.tile(y_lib, len(backgrounds)))
+    test = normalize(np.stack([resized(c, size) for c in crops])).contiguous(memory_format=torch.channels_last)
+    rng = np.random.default_rng([int(seed), 4244])
+    torch.manual_seed(int(seed))
+    net = LiteClassifier(len(GRIPS3)).to(memory_format=torch.channels_last)  # channels-last: faster on the CPU
+    steps = -(-len(train) // batch_size)
+
+    def batches(_epoch: int) -> Any:
+        order = rng.permutation(len(train))
+        for s in range(0, len(order), batch_size):
+            b = order[s:s + batch_size]
+            x = normalize(np.stack([relit_crop(train[i], size, rng) for i in b]))
+            yield x.contiguous(memory_format=torch.channels_last), labels[b]
+
+    curve: list[dict[str, Any]] = []
+
+    def score(epoch: int, model: Any) -> None:
+        model.eval()
+        with torch.no_grad():
+            pred = torch.cat([model(test[s:s + 64]) for s in range(0, len(test), 64)]).argmax(1).numpy()
+        curve.append({"epoch": epoch + 1, **_scores(pred, y)})
+
+    settings = TrainSettings(int(epochs), int(batch_size), float(lr), 0.9, 0.0, "adam", "onecycle", steps)
+    history = fit(net, batches, torch.nn.CrossEntropyLoss(), settings, progress, desc="fine-tuning Lite0",
+                  after_epoch=score)
+    best = max(curve, key=lambda c: c["accuracy"])
+    out.update(size=int(size), epochs=int(epochs), lr=float(lr), step=int(step), seed=int(seed),
+               batch_size=int(batch_size), backgrounds=list(backgrounds), trained_images=int(len(train)),
+               loss=[float(v) for v in history["loss"]], curve=curve, final=curve[-1],
+               best_epoch=int(best["epoch"]), best_accuracy=float(best["accuracy"]))
     return out

@@ -182,3 +182,26 @@ def depth_mask_figure(setup: Any, n: int = 4):
         imgs.append(wc.masks[i])
         titles.append("true mask")
     return montage(imgs, ncols=5, titles=titles, size=2.2, cmap="gray")
+
+
+def finetune_figure(metrics: dict[str, Any], margin: float = 10.0):
+    """The ``realtime-finetune`` record's fine-tuned backbone epoch by epoch: its accuracy on the
+    photos and its training loss, with the majority class, the book's goal (the majority +
+    ``margin``) and the small CNN trained on the same library as lines."""
+    ref, cnn = metrics["finetuned"], metrics["small_cnn"]
+    fig, (ax, lx) = plt.subplots(1, 2, figsize=(9, 3.2))
+    epochs = [c["epoch"] for c in ref.get("curve", [])]
+    ax.plot(epochs, [c["accuracy"] for c in ref.get("curve", [])], "o-", color="tab:blue", label="fine-tuned Lite0")
+    for y, name, style in ((ref["majority"], "majority class", ":"), (ref["majority"] + margin, "goal", "--"),
+                           (cnn["accuracy"], "small CNN, same library", "-.")):
+        ax.axhline(y, color="grey" if name != "goal" else "tab:green", ls=style, label=f"{name} ({y:.1f} %)")
+    ax.set_xlabel("epoch")
+    ax.set_ylabel("accuracy on the photos (%)")
+    ax.set_ylim(0, 100)
+    ax.legend(fontsize=7, loc="lower right")
+    lx.plot(epochs, ref.get("loss", []), "o-", color="tab:red")
+    lx.set_xlabel("epoch")
+    lx.set_ylabel("training loss (cross-entropy)")
+    lx.set_yscale("log")
+    fig.tight_layout()
+    return fig

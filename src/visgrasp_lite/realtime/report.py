@@ -747,8 +747,50 @@ def library_sentence(ref: dict[str, Any], recs: dict[str, ResultRecord], margin:
     if cnn is not None and ref["best_accuracy"] > cnn:
         return text + (": its best setting beats the small CNN but not the goal: a pretrained backbone carries the "
                        "library's grips somewhat further, not far enough.")
-    untried = " (a pretrained network fine-tuned on the library is not tried here)."
     if cnn is not None:
         return text + (": even its best setting stays below the small CNN, so this read-out of a pretrained backbone "
-                       "does not carry the library's grips to these photos any better" + untried)
-    return text + ": its best setting does not reach the goal, every grip predicted" + untried
+                       "does not carry the library's grips to these photos any better.")
+    return text + ": its best setting does not reach the goal, every grip predicted."
+
+
+def finetune_table(metrics: dict[str, Any]) -> pd.DataFrame:
+    """One row per epoch of the ``realtime-finetune`` record's fine-tuned backbone: its training
+    loss, accuracy on the photos, per-grip recall and the grips predicted; then the small CNN
+    trained on the same library and the majority class, beside."""
+    ref, cnn = metrics["finetuned"], metrics["small_cnn"]
+    rows = {f"epoch {c['epoch']}": {"loss": loss, "photos (%)": c["accuracy"],
+                                    **{f"{g} recall (%)": r for g, r in c["per_grip"].items()},
+                                    **{f"predicted {g}": n for g, n in c["predicted"].items()}}
+            for c, loss in zip(ref.get("curve", []), ref.get("loss", []))}
+    rows["small CNN, same library"] = {"photos (%)": cnn["accuracy"],
+                                       **{f"{g} recall (%)": cnn["per_grip"][g] for g in ref.get("photo_share", {})},
+                                       **{f"predicted {g}": cnn["predicted"][g] for g in ref.get("photo_share", {})}}
+    rows["majority class"] = {"photos (%)": cnn["majority"]["accuracy"]}
+    return pd.DataFrame(rows).T.infer_objects().round(1)
+
+
+def finetune_sentence(metrics: dict[str, Any], margin: float = PHOTO_MARGIN) -> str:
+    """Whether the ImageNet backbone fine-tuned on a real library (the ``realtime-finetune``
+    record's metrics) reaches the book's goal on the photos after its last epoch (the majority
+    class + ``margin``, every grip predicted), or beats the small CNN trained on the same library
+    (in the same record, on the same snapshot boxes), from the record's numbers."""
+    ref, cnn = metrics["finetuned"], metrics["small_cnn"]
+    if "final" not in ref:
+        return f"The fine-tuned backbone was not trained: {ref.get('skipped', 'no photos')}."
+    goal, fin = ref["majority"] + margin, ref["final"]
+    accs = [c["accuracy"] for c in ref["curve"]]
+    recall = ", ".join(f"{g} {fmt(v, '')}" for g, v in fin["per_grip"].items())
+    text = (f"Fine-tuned for {ref['epochs']} epoch(s) on {ref['trained_images']} cut-outs of {ref['library_images']} "
+            f"{ref['library']} images of {ref['library_objects']} objects at {ref['size']} px, the ImageNet backbone gets "
+            f"{fmt(fin['accuracy'])} on the {ref['photos']} photos after its last epoch (recall {recall} %), "
+            f"{fmt(min(accs), '')} to {fmt(max(accs))} over its epochs (the best, epoch {ref['best_epoch']}, chosen on "
+            f"these photos), against the majority class's {fmt(ref['majority'])}, the book's goal of {fmt(goal)} and "
+            f"the small CNN trained on the same library's {fmt(cnn['accuracy'])}")
+    if fin["accuracy"] >= goal and all(n > 0 for n in fin["predicted"].values()):
+        return text + ": after its last epoch it reaches the goal, so fine-tuning carries the library's grips to these " \
+                      "photos where the small CNN does not."
+    if fin["accuracy"] > cnn["accuracy"]:
+        return text + ": after its last epoch it beats the small CNN but not the goal: fine-tuning carries the " \
+                      "library's grips somewhat further, not far enough."
+    return text + (": after its last epoch it stays at or below the small CNN, so fine-tuning the pretrained network on "
+                   "the library does not carry its grips to these photos any better than the small CNN does.")
