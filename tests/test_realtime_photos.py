@@ -413,7 +413,12 @@ def test_library_reference_carries_grips_that_follow_the_looks_and_not_arbitrary
     assert "('library only') gets 10.0 %" in report.library_sentence(swapped, recs)  # the same library's, not the best
     assert "beats the small CNN but not the goal" in report.library_sentence(swapped, recs)
     recs["library only"] = record("toy-library", 50.0)
-    assert "stays below the small CNN" in report.library_sentence(swapped, recs)
+    assert "stays at or below the small CNN" in report.library_sentence(swapped, recs)
+    recs["library only"] = SimpleNamespace(metrics={"training": {"library": "toy-library"}, "photos": {
+        "accuracy": 95.0, "predicted": {"pinch": 9, "power": 9, "tripod": 9, "no object": 0}}})
+    assert "reaches the goal, as the small CNN does" in report.library_sentence(ref, recs)
+    recs["library only"].metrics["photos"]["predicted"]["tripod"] = 0  # the small CNN never says tripod: short of the goal
+    assert "where the small CNN does not" in report.library_sentence(ref, recs)
     assert "not computed" in report.library_sentence(library_reference(photos, [dict(r, box=None) for r in rows], lib), {})
     table = report.library_table(ref)
     assert list(table.index) == ["96 px, its own", "96 px, like the photos", "majority class"]
@@ -440,18 +445,27 @@ def test_finetuned_reference_learns_grips_that_follow_the_looks_and_not_arbitrar
                                               "predicted": {g: 9 for g in r["photo_share"]},
                                               "majority": {"accuracy": r["majority"]}}}
 
-    assert "it reaches the goal" in report.finetune_sentence(metrics(ref, 40.0))
+    assert "it reaches the goal, so fine-tuning carries" in report.finetune_sentence(metrics(ref, 40.0))
+    assert "it reaches the goal, as the small CNN does" in report.finetune_sentence(metrics(ref, 95.0))
+    one_grip = dict(ref, final=dict(ref["final"], predicted={"pinch": 27, "power": 0, "tripod": 0}))
+    assert "never predicts power or tripod" in report.finetune_sentence(metrics(one_grip, 40.0))
     swapped = finetuned_reference(photos, rows, _coloured_library(grips=(1, 0, 3)), size=48, epochs=20, lr=2e-3,
                                   batch_size=12, step=2, backgrounds=like)
     assert swapped["trained_images"] == 36 and swapped["final"]["accuracy"] < 100 / 3  # learnt, and wrong on the photos
     assert "stays at or below the small CNN" in report.finetune_sentence(metrics(swapped, 40.0))
-    assert "beats the small CNN but not the goal" in report.finetune_sentence(metrics(swapped, -1.0))
+    assert "beats the small CNN by" in report.finetune_sentence(metrics(swapped, -1.0))
     table = report.finetune_table(metrics(swapped, 40.0))
     assert list(table.index)[-2:] == ["small CNN, same library", "majority class"] and len(table) == 22
     assert table.loc["small CNN, same library", "photos (%)"] == 40.0
-    plots.finetune_figure(metrics(swapped, 40.0))
+    assert plots.finetune_figure(metrics(swapped, 40.0)) is not None
     none = finetuned_reference(photos, [dict(r, box=None) for r in rows], _coloured_library(), size=48, epochs=1)
-    assert "not trained" in report.finetune_sentence({"finetuned": none, "small_cnn": metrics(ref, 40.0)["small_cnn"]})
+    nothing = {"finetuned": none, "small_cnn": {"photos": 0}}
+    assert "not trained" in report.finetune_sentence(nothing) and plots.finetune_figure(nothing) is None
+    assert list(report.finetune_table(nothing).index) == ["majority class"]
+    with pytest.raises(ValueError, match="epochs must be at least 1"):
+        finetuned_reference(photos, rows, _coloured_library(), size=48, epochs=0)
+    with pytest.raises(ValueError, match="at least one background"):
+        finetuned_reference(photos, rows, _coloured_library(), size=48, backgrounds={})
 
 
 @needs_coil
@@ -466,7 +480,9 @@ def test_realtime_finetune_scores_the_small_cnn_and_the_fine_tuned_backbone_on_t
     rec, out = registry.run("realtime-finetune", config=cfg, dataset="coil100", data=data, progress=False, out=tmp_path)
     ref, cnn = rec.metrics["finetuned"], rec.metrics["small_cnn"]
     boxes = sum(r["box"] is not None for r in out.artifacts["photo_rows"])
-    assert ref["photos"] == boxes and cnn["majority"]["accuracy"] == pytest.approx(100 * 47 / 75)
+    assert ref["photos"] == cnn["photos"] == boxes and cnn["all_photos"]["photos"] == 75
+    assert cnn["all_photos"]["majority"]["accuracy"] == pytest.approx(100 * 47 / 75)
+    assert sum(cnn["predicted"].values()) == boxes  # the small CNN scored on the same photos as the fine-tuned one
     assert ref["size"] == cfg.realtime.finetune_size and len(ref["curve"]) == cfg.realtime.finetune_epochs
     assert ref["library"] == rec.metrics["training"]["library"] == "coil100"
     assert 0 <= ref["final"]["accuracy"] <= 100 and sum(ref["final"]["predicted"].values()) == boxes

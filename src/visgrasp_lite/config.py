@@ -188,9 +188,10 @@ class RealtimeConfig:
     #                              library (realtime.photos.library_reference)
     finetune_size: int = 128  # the ImageNet backbone fine-tuned on the real library (realtime.photos.finetuned_reference,
     #                           the realtime-finetune experiment, beyond the thesis): its crop size (px), epochs, peak
-    finetune_epochs: int = 8  # learning rate (one-cycle, Adam) and every n-th library image trained on; the sizes
-    finetune_lr: float = 3e-4  # were fixed before the photos were scored (a probe at 128 px, 6 and 8 epochs, 1e-4
-    finetune_step: int = 2  # and 3e-4, and at 224 px: 40 to 48 % after the last epoch)
+    finetune_epochs: int = 8  # learning rate (one-cycle, Adam) and every n-th library image trained on. Set from a
+    finetune_lr: float = 3e-4  # probe scored on the same Cornell photos, which trained the new head at ten times the
+    finetune_step: int = 2  # trunk's rate (128 px, 6 and 8 epochs, 1e-4 and 3e-4; 224 px, 5 epochs): 35 to 48 %
+    #                         after the last epoch, every one below the majority class
     real_view_step: int = 1  # trained on a real turntable set (COIL-100, ALOI): every n-th 5-degree view
     refine_iters: int = 2  # GrabCut rounds refining the snapshot's mask in the system's test pipeline (0: none);
     #                        the training frames keep the edge pipeline's masks (realtime.system.system_pipeline)

@@ -14,7 +14,7 @@ from ..config import Config
 from ..data import load_dataset
 from ..hashing import fingerprint
 from ..paths import locate
-from ..data.labels import with_grips
+from ..data.labels import GRIPS3, with_grips
 from ..timing import opencv_one_thread
 from ..training import predict_proba
 from ..registry import Context, Outcome, Param, ParamError, experiment
@@ -24,7 +24,7 @@ from .augment import AUGMENTATIONS, box_found, mask_box, parse_augmentations
 from .controller import shortest_trigger
 from .emg import Calibration, EMGSimulator
 from .snapshot import SnapshotPipeline, mask_iou
-from .photos import finetuned_reference, photo_test
+from .photos import finetuned_reference, photo_scores, photo_test
 from .predictor import RealtimeGripModel
 from .system import RealtimeSetup, held_out_accuracy, prepare_realtime, real_library, with_class_weights
 from .user import SimulatedUser, correction_by_aim, run_protocol, summarise
@@ -368,7 +368,9 @@ def realtime_finetune(ctx: Context) -> Outcome:
     """The small CNN trained on the real library alone (as ``realtime --dataset``, from the
     network cache when it is there) scored on the labelled Cornell photos, which gives each
     photo's snapshot box; then :func:`~visgrasp_lite.realtime.photos.finetuned_reference` on the
-    same library and boxes, with ``realtime.finetune_*``'s sizes.  Needs Cornell located."""
+    same library and boxes, with ``realtime.finetune_*``'s sizes.  ``small_cnn`` holds the small
+    CNN's scores on the same photos as the fine-tuned network's (those with a box), and on all
+    of them (``all_photos``).  Needs Cornell located."""
     cfg = ctx.config
     photos = photos_for(ctx)
     if photos is None:
@@ -380,8 +382,12 @@ def realtime_finetune(ctx: Context) -> Outcome:
     rt = cfg.realtime
     ref = finetuned_reference(photos, rows, library, rt.finetune_size, rt.finetune_epochs, rt.finetune_lr,
                               rt.finetune_step, cfg.seed, progress=ctx.progress)
-    metrics = {"finetuned": ref, "small_cnn": {k: cnn[k] for k in ("accuracy", "per_grip", "predicted", "majority")},
-               "training": setup.training}
+    boxed = [r for r in rows if r["box"] is not None and r["truth"] in GRIPS3]  # the photos the fine-tuning scores
+    truth = np.array([GRIPS3.index(r["truth"]) for r in boxed], int)
+    pred = np.array([GRIPS3.index(r["pred"]) if r["pred"] in GRIPS3 else -1 for r in boxed], int)
+    small = {**(photo_scores(pred, truth) if boxed else {}), "photos": len(boxed),
+             "all_photos": {k: cnn[k] for k in ("photos", "accuracy", "per_grip", "predicted", "majority")}}
+    metrics = {"finetuned": ref, "small_cnn": small, "training": setup.training}
     return Outcome(metrics=metrics, thesis={}, data_fingerprint=fingerprint(library.fingerprint(), photos.fingerprint()),
                    artifacts={"photos": photos, "photo_rows": rows, "library": library})
 

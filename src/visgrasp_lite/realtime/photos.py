@@ -212,7 +212,7 @@ def in_domain_reference(photos: GraspDataset, rows: list[dict[str, Any]], sizes:
         for C in Cs:
             clf = make_pipeline(StandardScaler(), LogisticRegression(C=C, max_iter=5000))
             pred = cross_val_predict(clf, feats, y, groups=groups, cv=LeaveOneGroupOut())
-            out["settings"][f"{size}/{C:g}"] = {"size": int(size), "C": float(C), **_scores(pred, y)}
+            out["settings"][f"{size}/{C:g}"] = {"size": int(size), "C": float(C), **photo_scores(pred, y)}
     accs = {k: v["accuracy"] for k, v in out["settings"].items()}
     best = max(accs, key=accs.get)
     out.update(best=best, best_accuracy=accs[best], min_accuracy=min(accs.values()))
@@ -244,7 +244,7 @@ def imagenet_features(net: Any, crops: list[np.ndarray], size: int, batch: int =
             memory_format=torch.channels_last)).numpy() for s in range(0, len(square), batch)])
 
 
-def _scores(pred: np.ndarray, y: np.ndarray) -> dict[str, Any]:
+def photo_scores(pred: np.ndarray, y: np.ndarray) -> dict[str, Any]:
     """Three-grip accuracy, per-grip recall and the grips predicted, of predictions ``pred``
     (grip indices into :data:`GRIPS3`) against labels ``y``."""
     return {"accuracy": float(100 * np.mean(pred == y)),
@@ -284,6 +284,8 @@ def _library_and_photos(photos: GraspDataset, rows: list[dict[str, Any]], librar
 
     if library.masks is None:
         raise ValueError(f"{library.name}: a library reference needs the objects' masks")
+    if tuple(photos.classes) != GRIPS3:
+        raise ValueError(f"{photos.name}: photos labelled with {photos.classes}, expected the three grips {GRIPS3}")
     crops, idx = box_crops(photos, rows)
     y = photos.labels[idx]
     ok = y >= 0
@@ -333,7 +335,7 @@ def library_reference(photos: GraspDataset, rows: list[dict[str, Any]], library:
             train = imagenet_features(net, object_cutouts(library.images[keep], library.masks[keep], bg), size)
             clf = make_pipeline(StandardScaler(), LogisticRegression(C=C, max_iter=5000)).fit(train, y_lib)
             out["settings"][f"{size}/{name}"] = {"size": int(size), "background": name,
-                                                 **_scores(clf.predict(test), y)}
+                                                 **photo_scores(clf.predict(test), y)}
     accs = {k: v["accuracy"] for k, v in out["settings"].items()}
     best = max(accs, key=accs.get)
     out.update(best=best, best_accuracy=accs[best], min_accuracy=min(accs.values()))
@@ -343,7 +345,8 @@ def library_reference(photos: GraspDataset, rows: list[dict[str, Any]], library:
 def relit_crop(image: np.ndarray, size: int, rng: np.random.Generator) -> np.ndarray:
     """A random ``size`` x ``size`` cut of ``image`` (uint8 RGB, at least ``size`` on a side),
     mirrored left to right half the time, its brightness scaled by 0.7 to 1.3, each channel by
-    0.85 to 1.15 and shifted by a few grey levels: the fine-tuning's augmentation, so that
+    0.85 to 1.15 and shifted by a normal draw (standard deviation 12 grey levels): the
+    fine-tuning's augmentation, so that
     the network does not learn the library's exact framing and light."""
     y0, x0 = (int(rng.integers(0, d - size + 1)) for d in image.shape[:2])
     im = image[y0:y0 + size, x0:x0 + size]
@@ -370,12 +373,19 @@ def finetuned_reference(photos: GraspDataset, rows: list[dict[str, Any]], librar
     import torch
 
     from ..models.pretrained import LiteClassifier, normalize
-    from ..training import TrainSettings, fit
+    from ..training import TrainSettings, fit, predict
 
     backgrounds = {"its own": None, "light grey": LIGHT_GREY} if backgrounds is None else backgrounds
+    for name, value in (("epochs", epochs), ("step", step), ("size", size), ("batch_size", batch_size)):
+        if int(value) < 1:
+            raise ValueError(f"finetuned_reference: {name} must be at least 1, not {value}")
+    if not backgrounds:
+        raise ValueError("finetuned_reference: give at least one background to cut the library's objects out on")
     crops, y, keep, y_lib, out = _library_and_photos(photos, rows, library, step)
     if not crops:
         return out
+    if not len(keep):
+        raise ValueError(f"{library.name}: no labelled image to fine-tune on")
 
     def resized(c: np.ndarray, s: int) -> np.ndarray:
         return cv2.resize(c, (s, s), interpolation=cv2.INTER_AREA if c.shape[0] > s else cv2.INTER_CUBIC)
@@ -384,10 +394,8 @@ def finetuned_reference(photos: GraspDataset, rows: list[dict[str, Any]], librar
     cuts = [c for bg in backgrounds.values() for c in object_cutouts(library.images[keep], library.masks[keep], bg)]
     train = np.stack([resized(c, big) for c in cuts])
     labels = torch.from_numpy(np.tile(y_lib, len(backgrounds)))
-    test = normalize(np.stack([resized(c, size) for c in crops])).contiguous(memory_format=torch.channels_last)
+    test = np.stack([resized(c, size) for c in crops])
     rng = np.random.default_rng([int(seed), 4244])
-    torch.manual_seed(int(seed))
-    net = LiteClassifier(len(GRIPS3)).to(memory_format=torch.channels_last)  # channels-last: faster on the CPU
     steps = -(-len(train) // batch_size)
 
     def batches(_epoch: int) -> Any:
@@ -399,15 +407,16 @@ def finetuned_reference(photos: GraspDataset, rows: list[dict[str, Any]], librar
 
     curve: list[dict[str, Any]] = []
 
-    def score(epoch: int, model: Any) -> None:
-        model.eval()
-        with torch.no_grad():
-            pred = torch.cat([model(test[s:s + 64]) for s in range(0, len(test), 64)]).argmax(1).numpy()
-        curve.append({"epoch": epoch + 1, **_scores(pred, y)})
+    def score(epoch: int, model: Any) -> None:  # on the run's device, predictions back on the CPU
+        pred = predict(model, test, batch_size=64, transform=normalize).argmax(1).numpy()
+        curve.append({"epoch": epoch + 1, **photo_scores(pred, y)})
 
     settings = TrainSettings(int(epochs), int(batch_size), float(lr), 0.9, 0.0, "adam", "onecycle", steps)
-    history = fit(net, batches, torch.nn.CrossEntropyLoss(), settings, progress, desc="fine-tuning Lite0",
-                  after_epoch=score)
+    with torch.random.fork_rng():  # the initialisation and dropout draw from the seed, not the caller's stream
+        torch.manual_seed(int(seed))
+        net = LiteClassifier(len(GRIPS3)).to(memory_format=torch.channels_last)  # channels-last: faster on the CPU
+        history = fit(net, batches, torch.nn.CrossEntropyLoss(), settings, progress, desc="fine-tuning Lite0",
+                      after_epoch=score)
     best = max(curve, key=lambda c: c["accuracy"])
     out.update(size=int(size), epochs=int(epochs), lr=float(lr), step=int(step), seed=int(seed),
                batch_size=int(batch_size), backgrounds=list(backgrounds), trained_images=int(len(train)),

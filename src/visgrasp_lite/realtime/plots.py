@@ -184,11 +184,17 @@ def depth_mask_figure(setup: Any, n: int = 4):
     return montage(imgs, ncols=5, titles=titles, size=2.2, cmap="gray")
 
 
-def finetune_figure(metrics: dict[str, Any], margin: float = 10.0):
+def finetune_figure(metrics: dict[str, Any], margin: float | None = None):
     """The ``realtime-finetune`` record's fine-tuned backbone epoch by epoch: its accuracy on the
     photos and its training loss, with the majority class, the book's goal (the majority +
-    ``margin``) and the small CNN trained on the same library as lines."""
+    ``margin``, default :data:`~visgrasp_lite.realtime.report.PHOTO_MARGIN`) and the small CNN
+    trained on the same library as lines; None when it was not trained (no photo had a box)."""
+    from .report import PHOTO_MARGIN
+
     ref, cnn = metrics["finetuned"], metrics["small_cnn"]
+    if "final" not in ref:
+        return None
+    margin = PHOTO_MARGIN if margin is None else margin
     fig, (ax, lx) = plt.subplots(1, 2, figsize=(9, 3.2))
     epochs = [c["epoch"] for c in ref.get("curve", [])]
     ax.plot(epochs, [c["accuracy"] for c in ref.get("curve", [])], "o-", color="tab:blue", label="fine-tuned Lite0")

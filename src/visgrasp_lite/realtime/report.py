@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..data.labels import SHORT, THIN_CM, grip_rule
+from ..data.labels import GRIPS3, SHORT, THIN_CM, grip_rule
 from ..results import ResultRecord
 from ..verdicts import Verdict, at_least, fmt, higher
 
@@ -718,6 +718,15 @@ def library_table(ref: dict[str, Any]) -> pd.DataFrame:
     return _settings_table(ref, lambda v: f"{v['size']} px, {v['background']}")
 
 
+def goal_shortfall(accuracy: float, predicted: dict[str, int], goal: float) -> str | None:
+    """What keeps a classifier on the photos from the book's goal (``accuracy`` at least
+    ``goal`` with each of the three grips predicted at least once): None when nothing does."""
+    if not accuracy >= goal:
+        return f"{fmt(accuracy)} is below the goal"
+    missing = [g for g in GRIPS3 if not predicted.get(g, 0)]
+    return f"it never predicts {' or '.join(missing)}" if missing else None
+
+
 def library_sentence(ref: dict[str, Any], recs: dict[str, ResultRecord], margin: float = PHOTO_MARGIN) -> str:
     """Whether a logistic regression on frozen ImageNet features, learnt from the real library
     (:func:`~visgrasp_lite.realtime.photos.library_reference`), reaches the book's goal on the
@@ -730,6 +739,8 @@ def library_sentence(ref: dict[str, Any], recs: dict[str, ResultRecord], margin:
     best = ref["settings"][ref["best"]]
     same = [k for k, r in recs.items() if r.metrics.get("training", {}).get("library") == ref["library"]]
     cnn = recs[same[0]].metrics["photos"]["accuracy"] if same else None
+    cnn_short = goal_shortfall(cnn, recs[same[0]].metrics["photos"].get("predicted", {}), goal) if same else ""
+    short = goal_shortfall(ref["best_accuracy"], best["predicted"], goal)
 
     def shares(d: dict[str, float]) -> str:
         return ", ".join(f"{g} {v:.0f} %" for g, v in d.items())
@@ -741,39 +752,43 @@ def library_sentence(ref: dict[str, Any], recs: dict[str, ResultRecord], margin:
             f"majority class's {fmt(ref['majority'])} and the book's goal of {fmt(goal)}")
     if cnn is not None:
         text += f"; the small CNN trained on the same library ('{same[0]}') gets {fmt(cnn)}"
-    if ref["best_accuracy"] >= goal and all(n > 0 for n in best["predicted"].values()):
+    if short is None:
+        if cnn_short is None:
+            return text + ": its best setting reaches the goal, as the small CNN does."
         return text + (": its best setting reaches the goal, so a pretrained backbone carries the library's grips to "
-                       "these photos where the small CNN does not.")
+                       "these photos" + (" where the small CNN does not." if cnn is not None else "."))
     if cnn is not None and ref["best_accuracy"] > cnn:
-        return text + (": its best setting beats the small CNN but not the goal: a pretrained backbone carries the "
-                       "library's grips somewhat further, not far enough.")
+        return text + (f": its best setting beats the small CNN but not the goal ({short}): a pretrained backbone "
+                       "carries the library's grips somewhat further, not far enough.")
     if cnn is not None:
-        return text + (": even its best setting stays below the small CNN, so this read-out of a pretrained backbone "
-                       "does not carry the library's grips to these photos any better.")
-    return text + ": its best setting does not reach the goal, every grip predicted."
+        return text + (": even its best setting stays at or below the small CNN, so this read-out of a pretrained "
+                       "backbone does not carry the library's grips to these photos any better.")
+    return text + f": its best setting does not reach the goal ({short})."
 
 
 def finetune_table(metrics: dict[str, Any]) -> pd.DataFrame:
     """One row per epoch of the ``realtime-finetune`` record's fine-tuned backbone: its training
-    loss, accuracy on the photos, per-grip recall and the grips predicted; then the small CNN
-    trained on the same library and the majority class, beside."""
+    loss, accuracy on the photos with a snapshot box, per-grip recall and the grips predicted;
+    then the small CNN trained on the same library and the majority class, on the same photos."""
     ref, cnn = metrics["finetuned"], metrics["small_cnn"]
     rows = {f"epoch {c['epoch']}": {"loss": loss, "photos (%)": c["accuracy"],
                                     **{f"{g} recall (%)": r for g, r in c["per_grip"].items()},
                                     **{f"predicted {g}": n for g, n in c["predicted"].items()}}
             for c, loss in zip(ref.get("curve", []), ref.get("loss", []))}
-    rows["small CNN, same library"] = {"photos (%)": cnn["accuracy"],
-                                       **{f"{g} recall (%)": cnn["per_grip"][g] for g in ref.get("photo_share", {})},
-                                       **{f"predicted {g}": cnn["predicted"][g] for g in ref.get("photo_share", {})}}
-    rows["majority class"] = {"photos (%)": cnn["majority"]["accuracy"]}
+    if "accuracy" in cnn:
+        rows["small CNN, same library"] = {"photos (%)": cnn["accuracy"],
+                                           **{f"{g} recall (%)": r for g, r in cnn["per_grip"].items()},
+                                           **{f"predicted {g}": n for g, n in cnn["predicted"].items()}}
+    rows["majority class"] = {"photos (%)": ref.get("majority", np.nan)}
     return pd.DataFrame(rows).T.infer_objects().round(1)
 
 
 def finetune_sentence(metrics: dict[str, Any], margin: float = PHOTO_MARGIN) -> str:
     """Whether the ImageNet backbone fine-tuned on a real library (the ``realtime-finetune``
     record's metrics) reaches the book's goal on the photos after its last epoch (the majority
-    class + ``margin``, every grip predicted), or beats the small CNN trained on the same library
-    (in the same record, on the same snapshot boxes), from the record's numbers."""
+    class + ``margin``, every grip predicted, :func:`goal_shortfall`), or beats the small CNN
+    trained on the same library (in the same record, on the same photos), from the record's
+    numbers."""
     ref, cnn = metrics["finetuned"], metrics["small_cnn"]
     if "final" not in ref:
         return f"The fine-tuned backbone was not trained: {ref.get('skipped', 'no photos')}."
@@ -785,12 +800,16 @@ def finetune_sentence(metrics: dict[str, Any], margin: float = PHOTO_MARGIN) -> 
             f"{fmt(fin['accuracy'])} on the {ref['photos']} photos after its last epoch (recall {recall} %), "
             f"{fmt(min(accs), '')} to {fmt(max(accs))} over its epochs (the best, epoch {ref['best_epoch']}, chosen on "
             f"these photos), against the majority class's {fmt(ref['majority'])}, the book's goal of {fmt(goal)} and "
-            f"the small CNN trained on the same library's {fmt(cnn['accuracy'])}")
-    if fin["accuracy"] >= goal and all(n > 0 for n in fin["predicted"].values()):
-        return text + ": after its last epoch it reaches the goal, so fine-tuning carries the library's grips to these " \
-                      "photos where the small CNN does not."
+            f"the small CNN trained on the same library's {fmt(cnn['accuracy'])} on the same photos")
+    short = goal_shortfall(fin["accuracy"], fin["predicted"], goal)
+    if short is None:
+        if goal_shortfall(cnn["accuracy"], cnn["predicted"], goal) is None:
+            return text + ": after its last epoch it reaches the goal, as the small CNN does."
+        return text + (": after its last epoch it reaches the goal, so fine-tuning carries the library's grips to "
+                       "these photos where the small CNN does not.")
     if fin["accuracy"] > cnn["accuracy"]:
-        return text + ": after its last epoch it beats the small CNN but not the goal: fine-tuning carries the " \
-                      "library's grips somewhat further, not far enough."
+        return text + (f": after its last epoch it beats the small CNN by {fin['accuracy'] - cnn['accuracy']:.1f} "
+                       f"points but not the goal ({short}): fine-tuning carries the library's grips somewhat further, "
+                       "not far enough.")
     return text + (": after its last epoch it stays at or below the small CNN, so fine-tuning the pretrained network on "
                    "the library does not carry its grips to these photos any better than the small CNN does.")
