@@ -55,16 +55,21 @@ def normalize(images: np.ndarray) -> torch.Tensor:
     return torch.from_numpy(x.transpose(0, 3, 1, 2).copy())
 
 
-def to_input(images: np.ndarray, size: int) -> torch.Tensor:
-    """(N, H, W, 3) uint8 RGB resized to ``size`` x ``size`` and :func:`normalize`-d."""
+def square_resize(image: np.ndarray, size: int) -> np.ndarray:
+    """``image`` resized to ``size`` x ``size``: area interpolation when shrinking (judged by its
+    height), cubic when enlarging; how the pretrained network's inputs are sized."""
     import cv2
 
+    return cv2.resize(image, (size, size), interpolation=cv2.INTER_AREA if image.shape[0] > size else cv2.INTER_CUBIC)
+
+
+def to_input(images: np.ndarray, size: int) -> torch.Tensor:
+    """(N, H, W, 3) uint8 RGB resized to ``size`` x ``size`` (:func:`square_resize`) and
+    :func:`normalize`-d."""
     images = np.asarray(images)
     if images.ndim == 3:
         images = images[None]
-    out = np.stack([cv2.resize(im, (size, size), interpolation=cv2.INTER_AREA if im.shape[0] > size else cv2.INTER_CUBIC)
-                    for im in images])
-    return normalize(out)
+    return normalize(np.stack([square_resize(im, size) for im in images]))
 
 
 class LiteClassifier(nn.Module):

@@ -231,13 +231,11 @@ def imagenet_features(net: Any, crops: list[np.ndarray], size: int, batch: int =
     """ImageNet features (N, D) of uint8 RGB crops, each resized to ``size`` x ``size`` (area
     interpolation when shrinking, cubic when enlarging), from ``net`` (:func:`imagenet_trunk`),
     which is put in channels-last memory format in place (the same outputs, to float rounding)."""
-    import cv2
     import torch
 
-    from ..models.pretrained import normalize
+    from ..models.pretrained import normalize, square_resize
 
-    square = np.stack([cv2.resize(c, (size, size), interpolation=cv2.INTER_AREA if c.shape[0] > size else cv2.INTER_CUBIC)
-                       for c in crops])
+    square = np.stack([square_resize(c, size) for c in crops])
     net = net.to(memory_format=torch.channels_last)  # about 1.5 times faster on this CPU at 224 px
     with torch.no_grad():
         return np.concatenate([net.forward_features(normalize(square[s:s + batch]).contiguous(
@@ -369,10 +367,9 @@ def finetuned_reference(photos: GraspDataset, rows: list[dict[str, Any]], librar
     every epoch each photo's snapshot-box crop, resized to ``size``, is predicted.  The result
     (``final``) is the last epoch's, fixed beforehand; the epochs' ``curve`` is beside it, and its
     best epoch is chosen on the photos (optimistic)."""
-    import cv2
     import torch
 
-    from ..models.pretrained import LiteClassifier, normalize
+    from ..models.pretrained import LiteClassifier, normalize, square_resize
     from ..training import TrainSettings, fit, predict
 
     backgrounds = {"its own": None, "light grey": LIGHT_GREY} if backgrounds is None else backgrounds
@@ -387,14 +384,11 @@ def finetuned_reference(photos: GraspDataset, rows: list[dict[str, Any]], librar
     if not len(keep):
         raise ValueError(f"{library.name}: no labelled image to fine-tune on")
 
-    def resized(c: np.ndarray, s: int) -> np.ndarray:
-        return cv2.resize(c, (s, s), interpolation=cv2.INTER_AREA if c.shape[0] > s else cv2.INTER_CUBIC)
-
     big = int(round(1.15 * size))
     cuts = [c for bg in backgrounds.values() for c in object_cutouts(library.images[keep], library.masks[keep], bg)]
-    train = np.stack([resized(c, big) for c in cuts])
+    train = np.stack([square_resize(c, big) for c in cuts])
     labels = torch.from_numpy(np.tile(y_lib, len(backgrounds)))
-    test = np.stack([resized(c, size) for c in crops])
+    test = np.stack([square_resize(c, size) for c in crops])
     rng = np.random.default_rng([int(seed), 4244])
     steps = -(-len(train) // batch_size)
 
