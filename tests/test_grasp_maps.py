@@ -786,3 +786,16 @@ def test_a_real_dataset_evaluates_fcrn_real_folds_and_the_scenes_fcrn_folds(tmp_
     assert rec.metrics["image"]["M1"]["folds"] == 1
     rec, _ = registry.run("fcrn", dataset="synthetic-scenes", **kw)
     assert rec.metrics["image"]["M1"]["folds"] == cfg.fcrn.folds == 2
+
+
+def test_random_ground_truth_runs_are_set_beside_the_thesis_random_ground_truth_network():
+    """4.5.3's baseline scored 68 % object-wise (M = 1) in the thesis; Table 4.1's 81 % is the
+    largest-rectangle network's, which a random-ground-truth run must not be set beside."""
+    from visgrasp_lite.grasp import thesis
+
+    plain = thesis.cells(("image", "object"), (1, 5))
+    assert plain["object"]["M1"]["accuracy_top"] == thesis.T41["object"]["M1"]
+    rg = thesis.cells(("image", "object"), (1, 5), random_gt=True)
+    assert rg["object"]["M1"]["accuracy_top"] == thesis.RANDOM_GT["random"] == 68.0
+    assert rg["image"]["M1"]["accuracy_top"] is None and rg["object"]["M5"]["accuracy_top"] is None
+    assert "accuracy_lower" not in rg["object"]["M5"]

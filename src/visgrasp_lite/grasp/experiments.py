@@ -153,7 +153,7 @@ def fcrn(ctx: Context, hypotheses: tuple[int, ...] | None = None, split: tuple[s
     protocol["threads_per_network"] = {"FCRN": done[nets[0]][2] if nets else None,
                                        "GG-CNN": done[peers[0]][2] if peers else None}
     metrics["protocol"] = protocol
-    return Outcome(metrics=metrics, thesis=thesis.cells(kinds, hyps), data_fingerprint=ds.fingerprint(),
+    return Outcome(metrics=metrics, thesis=thesis.cells(kinds, hyps, random_gt), data_fingerprint=ds.fingerprint(),
                    notes=note,
                    artifacts={"dataset": ds, "prepared": prep, "cells": cells})
 

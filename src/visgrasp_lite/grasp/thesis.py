@@ -16,13 +16,19 @@ RUNTIME_MS = 56.0  # per image on a Titan Xp, independent of M (4.5.1)
 RANDOM_GT = {"largest": 82.0, "random": 68.0}  # 4.5.3: single-grasp model, largest against a random ground truth
 
 
-def cells(kinds, hypotheses) -> dict:
-    """The thesis's top / lower / upper and time for each (split, M) cell of a run."""
+def cells(kinds, hypotheses, random_gt: bool = False) -> dict:
+    """The thesis's top / lower / upper and time for each (split, M) cell of a run.  With
+    ``random_gt`` (4.5.3) the top is the thesis's random-ground-truth network's (68 %,
+    object-wise, M = 1 only), not Table 4.1's largest-rectangle one; it gives no other cell."""
     out: dict = {}
     for kind in kinds:
         out[kind] = {}
         for m in hypotheses:
             key = f"M{m}"
+            if random_gt:
+                top = RANDOM_GT["random"] if (kind, m) == ("object", 1) else None
+                out[kind][key] = {"accuracy_top": top, "ms_per_image": {"total": RUNTIME_MS}}
+                continue
             cell = {"accuracy_top": T41[kind].get(key), "ms_per_image": {"total": RUNTIME_MS}}
             if m > 1 and key in T42["lower"][kind]:
                 cell.update(accuracy_lower=T42["lower"][kind][key], accuracy_upper=T42["upper"][kind][key])
