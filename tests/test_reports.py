@@ -36,6 +36,16 @@ def test_cnn_tables_and_verdicts(smoke):
     assert t.loc["21RMN", "BOC"] == pytest.approx(rec.metrics["21RMN"]["table33"]["boc"]["accuracy_mean"], abs=0.01)
     assert t.loc["22TAN", "BOC"] == pytest.approx(rec.metrics["22TAN"]["boc"]["accuracy_mean"], abs=0.01)
     assert rec.metrics["21RMN"]["table33"]["protocol"] == rec.metrics["22TAN"]["table33"]["protocol"]
+    # the thesis's Table 3.3 (COIL-100) beside every run, also the synthetic library's, labelled with its set
+    assert t.loc["11RMN", "object rec. (thesis, COIL-100)"] == 99.06 and t.loc["22TAN", "object rec. (thesis, COIL-100)"] == 55.23
+    g = grip_report.table33_grips(rec)
+    assert len(g) == 12 and g.loc[("21RMN", "WOC"), "pinch (thesis, COIL-100)"] == 96.8
+    assert g.loc[("11RMN", "BOC"), "pronated (thesis, COIL-100)"] == 18.8  # the column order is pinch, pronated, ...
+    assert g.loc[("22TAN", "BOC"), "pinch"] == pytest.approx(
+        rec.metrics["22TAN"]["table33"]["boc"]["per_class"]["pinch"], abs=0.05)
+    c = grip_report.chance_table(rec)
+    assert c.loc["palmar_wrist_neutral", "chance WOC (thesis, COIL-100)"] == 45.0
+    assert c.loc["tripod", "chance BOC (thesis, COIL-100)"] == 22.0
     assert len(t) == 6 and set(grip_report.stability_table(rec).index) == {"WOC 1-layer", "WOC 2-layer",
                                                                            "BOC 1-layer", "BOC 2-layer"}
     up = _with(rec, {"pooled.woc.accuracy_mean": 90.0, "pooled.boc.accuracy_mean": 50.0})

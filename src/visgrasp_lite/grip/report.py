@@ -16,7 +16,8 @@ from ..models.cnn import TABLE33_CODES
 from ..results import ResultRecord
 from ..verdicts import Verdict, beyond_spread, fmt, higher, significant
 from .protocol import network
-from .thesis import LATENCY_MS, MAIN_ARCHS, SIFT_METHODS, TRANSFER_METHODS
+from .thesis import (COIL_CHANCE, LATENCY_MS, MAIN_ARCHS, SIFT_METHODS, T33_BOC, T33_OBJECT_RECOGNITION, T33_ORDER,
+                     T33_WOC, TRANSFER_METHODS)
 
 
 def _acc(m: dict, cv: str) -> float | None:
@@ -54,9 +55,11 @@ def stability_table(rec: ResultRecord) -> pd.DataFrame:
 
 def chance_table(rec: ResultRecord, code: str = "21RMN") -> pd.DataFrame:
     """Chance levels of each grip (Table 3.2: the grip's share of the test objects, mean over
-    folds) beside one network's BOC accuracy per grip."""
+    folds) beside the thesis's Table 3.2 (on COIL-100, whatever the record's set) and one
+    network's BOC accuracy per grip."""
     m = rec.metrics
-    return pd.DataFrame({"chance WOC": m["chance"]["woc"], "chance BOC": m["chance"]["boc"],
+    return pd.DataFrame({"chance WOC": m["chance"]["woc"], "chance WOC (thesis, COIL-100)": COIL_CHANCE["woc"],
+                         "chance BOC": m["chance"]["boc"], "chance BOC (thesis, COIL-100)": COIL_CHANCE["boc"],
                          f"BOC {code}": m[code]["boc"]["per_class"]}).round(1)
 
 
@@ -79,21 +82,40 @@ def grips_table(rec4: ResultRecord, rec5: ResultRecord) -> pd.DataFrame:
 def table33(rec: ResultRecord) -> pd.DataFrame:
     """Table 3.3: object recognition, WOC and BOC (overall and per grip) of every variant, all
     under the same protocol (the main networks are rerun with the variants' budget for it), with
-    the thesis's object-recognition column beside."""
+    the thesis's object-recognition column beside (Table 3.3 is on COIL-100: the column says so
+    whatever the record's set; :func:`table33_grips` sets the per-grip cells beside the thesis's)."""
     rows = []
     for code in TABLE33_CODES:
         mm = rec.metrics.get(code)
         if mm is None or "table33" not in mm:
             continue
-        t, th = mm["table33"], rec.thesis.get(code, {})
+        t = mm["table33"]
         rows.append({"code": code, "folds x inits, epochs": f"{t['protocol']['folds']} x {t['protocol']['inits']}, "
                                                             f"{t['protocol']['epochs']}",
-                     "object rec. (thesis)": th.get("object_recognition", {}).get("accuracy_mean"),
+                     "object rec. (thesis, COIL-100)": T33_OBJECT_RECOGNITION[code],
                      "object rec.": t["object_recognition"]["accuracy_mean"],
                      "WOC": t["woc"]["accuracy_mean"], "BOC": t["boc"]["accuracy_mean"],
                      **{f"BOC {SHORT[g]}": t["boc"]["per_class"][g] for g in GRIPS4},
                      "ms/image (features + classify)": mm["latency_ms"]["features"] + mm["latency_ms"]["classify"]})
     return pd.DataFrame(rows).set_index("code").round(2)
+
+
+def table33_grips(rec: ResultRecord) -> pd.DataFrame:
+    """Table 3.3's per-grip cells: each variant's WOC and BOC accuracy per grip under the
+    table's protocol, beside the thesis's (on COIL-100, whatever the record's set)."""
+    rows = []
+    for code in TABLE33_CODES:
+        mm = rec.metrics.get(code)
+        if mm is None or "table33" not in mm:
+            continue
+        for cv, th in (("woc", T33_WOC[code]), ("boc", T33_BOC[code])):
+            ours, theirs = mm["table33"][cv].get("per_class", {}), dict(zip(T33_ORDER, th))
+            row: dict = {"code": code, "CV": cv.upper()}
+            for g in GRIPS4:
+                row[f"{SHORT[g]}"] = ours.get(g)
+                row[f"{SHORT[g]} (thesis, COIL-100)"] = theirs[g]
+            rows.append(row)
+    return pd.DataFrame(rows).set_index(["code", "CV"]).round(1)
 
 
 def cnn_verdicts(rec: ResultRecord) -> list[Verdict]:
