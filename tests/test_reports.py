@@ -107,6 +107,32 @@ def test_realtime_tables_and_verdicts(smoke):
     assert c["none"]["corrections"] == 0 and c["manual"]["success_rate"] == ctl.metrics["success_rate_block_6"]
     assert "300 ms" in rt_report.trigger_sentence(ctl) and len(rt_report.trigger_table(ctl)) == 4
     assert "ms" in rt_report.latency_sentence(rt, 300)
+    lat = rt_report.latency_sentence(rt, 300)
+    assert "450 ms" in lat and "78 ± 6 ms" in lat and "(3.5.3)" in lat and "2014" not in lat
+    assert "(3.4.7, 3.5.3)" in rt_report.trigger_sentence(ctl)
+
+
+def _aim(ctl, manual, automatic, trials=(3, 5)):
+    """``ctl`` with block 6's fixed shares by aim: ``manual`` and ``automatic`` are (badly aimed,
+    well aimed) percentages over ``trials`` (badly, well aimed) trials."""
+    out = {}
+    for scheme, pct in (("manual", manual), ("automatic", automatic)):
+        for aim, p, n in (("misaimed", pct[0], trials[0]), ("well_aimed", pct[1], trials[1])):
+            out.update({f"correction.{scheme}.by_aim.{aim}.trials": n, f"correction.{scheme}.by_aim.{aim}.fixed_pct": p,
+                        f"correction.{scheme}.by_aim.{aim}.fixed": round(p * n / 100)})
+    return _with(ctl, out)
+
+
+def test_the_bad_picture_explanation_needs_manual_recapture_ahead_on_badly_aimed_trials(smoke):
+    """A smaller deficit is not an advantage: with automatic correction ahead on both kinds of
+    trial (fast, seed 0: 66.7 / 60 % manual against 100 / 100 % automatic) the explanation fails."""
+    ctl, _ = smoke["control"]
+    name = "A bad picture is what automatic correction cannot fix"
+    behind = rt_report.control_verdicts(_aim(ctl, (66.7, 60.0), (100.0, 100.0)))
+    assert _holds(behind, name) is False
+    assert "not ahead on the badly aimed" in next(v for v in behind if v.claim.startswith(name)).text
+    assert _holds(rt_report.control_verdicts(_aim(ctl, (100.0, 80.0), (33.3, 80.0))), name) is True
+    assert _holds(rt_report.control_verdicts(_aim(ctl, (100.0, 100.0), (80.0, 60.0))), name) is False
 
 
 def test_scaling_table_and_verdicts(smoke):
@@ -440,3 +466,12 @@ def test_the_class_weights_row_and_sentence_come_from_both_trainings():
     assert list(rt_report.before_after_table(one).index) == ["before (first pipeline, clean training images, unweighted loss)",
                                                               "now (mean of 2 networks; per grip the worst)", "target"]
     assert rt_report.class_weight_sentence(one) == ""
+
+
+def test_correction_table_names_its_units_and_rounds(smoke):
+    ctl, _ = smoke["control"]
+    t = rt_report.correction_table(ctl)
+    assert list(t.index) == ["manual", "automatic", "none"]
+    assert t.loc["manual", "success (%)"] == round(ctl.metrics["correction"]["manual"]["success_rate"], 1)
+    assert t.loc["none", "corrections per trial (mean)"] == 0
+    assert "misaimed: fixed / trials" in t.columns

@@ -11,26 +11,37 @@ import pandas as pd
 from ..data.labels import GRIPS3, SHORT, THIN_CM, grip_rule
 from ..results import ResultRecord
 from ..verdicts import Verdict, at_least, fmt, higher
+from . import thesis
 
 
 def realtime_verdicts(rec: ResultRecord) -> list[Verdict]:
-    """The computer-based test (3.5.2): 84 % of the 24 objects' views right."""
+    """The computer-based test (3.5.2, Fig 3.14; its 84 % is stated in 3.7.7): the 24 objects'
+    views right; and this book's own expectation that seen objects come out easier than novel
+    ones (the thesis states none for this test, and found them alike with its users, Table 3.7)."""
     m, th = rec.metrics, rec.thesis
-    return [at_least("The thesis's accuracy on the computer-based test (3.5.2, Fig 3.14)",
+    return [at_least("The thesis's accuracy on the computer-based test (3.5.2, Fig 3.14; 84 % stated in 3.7.7)",
                      f"this run ({m['frames']} frames, {m['novel_objects']} of {m['objects']} objects novel)",
                      m["accuracy"], "the thesis's", th["accuracy"]),
-            higher("Seen objects easier than novel ones (Fig 3.14)", "seen", m["accuracy_seen"], "novel",
-                   m["accuracy_novel"])]
+            higher("Seen objects easier than novel ones (this book's expectation: the thesis states none for this "
+                   "test, and with its users found seen and unseen objects alike, Table 3.7)", "seen",
+                   m["accuracy_seen"], "novel", m["accuracy_novel"], ours=True)]
 
 
 def latency_sentence(rec: ResultRecord, trigger_ms: float) -> str:
-    """What a snapshot costs here: the flexion the controller waits for, and the computation."""
+    """What a snapshot costs here: the flexion the controller waits for, and the computation,
+    beside the thesis's laptop in the user tests (3.5.3: about 110 + 40 ms, about 450 ms with
+    the 300 ms flexion) and its computer-based test (3.5.2: 78 and 3 ms)."""
     lat, th = rec.metrics["latency_ms"], rec.thesis["latency_ms"]
+    compute = lat["preprocess"] + lat["classify"]
+    desk = thesis.DESKTOP_MS
     return (f"A snapshot costs the {trigger_ms:.0f} ms of flexion over the threshold that the controller waits for, "
             f"then {lat['preprocess']:.1f} ms for the snapshot pipeline and preprocessing and {lat['classify']:.2f} ms "
-            f"for the network (medians over this run's frames), {lat['preprocess'] + lat['classify']:.1f} ms of "
-            f"computation in all; the thesis measured about {th['preprocess']:.0f} and {th['classify']:.0f} ms on a "
-            f"2014 laptop (3.5.2).")
+            f"for the network (medians over this run's frames), {compute:.1f} ms of computation in all, "
+            f"{trigger_ms + compute:.0f} ms from the start of the flexion to the grip. The thesis measured about "
+            f"{th['preprocess']:.0f} and {th['classify']:.0f} ms on the laptop of its user tests (an Intel Core i7-4559U, "
+            f"3.4.8), about {thesis.TOTAL_MS:.0f} ms in all with the flexion (3.5.3), and {desk['features']:.0f} ± "
+            f"{desk['features_sd']:.0f} ms of feature extraction and {desk['classify']:.0f} ms of classification in "
+            f"its computer-based test (3.5.2, on a computer it does not name).")
 
 
 def trigger_table(rec: ResultRecord) -> pd.DataFrame:
@@ -49,7 +60,7 @@ def trigger_sentence(rec: ResultRecord) -> str:
     shorter = [lv for lv, v in trig["levels"].items() if v["max"] < rule]
     longer = [lv for lv, v in trig["levels"].items() if v["min"] > rule]
     text = (f"The controller takes a snapshot when the *processed* flexor signal stays over its threshold for "
-            f"{rule:.0f} ms, as the thesis says (3.5.2). The shortest muscle contraction that does so, over "
+            f"{rule:.0f} ms, as the thesis says (3.4.7, 3.5.3). The shortest muscle contraction that does so, over "
             f"{len(trig['seeds'])} calibrated users: " + "; ".join(parts) + ".")
     if shorter:
         text += (f" So at level {', '.join(shorter)} a flexion shorter than {rule:.0f} ms fires: the 500 ms window "
@@ -100,10 +111,15 @@ def table37(rec: ResultRecord) -> pd.DataFrame:
 
 
 def correction_table(rec: ResultRecord) -> pd.DataFrame:
-    """Block 6 with manual re-capture against automatic correction (3.7.4)."""
+    """Block 6 with manual re-capture against automatic correction (3.7.4), and without
+    correction: success, and per trial the mean time, corrections and snapshots; then, of the
+    trials whose first grip was wrong, how many each scheme fixed, by the first snapshot's aim."""
     rows = {}
+    names = {"success_rate": "success (%)", "trial_time_s": "trial time (s, mean)",
+             "corrections": "corrections per trial (mean)", "snapshots": "snapshots per trial (mean)"}
     for name, c in rec.metrics["correction"].items():
-        rows[name] = {k: c[k] for k in ("success_rate", "trial_time_s", "corrections", "snapshots")}
+        rows[name] = {label: round(float(c[k]), 1 if k in ("success_rate", "trial_time_s") else 2)
+                      for k, label in names.items()}
         rows[name]["first grip wrong (trials)"] = c["by_aim"]["first_wrong"]
         for aim in ("misaimed", "well_aimed"):
             g = c["by_aim"][aim]
@@ -139,12 +155,19 @@ def control_verdicts(rec: ResultRecord) -> list[Verdict]:
                 f"correction {aa['fixed']} ({fmt(aa['fixed_pct'])}) and {wa['fixed']} ({fmt(wa['fixed_pct'])}).")
         gap_bad = ma["fixed_pct"] - aa["fixed_pct"]
         gap_good = wm["fixed_pct"] - wa["fixed_pct"] if wm["trials"] else float("nan")
-        holds = bool(gap_bad > gap_good)
+        # the explanation needs manual re-capture to be ahead on the badly aimed trials, and further
+        # ahead there than on the well aimed ones: a smaller deficit is not an advantage
+        holds = bool(gap_bad > 0 and not gap_good >= gap_bad)
+        why = ("the explanation holds" if holds else
+               "the explanation does not hold here: manual re-capture is not ahead on the badly aimed trials"
+               if gap_bad <= 0 else "the explanation does not hold here: its lead is no larger on the badly aimed trials")
         out.append(Verdict("A bad picture is what automatic correction cannot fix (this book's explanation): manual "
-                           "re-capture's advantage is larger on badly aimed first snapshots than on well aimed ones",
+                           "re-capture fixes more of the badly aimed first snapshots than automatic correction, by a "
+                           "larger margin than on well aimed ones",
                            holds, text + f" Manual re-capture's advantage: {gap_bad:+.1f} points on badly aimed, "
-                                         f"{gap_good:+.1f} on well aimed: "
-                                         f"{'the explanation holds' if holds else 'the explanation does not hold here'}.",
+                                         f"{gap_good:+.1f} on well aimed ({ma['trials']} and {wa['trials']} trials: one "
+                                         f"trial moves the smaller share by {100 / max(1, min(ma['trials'], wa['trials'])):.0f} "
+                                         f"points or less): {why}.",
                            {"advantage_misaimed": gap_bad, "advantage_well_aimed": gap_good}))
     return out
 
@@ -560,7 +583,7 @@ def grips_table(rec4: ResultRecord, rec5: ResultRecord) -> pd.DataFrame:
     for name, r in (("4 grips (the thesis)", rec4), ("5 grips (with lateral)", rec5)):
         m = r.metrics
         rows[name] = {"overall (%)": m["accuracy"], "seen (%)": m["accuracy_seen"], "novel (%)": m["accuracy_novel"],
-                      "chance (%)": m["chance"], **_grip_cols(m["per_grip"])}
+                      "chance: commonest grip (%)": m["chance"], **_grip_cols(m["per_grip"])}
     return pd.DataFrame(rows).T.round(1)
 
 

@@ -1,7 +1,14 @@
-"""The thesis's numbers for the real-time system (3.5.2, 3.5.3, Fig 3.14, Fig 3.16, Table 3.7)."""
+"""The thesis's numbers for the real-time system (3.5.2, 3.5.3, 3.7.7, Fig 3.14, Fig 3.16, Table 3.7)."""
 
+from ..grip.thesis import LATENCY_MS
+
+# the computer-based test's accuracy (Fig 3.14 of 3.5.2, stated in 3.7.7); its latencies are the
+# user tests' laptop's (3.5.3: "pre-processing and classification were respectively ~110ms and ~40ms")
 REALTIME = {"accuracy": 84.0, "latency_ms": {"preprocess": 110.0, "classify": 40.0}}
-SNAPSHOT_TRIGGER_MS = 300.0  # "the activity of flexor muscles exceeds its relevant threshold for 300ms" (3.5.2)
+SNAPSHOT_TRIGGER_MS = 300.0  # "the activity of flexor muscles exceeds its relevant threshold for 300ms" (3.5.3)
+TOTAL_MS = 450.0  # 3.5.3: "the total time required to achieve a correct classification sums up to ~450ms"
+# 3.5.2, the computer-based test's desktop: "feature extraction and classification ... 78 +- 6 ms and 3 +- 0.03 ms"
+DESKTOP_MS = {"features": LATENCY_MS["features"], "features_sd": 6.0, "classify": LATENCY_MS["classify"]}
 CONTROL = {
     "success_rate_blocks_1_5": 73.0, "success_rate_block_6": {"M": 79.0, "D": 86.0},
     "success_with_acceptable_errors": {"M": 88.0, "D": 87.0},
