@@ -30,7 +30,7 @@ $(STAMP): environment.txt pyproject.toml
 
 # chapters executed at once by `make book`, each with VISGRASP_THREADS / LANES torch threads.
 # 1 (default): the numbers of 2 threads per network; 2 measured 10 % faster here (21 min 52 s),
-# with every network on one thread, which moves their last digits (see README).
+# with every network on one thread, which changes their numbers, at times by a point or more (see README).
 LANES ?= 1
 
 ## make book: set up, execute every chapter on the embedded default data (PROFILE=fast), LANES at a
