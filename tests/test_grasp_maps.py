@@ -797,5 +797,14 @@ def test_random_ground_truth_runs_are_set_beside_the_thesis_random_ground_truth_
     assert plain["object"]["M1"]["accuracy_top"] == thesis.T41["object"]["M1"]
     rg = thesis.cells(("image", "object"), (1, 5), random_gt=True)
     assert rg["object"]["M1"]["accuracy_top"] == thesis.RANDOM_GT["random"] == 68.0
-    assert rg["image"]["M1"]["accuracy_top"] is None and rg["object"]["M5"]["accuracy_top"] is None
-    assert "accuracy_lower" not in rg["object"]["M5"]
+    assert rg["image"]["M1"]["accuracy_top"] is None
+    assert rg["object"]["M5"] == plain["object"]["M5"]  # M > 1 draws its ground truth at random either way
+
+
+def test_a_random_ground_truth_run_carries_the_thesis_random_ground_truth_value():
+    from visgrasp_lite import registry
+    from visgrasp_lite.config import get_config
+
+    rec, _ = registry.run("fcrn", config=get_config("smoke"), dataset="synthetic-scenes", hypotheses=1,
+                          split="object", random_gt=True, peer=False, progress=False, save=False)
+    assert rec.thesis["object"]["M1"]["accuracy_top"] == 68.0

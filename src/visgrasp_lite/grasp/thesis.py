@@ -18,15 +18,16 @@ RANDOM_GT = {"largest": 82.0, "random": 68.0}  # 4.5.3: single-grasp model, larg
 
 def cells(kinds, hypotheses, random_gt: bool = False) -> dict:
     """The thesis's top / lower / upper and time for each (split, M) cell of a run.  With
-    ``random_gt`` (4.5.3) the top is the thesis's random-ground-truth network's (68 %,
-    object-wise, M = 1 only), not Table 4.1's largest-rectangle one; it gives no other cell."""
+    ``random_gt`` (4.5.3) the M = 1 cell's top is the thesis's random-ground-truth network's
+    (68 %, in one of its object-wise folds; none for the other splits), not Table 4.1's
+    largest-rectangle one; M > 1 draws its ground truth at random either way, so Table 4.1 holds."""
     out: dict = {}
     for kind in kinds:
         out[kind] = {}
         for m in hypotheses:
             key = f"M{m}"
-            if random_gt:
-                top = RANDOM_GT["random"] if (kind, m) == ("object", 1) else None
+            if random_gt and m == 1:
+                top = RANDOM_GT["random"] if kind == "object" else None
                 out[kind][key] = {"accuracy_top": top, "ms_per_image": {"total": RUNTIME_MS}}
                 continue
             cell = {"accuracy_top": T41[kind].get(key), "ms_per_image": {"total": RUNTIME_MS}}
