@@ -407,8 +407,8 @@ def run(name: str, profile: str | None = None, dataset: str | None = None,
     The experiment's parameters come in ``params`` (what the CLI passes: a parameter may be
     called ``seed`` or ``out`` without clashing with this function's own arguments) and, for
     Python callers, as keyword arguments.  ``threads`` (default ``$VISGRASP_THREADS``, else
-    torch's current setting) is the number of torch threads for the run; it changes the last
-    digits of trained networks' numbers, so the record stores it.
+    torch's current setting) is the number of torch threads for the run; it changes trained networks'
+    numbers (at times by a point or more, not only their last digits), so the record stores it.
 
     ``workers`` (default ``$VISGRASP_WORKERS``, else the cores) cells of the experiment's grids
     run at once, each with ``threads // workers`` threads; ``scheduler`` (default

@@ -33,15 +33,16 @@ def latency_sentence(rec: ResultRecord, trigger_ms: float) -> str:
     the 300 ms flexion) and its computer-based test (3.5.2: 78 and 3 ms)."""
     lat, th = rec.metrics["latency_ms"], rec.thesis["latency_ms"]
     compute = lat["preprocess"] + lat["classify"]
-    desk = thesis.DESKTOP_MS
+    desk = thesis.COMPUTER_TEST_MS
     return (f"A snapshot costs the {trigger_ms:.0f} ms of flexion over the threshold that the controller waits for, "
             f"then {lat['preprocess']:.1f} ms for the snapshot pipeline and preprocessing and {lat['classify']:.2f} ms "
             f"for the network (medians over this run's frames), {compute:.1f} ms of computation in all, "
-            f"{trigger_ms + compute:.0f} ms from the start of the flexion to the grip. The thesis measured about "
+            f"{trigger_ms + compute:.0f} ms from the moment the processed flexor signal crosses its threshold to the "
+            f"grip. The thesis measured about "
             f"{th['preprocess']:.0f} and {th['classify']:.0f} ms on the laptop of its user tests (an Intel Core i7-4559U, "
             f"3.4.8), about {thesis.TOTAL_MS:.0f} ms in all with the flexion (3.5.3), and {desk['features']:.0f} ± "
             f"{desk['features_sd']:.0f} ms of feature extraction and {desk['classify']:.0f} ms of classification in "
-            f"its computer-based test (3.5.2, on a computer it does not name).")
+            f"its computer-based test (3.5.2).")
 
 
 def trigger_table(rec: ResultRecord) -> pd.DataFrame:

@@ -7,8 +7,9 @@ from ..grip.thesis import LATENCY_MS
 REALTIME = {"accuracy": 84.0, "latency_ms": {"preprocess": 110.0, "classify": 40.0}}
 SNAPSHOT_TRIGGER_MS = 300.0  # "the activity of flexor muscles exceeds its relevant threshold for 300ms" (3.5.3)
 TOTAL_MS = 450.0  # 3.5.3: "the total time required to achieve a correct classification sums up to ~450ms"
-# 3.5.2, the computer-based test's desktop: "feature extraction and classification ... 78 +- 6 ms and 3 +- 0.03 ms"
-DESKTOP_MS = {"features": LATENCY_MS["features"], "features_sd": 6.0, "classify": LATENCY_MS["classify"]}
+# 3.5.2, the computer-based test ("the camera could be activated by a laptop", 3.4.6): "feature extraction and
+# classification ... 78 +- 6 ms and 3 +- 0.03 ms"
+COMPUTER_TEST_MS = {"features": LATENCY_MS["features"], "features_sd": 6.0, "classify": LATENCY_MS["classify"]}
 CONTROL = {
     "success_rate_blocks_1_5": 73.0, "success_rate_block_6": {"M": 79.0, "D": 86.0},
     "success_with_acceptable_errors": {"M": 88.0, "D": 87.0},
@@ -72,7 +73,7 @@ def claims() -> list:
               ("05_realtime", "The snapshot pipeline and the computer-based test"),
               note="synthetic webcam frames; spread over the training seeds", datasets=("synthetic-webcam",)),
         Claim("realtime-time", "3.5.3", "The snapshot pipeline and the network take the thesis's time or less "
-              "(about 110 and 40 ms on a 2014 laptop)", rt,
+              "(about 110 and 40 ms on the user tests' laptop)", rt,
               (Q("pipeline + network", ("latency_ms.preprocess", "latency_ms.classify"), "sum", thesis=total,
                  unit=" ms"),
                Q("pipeline", ("latency_ms.preprocess",), thesis=REALTIME["latency_ms"]["preprocess"], unit=" ms"),
