@@ -87,9 +87,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("notebooks", nargs="*", help="default: chapters/*.ipynb")
     ap.add_argument("--lanes", type=int, default=int(os.environ.get("BOOK_LANES", "1")))
     ap.add_argument("--cache", default=str(ROOT / "_build" / ".jupyter_cache"))
-    ap.add_argument("--timeout", type=int, default=900,
-                    help="seconds per cell (the longest fast cell takes about 5 min); a chapter whose cell runs "
-                         "past it is executed once more, then counts as failed")
+    ap.add_argument("--timeout", type=int, default=3600,
+                    help="seconds per cell, a guard against a kernel that stopped answering, not a time budget: "
+                         "the longest fast cell (chapter 07's Cornell runs) ran past 900 s on a slow day "
+                         "(2026-12-25, after 13.5 min for the first of its two runs) and a rerun does not reuse a "
+                         "finished run's record; a chapter whose cell runs past it is executed once more, then "
+                         "counts as failed")
     args = ap.parse_args(argv)
     paths = {Path(p).stem: str(Path(p).resolve()) for p in (args.notebooks or sorted(ROOT.glob("chapters/*.ipynb")))}
     lanes = max(1, args.lanes)
