@@ -120,7 +120,7 @@ def test_findings_carry_the_numbers_the_chapters_show(smoke):
     assert found[("layers-anova", "synthetic-turntable")].values["p (layers)"] == (p if p == p else None)
 
     rec, _ = smoke["sift-vs-cnn"]
-    slow = [v for v in grip_report.sift_verdicts(rec) if v.claim.startswith("Hand-made features slower")][0]
+    slow = [v for v in grip_report.sift_verdicts(rec) if v.claim.startswith("SIFT with its bag of words slower")][0]
     f = found[("sift-slower", "synthetic-turntable")]
     assert f.values["SIFT ms/image"] == pytest.approx(slow.numbers["sift_ms"])
     assert f.values["CNN ms/image"] == pytest.approx(slow.numbers["cnn_ms"])

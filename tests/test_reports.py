@@ -69,10 +69,19 @@ def test_sift_and_transfer_verdicts(smoke):
     assert list(grip_report.sift_table(rec).index) == list(grip_report.SIFT_METHODS)
     slow = _with(rec, {"SIFT-BoVW.ms_per_image.total": 50.0, "CNN 2-layer.ms_per_image.total": 0.5})
     v = grip_report.sift_verdicts(slow)
-    assert _holds(v, "Hand-made features slower") is True and "100.0 times as long" in v[0].text
+    assert _holds(v, "SIFT with its bag of words slower") is True and "100.0 times as long" in v[0].text
     assert "order of magnitude or more" in v[0].text
-    fast = _with(rec, {"SIFT-BoVW.ms_per_image.total": 0.1, "CNN 2-layer.ms_per_image.total": 0.5})
-    assert _holds(grip_report.sift_verdicts(fast), "Hand-made features slower") is False
+    fast = _with(rec, {"SIFT-BoVW.ms_per_image.total": 0.05, "CNN 2-layer.ms_per_image.total": 0.5})
+    v = grip_report.sift_verdicts(fast)
+    assert _holds(v, "SIFT with its bag of words slower") is False
+    assert "10.0 times as fast (an order of magnitude or more)" in v[0].text and "times as long" not in v[0].text
+    # HOG: the thesis puts it between SIFT and the learned method
+    between = {"SIFT-BoVW.ms_per_image.total": 50.0, "HOG.ms_per_image.total": 5.0, "CNN 2-layer.ms_per_image.total": 0.5}
+    assert _holds(grip_report.sift_verdicts(_with(rec, between)), "HOG faster than SIFT") is True
+    assert _holds(grip_report.sift_verdicts(_with(rec, {**between, "HOG.ms_per_image.total": 0.2})),
+                  "HOG faster than SIFT") is False
+    assert _holds(grip_report.sift_verdicts(_with(rec, {**between, "HOG.ms_per_image.total": 60.0})),
+                  "HOG faster than SIFT") is False
     tr, _ = smoke["transfer"]
     helped = _with(tr, {"EfficientNet-Lite0 fine-tuned.boc.accuracy_mean": 99.0, "CNN 2-layer.boc_on_finetune_folds": 40.0})
     assert _holds(grip_report.transfer_verdicts(helped), "The pretrained network, fine-tuned") is False
@@ -84,7 +93,9 @@ def test_sift_and_transfer_verdicts(smoke):
     cnn = tr.metrics["CNN 2-layer"]
     nf = tr.metrics["protocol"]["finetune_folds"]
     assert cnn["boc_on_finetune_folds"] == pytest.approx(sum(cnn["boc"]["fold_means"][:nf]) / nf)
-    assert "thesis: ResNet-50 fine-tuned (Table 3.9)" in grip_report.transfer_table(tr).index
+    assert "thesis: ResNet-50 fine-tuned (Table 3.9: seen and unseen test objects)" in grip_report.transfer_table(tr).index
+    (pv,) = [x for x in grip_report.transfer_verdicts(probe) if x.claim.startswith("The pretrained network, as a linear")]
+    assert "this book's addition" in pv.claim and "3.6.2" not in pv.claim  # the thesis ran no probe
 
 
 def test_realtime_tables_and_verdicts(smoke):

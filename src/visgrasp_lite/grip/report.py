@@ -187,19 +187,25 @@ def sift_table(rec: ResultRecord) -> pd.DataFrame:
 
 
 def sift_verdicts(rec: ResultRecord) -> list[Verdict]:
-    """The thesis's claim (2.3) that hand-made features are too slow and weaker than learned
-    ones: SIFT's time against the CNN's, and the best hand-made method against the best CNN
-    between objects, with the spread across folds beside the difference."""
+    """The thesis's claims (2.3) that SIFT is too slow, that HOG is faster than SIFT but still
+    slower than a learned method, and that hand-made features are weaker than learned ones: the
+    times against the CNN's, and the best hand-made method against the best CNN between objects,
+    with the spread across folds beside the difference."""
     m = rec.metrics
-    sift, cnn = m["SIFT-BoVW"]["ms_per_image"]["total"], m["CNN 2-layer"]["ms_per_image"]["total"]
-    ratio = sift / max(1e-9, cnn)
-    order = "an order of magnitude or more" if ratio >= 10 else "less than an order of magnitude"
+    sift, hog = m["SIFT-BoVW"]["ms_per_image"]["total"], m["HOG"]["ms_per_image"]["total"]
+    cnn = m["CNN 2-layer"]["ms_per_image"]["total"]
     slower = sift > cnn
-    slow = Verdict("Hand-made features slower than the CNN (2.3)", slower,
+    slow = Verdict("SIFT with its bag of words slower than the CNN (2.3)", slower,
                    f"dense SIFT with its bag of words takes {sift:.2f} ms per image, preprocessing and the two-layer CNN "
-                   f"{cnn:.2f} ms: {ratio:.1f} times as long ({order}), "
-                   f"{'as in the thesis' if slower else 'unlike the thesis'}.", {"sift_ms": sift, "cnn_ms": cnn,
-                                                                                  "ratio": ratio})
+                   f"{cnn:.2f} ms: {times_as_long(sift, cnn)}, "
+                   f"{'as in the thesis' if slower else 'unlike the thesis'}.",
+                   {"sift_ms": sift, "cnn_ms": cnn, "ratio": sift / max(1e-9, cnn)})
+    between = cnn < hog < sift
+    hog_v = Verdict("HOG faster than SIFT but still slower than the CNN (2.3)", between,
+                    f"HOG takes {hog:.2f} ms per image: against SIFT {times_as_long(hog, sift)}, against the CNN "
+                    f"{times_as_long(hog, cnn)}; {'as in the thesis' if between else 'unlike the thesis'}, which "
+                    "calls HoG less burdensome than SIFT and still not as efficient as learning-based methods.",
+                    {"hog_ms": hog, "sift_ms": sift, "cnn_ms": cnn})
     best_hand = max(("SIFT-BoVW", "HOG"), key=lambda k: _acc(m[k], "boc"))
     best_cnn = max(("CNN 1-layer", "CNN 2-layer"), key=lambda k: _acc(m[k], "boc"))
     weak = higher("Hand-made features weaker than learned ones on novel objects (2.3)", f"the best CNN ({best_cnn}) BOC",
@@ -209,7 +215,16 @@ def sift_verdicts(rec: ResultRecord) -> list[Verdict]:
     noise = beyond_spread("The gap between the best CNN and the best hand-made method exceeds the spread across folds",
                           _acc(m[best_cnn], "boc") - _acc(m[best_hand], "boc"), spread if np.isfinite(spread) else None,
                           "the larger of the two methods' standard deviations across BOC folds")
-    return [slow, weak, noise]
+    return [slow, hog_v, weak, noise]
+
+
+def times_as_long(a: float, b: float) -> str:
+    """How ``a`` compares with ``b`` in words: "3.2 times as long (...)" or "4.0 times as fast
+    (...)", with whether that is an order of magnitude or more."""
+    ratio = a / max(1e-9, b)
+    big = max(ratio, 1 / max(1e-9, ratio))
+    order = "an order of magnitude or more" if big >= 10 else "less than an order of magnitude"
+    return f"{ratio:.1f} times as long ({order})" if ratio >= 1 else f"{1 / ratio:.1f} times as fast ({order})"
 
 
 # ----------------------------------------------------------------------------- chapter 04: transfer
@@ -225,7 +240,8 @@ def transfer_table(rec: ResultRecord) -> pd.DataFrame:
                      **{f"BOC {SHORT[g]}": mm["per_class"][g] for g in GRIPS4}, "ms/image": mm["ms_per_image"]})
     th = rec.thesis.get("EfficientNet-Lite0 fine-tuned")
     if th:
-        rows.append({"method": "thesis: ResNet-50 fine-tuned (Table 3.9)", "BOC (%)": th["boc"]["accuracy_mean"],
+        rows.append({"method": "thesis: ResNet-50 fine-tuned (Table 3.9: seen and unseen test objects)",
+                     "BOC (%)": th["boc"]["accuracy_mean"],
                      **{f"BOC {SHORT[g]}": v for g, v in th["per_class"].items()}})
     cnn = rec.thesis.get("CNN 2-layer", {}).get("boc", {}).get("accuracy_mean")
     if cnn is not None:
@@ -242,9 +258,10 @@ def transfer_verdicts(rec: ResultRecord) -> list[Verdict]:
     nf = m["protocol"]["finetune_folds"]
     cnn_all, cnn_ft = _acc(m["CNN 2-layer"], "boc"), m["CNN 2-layer"]["boc_on_finetune_folds"]
     folds = f"the two-layer CNN on the same {nf} fold{'s' if nf > 1 else ''}"
-    return [higher("The pretrained network, as a linear probe, does not beat the two-layer CNN between objects (3.6.2)",
+    return [higher("The pretrained network, as a linear probe, does not beat the two-layer CNN between objects "
+                   "(this book's addition to 3.6: the thesis only fine-tuned)",
                    f"probe BOC ({m['protocol']['probe_folds']} folds)", _acc(m[TRANSFER_METHODS[0]], "boc"),
-                   "the two-layer CNN on the same folds", cnn_all, expect=False),
+                   "the two-layer CNN on the same folds", cnn_all, expect=False, ours=True),
             higher("The pretrained network, fine-tuned, does not beat the two-layer CNN between objects (3.6.2)",
                    "fine-tuned BOC", _acc(m[TRANSFER_METHODS[1]], "boc"), folds, cnn_ft, expect=False),
             higher("A deep network from random weights does not beat the two-layer CNN (this book's control)",

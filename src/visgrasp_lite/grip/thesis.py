@@ -110,10 +110,16 @@ def claims() -> list:
                Q("best hand-made BOC", hand_boc, "max", thesis_keys=())),
               Rule("above", "best CNN BOC", "best hand-made BOC"), ("03_sift_vs_cnn", "The claim, answered from the numbers"),
               note="the thesis states it without numbers"),
-        Claim("sift-slower", "2.3", "Hand-made features are slower than the CNN", sift,
+        Claim("sift-slower", "2.3", "SIFT with its bag of words is slower than the CNN", sift,
               (Q("SIFT ms/image", ("SIFT-BoVW.ms_per_image.total",), unit=" ms"),
                Q("CNN ms/image", ("CNN 2-layer.ms_per_image.total",), unit=" ms")),
               Rule("above", "SIFT ms/image", "CNN ms/image"), ("03_sift_vs_cnn", "The claim, answered from the numbers")),
+        Claim("hog-slower", "2.3", "HOG, less burdensome than SIFT, is still slower than the CNN", sift,
+              (Q("HOG ms/image", ("HOG.ms_per_image.total",), unit=" ms"),
+               Q("CNN ms/image", ("CNN 2-layer.ms_per_image.total",), unit=" ms")),
+              Rule("above", "HOG ms/image", "CNN ms/image"), ("03_sift_vs_cnn", "The claim, answered from the numbers"),
+              note="the thesis: HoG and SURF are less computationally burdensome than SIFT, while still not as "
+                   "efficient as learning-based methods in real-time tasks"),
         Claim("best-coil-architecture", "3.3.4",
               "Two convolutions, one max pooling, ReLU and no normalisation (21RMN) is the best COIL-100 architecture "
               "(here: within 2 points of the best between objects, all variants under one protocol)",
@@ -153,8 +159,8 @@ def claims() -> list:
               ("04_transfer", "The thesis's conclusion, checked"),
               note="on the folds the network was fine-tuned on; the thesis's numbers are the record's (Table 3.9 "
                    "and 3.5.1 on ALOI + Newcastle, Table 3.3 on COIL-100)"),
-        Claim("probe-not-better", "3.6.2", "The pretrained network as a linear probe does not beat the small CNN "
-              "between objects", transfer,
+        Claim("probe-not-better", "3.6", "The pretrained network as a linear probe does not beat the small CNN "
+              "between objects (this book's addition: the thesis only fine-tuned)", transfer,
               (Q("probe BOC", (f"{probe}.boc.accuracy_mean",), spread=f"{probe}.boc.std_across_selection"),
                Q("two-layer CNN BOC", ("CNN 2-layer.boc.accuracy_mean",), spread="CNN 2-layer.boc.std_across_selection")),
               Rule("above", "probe BOC", "two-layer CNN BOC", expect=False),
@@ -177,7 +183,8 @@ def tables() -> list:
             ("BOC 1-layer", "11RMN.boc.accuracy_mean", aloi["11RMN"]["boc"]["accuracy_mean"]),
             ("BOC 2-layer", "21RMN.boc.accuracy_mean", aloi["21RMN"]["boc"]["accuracy_mean"])]
     ft = TRANSFER_METHODS[1]
-    t39 = [("fine-tuned, all grips", f"{ft}.boc.accuracy_mean", T39["accuracy_mean"])]
+    t39 = [("fine-tuned, all grips (the thesis: seen and unseen test objects; here BOC)", f"{ft}.boc.accuracy_mean",
+            T39["accuracy_mean"])]
     t39 += [(f"fine-tuned, {g.replace('_', ' ')}", f"{ft}.per_class.{g}", v) for g, v in T39["per_class"].items()]
     return [ThesisTable("Table 3.3 (COIL-100)", Source("cnn-cv"), tuple(t33)),
             ThesisTable("3.5.1 and Fig 3.13 (ALOI + Newcastle)", Source("cnn-cv"), tuple(f313)),
