@@ -282,6 +282,9 @@ def test_fusion_verdicts_come_out_the_other_way_when_the_numbers_do():
     assert not any(x.holds for x in fusion_verdicts(fu2, mt2))
     split = disagreements({"a": fusion_verdicts(fu, mt), "b": fusion_verdicts(fu2, mt2)})
     assert len(split) == 14 and "agrees on a, disagrees on b" in split[0]
+    # the cost's claim quotes Table 5.1's own drop on each fold kind (WOC 91.1 - 87.2, BOC 90.6 - 88.6)
+    cost = {x.claim.split(":")[0]: x.claim for x in fusion_verdicts(fu, mt) if "the cost is small" in x.claim}
+    assert "Table 5.1: 3.9 points" in cost["WOC (image-wise)"] and "Table 5.1: 2.0 points" in cost["BOC (object-wise)"]
 
 
 def test_pretrained_weights_read_once_equal_the_packages_own_loader():

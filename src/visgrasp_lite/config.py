@@ -388,26 +388,27 @@ THESIS_SETTINGS: dict[str, ThesisSetting] = {
     "fcrn.only_clear_maps": ThesisSetting(NOT_STATED, "4.4.4", "a deformed map yields no rectangle; how deformed "
                                                               "is not said"),
     "fusion.hypotheses": ThesisSetting(5, "5.2.1", "five grasp maps"),
-    "fusion.depth_weight": ThesisSetting(0.5, "5.3.3", "loss = 1 x grasp + 0.5 x depth"),
-    "fusion.blend_weight": ThesisSetting(0.5, "5.3.3", "A4's w in Eq 5.1"),
-    "fusion.momentum": ThesisSetting(0.9, "5.3.3"),
-    "fusion.input_size": ThesisSetting(224, "5.3.3", "RGB 224, maps and depth 112 resized to 224"),
-    "fusion.epochs": ThesisSetting(40, "5.3.3"),
+    "fusion.depth_weight": ThesisSetting(0.5, "5.3.4", "loss = 1 x grasp + 0.5 x depth"),
+    "fusion.blend_weight": ThesisSetting(0.5, "5.3.5", "A4's w in Eq 5.1"),
+    "fusion.momentum": ThesisSetting(0.9, "5.3.5"),
+    "fusion.input_size": ThesisSetting(224, "5.3.5", "RGB 224, maps and depth 112 resized to 224"),
+    "fusion.epochs": ThesisSetting(40, "5.3.5"),
     "fusion.fcrn_epochs": ThesisSetting(60, "5.3.4", "the multi-task FCRN: 60 rather than chapter 4's 50"),
     "fusion.folds": ThesisSetting(NOT_STATED, "5.3.2", "\"the same splits\" as chapter 3; their number is not given"),
     "fusion.folds_total": ThesisSetting(NOT_STATED, "5.3.2"),
     "fusion.grip_weight": ThesisSetting(NOT_STATED, "5.2.2", "A2's three-task loss weights are not given"),
     "fusion.class_from": ThesisSetting("encoder", "5.2.2", "A2 pools the encoder's 2048-d features"),
-    "fusion.freeze_backbone": ThesisSetting(False, "5.3.3", "every design trained end to end, FCRN frozen"),
-    "fusion.optimizer": ThesisSetting("sgd", "5.3.3", "momentum 0.9"),
-    "fusion.lr": ThesisSetting(1e-5, "5.3.3"),
-    "fusion.weight_decay": ThesisSetting(1e-3, "5.3.3"),
-    "fusion.dropout": ThesisSetting(0.8, "5.3.3", "0.8: a drop rate or a keep probability, not said"),
-    "fusion.batch_size": ThesisSetting(10, "5.3.3"),
+    "fusion.freeze_backbone": ThesisSetting(False, "Table 5.2", "every design trained end to end, FCRN frozen"),
+    "fusion.optimizer": ThesisSetting("sgd", "5.3.5", "momentum 0.9"),
+    "fusion.lr": ThesisSetting(1e-5, "5.3.5"),
+    "fusion.weight_decay": ThesisSetting(1e-3, "5.3.5"),
+    "fusion.dropout": ThesisSetting(0.8, "5.3.5", "0.8: a drop rate or a keep probability, not said"),
+    "fusion.batch_size": ThesisSetting(10, "5.3.5"),
     "fusion.grasp_fg_weight": ThesisSetting(0.0, "5.2.1", "Eq 4.4 on Eq 4.2's plain L2"),
     "fusion.voter_hidden": ThesisSetting(NOT_STATED, "5.2.2", "A5 / A6 voter architecture not given"),
     "fusion.voter_folds": ThesisSetting(NOT_STATED, "5.2.2", "what the voter is trained on is not said"),
-    "fcrn.decoder_width": ThesisSetting(1024, "4.3.2", "Laina et al.'s decoder after ResNet-50's 2048 channels"),
+    "fcrn.decoder_width": ThesisSetting(NOT_STATED, "4.3.2", "not given; Laina et al.'s decoder, which the FCRN "
+                                                             "follows, has 1024 after ResNet-50's 2048 channels"),
 }
 
 # Differences that no setting of the config can undo (the same in every profile): the config
@@ -418,6 +419,8 @@ FIXED_DIFFERENCES: tuple[tuple[tuple[str, ...], str, str, str, str], ...] = (
     (("fcrn",), "FCRN augmentation", "6 augmented copies per image, drawn once (5310 images)",
      "full: a fresh draw for every image at every step; the CPU profiles: none, as their frozen encoder's "
      "features are computed once (fcrn-recipe measures the thesis's copies drawn once, as cached views)", "4.4.2"),
+    (("cnn",), "Table 3.3 variants' initialisations", "10 random initialisations per fold (3.3.3)",
+     "1 per fold in every profile (the main networks' own runs take cnn.inits)", "3.3.3, 3.3.4"),
     (("cnn", "transfer", "classical"), "grip-classifier data", "ALOI + Newcastle photographs (Table 3.1)",
      "the synthetic turntable library (real sets when given)",
      "3.4: the ALOI grip labels and the Newcastle library are not public"),
@@ -428,7 +431,7 @@ FIXED_DIFFERENCES: tuple[tuple[tuple[str, ...], str, str, str, str], ...] = (
      "epochs, with the grasp term weighted by fusion.grasp_fg_weight; "
      "no augmentation (depth is not transformed with the image)", "5.2.1, 5.3.4"),
     (("fusion",), "classifier augmentation", "rotation +-60 degrees, translation +-20 px, scale 0.9-1.1, illumination; "
-     "5 copies per image (4250 images)", "none: each image once", "5.3.3"),
+     "5 copies per image (4250 images)", "none: each image once", "5.3.4, 5.3.5"),
     (("fusion",), "grip data", "Cornell with DeGol et al.'s labels (5.3.1)",
      "synthetic grasp scenes labelled by the generator's DeGol rule (Cornell when given)", "5.3.1"),
 )

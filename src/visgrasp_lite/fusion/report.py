@@ -1,5 +1,5 @@
 """The fusion chapter's tables and verdicts, computed from the ``multitask`` and ``fusion``
-records (Tables 5.1 and 5.2 beside the thesis, and the claims of 5.3.4 and 5.3.5)."""
+records (Tables 5.1 and 5.2 beside the thesis, and the claims of 5.3.4 and 5.4.2)."""
 
 from __future__ import annotations
 
@@ -27,8 +27,8 @@ def _pm(mean: float | None, std: float | None) -> str:
 def table51(rec: ResultRecord):
     """Table 5.1: grasp accuracy of the multi-task and single-task FCRN, the depth errors,
     and times (ms per image one at a time; training seconds per fold), beside the thesis.
-    The network predicts depth normalised per crop; the errors are in metres after undoing
-    that with each test crop's own ground-truth range (a shift and scale taken from the
+    The network predicts depth normalised per crop; the errors (RMSE in centimetres, MARE a
+    ratio) are taken after undoing that with each test crop's own ground-truth range (a shift and scale taken from the
     truth), and, the second pair, with one range for every crop (the training crops' mean)."""
     import pandas as pd
 
@@ -65,7 +65,8 @@ def table51(rec: ResultRecord):
 def table52(rec: ResultRecord):
     """Table 5.2: grip accuracy (%, mean ± s.d. over folds) WOC and BOC, and seconds per image
     (one image at a time, with the FCRN where a design reads its maps), beside the thesis's;
-    then the majority class of the test images and DeGol et al.'s quoted 20 %."""
+    then the training images' majority grip scored on the test images and DeGol et al.'s
+    quoted 20 %."""
     import pandas as pd
 
     kinds = _kinds(rec)
@@ -81,7 +82,7 @@ def table52(rec: ResultRecord):
         row["s per image (this run, CPU)"] = round(rec.metrics[kinds[0]][name]["seconds_per_image"], 3)
         row["s per image (thesis)"] = None if th is None else th[2]
         rows.append(row)
-    maj = {"design": "majority grip of the test images"}
+    maj = {"design": "majority grip of the training images, on the test images"}
     for k in kinds:
         maj[f"{k.upper()} (this run)"] = fmt(rec.metrics[k]["majority"]["accuracy"], "")
     rows.append(maj)
@@ -115,7 +116,7 @@ def _acc(rec: ResultRecord, kind: str, name: str) -> float | None:
 
 def fusion_verdicts(rec: ResultRecord, mt: ResultRecord | None = None) -> list[Verdict]:
     """The chapter's claims decided by this run's numbers, per fold kind: grasp maps add at
-    least 2 points (A5 and A6 each against A1-1, 5.4.2: "2 to 3 %"); depth does not help (A3
+    least 2 points (A5 and A6 each against A1-1, 5.4.2: "at least 2-3%"); depth does not help (A3
     and A2 not above A1-1, the thesis's own comparison, which changes more than depth); and,
     with the ``multitask`` record, multi-task learning costs grasp accuracy (single-task above
     multi-task), the cost is small (0 to 5 points), and the multi-task network takes about
@@ -145,8 +146,10 @@ def fusion_verdicts(rec: ResultRecord, mt: ResultRecord | None = None) -> list[V
             out.append(higher(f"{KIND_NAMES[k]}: learning depth beside the grasp maps costs grasp accuracy (Table 5.1: "
                               f"{t51['grasp single-task'][k]} single-task, {t51['grasp concurrent'][k]} multi-task)",
                               "single-task", s["accuracy_top"], "multi-task", m["accuracy_top"]))
-            out.append(within(f"{KIND_NAMES[k]}: the cost is small, about {thesis.MULTITASK_COST:g} points (5.3.4; "
-                              f"taken here as 0 to {COST_RANGE[1]:g} points)", "single-task minus multi-task",
+            drop = t51["grasp single-task"][k] - t51["grasp concurrent"][k]
+            out.append(within(f"{KIND_NAMES[k]}: the cost is small (Table 5.1: {drop:.1f} points; 5.3.4: about "
+                              f"{thesis.MULTITASK_COST:g} % between objects; taken here as 0 to {COST_RANGE[1]:g} "
+                              "points)", "single-task minus multi-task",
                               s["accuracy_top"] - m["accuracy_top"], *COST_RANGE))
             out.append(higher(f"{KIND_NAMES[k]}: the multi-task network takes about twice the training time (5.3.4; "
                               "taken here as at least 1.5 times)", "multi-task / single-task training time",

@@ -11,8 +11,8 @@ T52 = {"A1-1": (83, 78, 0.07), "A1-2": (67, 63, 0.14), "A2": (69, 64, 0.13), "A3
        "two-layer CNN": (85, 75, 0.15)}  # the chapter-3 CNN's ALOI numbers (l.1301) and CPU time, quoted
 DEGOL_UNSEEN = 20.0  # DeGol et al. on unseen Cornell objects (l.2021), quoted
 A5_HOUSEHOLD = 83.0  # A5 on real household objects (l.1998)
-MAPS_GAIN = (2.0, 3.0)  # grasp maps add 2 to 3 % (l.2025)
-MULTITASK_COST = 2.0  # multi-task costs about 2 % grasp accuracy (BOC) ...
+MAPS_GAIN = (2.0, 3.0)  # grasp maps add "at least 2-3%" (5.4.2, l.2025)
+MULTITASK_COST = 2.0  # multi-task costs about 2 % grasp accuracy (BOC; 5.3.4, l.1931) ...
 MULTITASK_TIME = 2.0  # ... and about twice the training time (5.3.4)
 
 
@@ -35,7 +35,7 @@ def coverage(config) -> list:
 
 
 def claims() -> list:
-    """The checkable claims of chapter 5 (5.3.4, 5.3.5, 5.4), for the claims registry."""
+    """The checkable claims of chapter 5 (5.3.4 and 5.4.2), for the claims registry."""
     from ..claims import Claim, Quantity as Q, Rule, Source
     from .report import COST_RANGE
 
@@ -58,15 +58,15 @@ def claims() -> list:
               "time (here at least 1.5 times)", mt,
               (Q("time ratio", ("boc.train_time_ratio",), thesis=MULTITASK_TIME, unit=" x"),),
               Rule("at_least", "time ratio", value=1.5), t51),
-        Claim("maps-add-a5", "5.4.2", f"Grasp maps add {MAPS_GAIN[0]:g} to {MAPS_GAIN[1]:g} % to grip "
-              "classification (A5 against A1-1, BOC)", fu, (acc("A5"), acc("A1-1")),
+        Claim("maps-add-a5", "5.4.2", f"Grasp maps add at least {MAPS_GAIN[0]:g} to {MAPS_GAIN[1]:g} % to grip "
+              f"classification (here at least {MAPS_GAIN[0]:g} points; A5 against A1-1, BOC)", fu, (acc("A5"), acc("A1-1")),
               Rule("above", "A5", "A1-1", margin=MAPS_GAIN[0]), t52),
-        Claim("maps-add-a6", "5.4.2", f"Grasp maps add {MAPS_GAIN[0]:g} to {MAPS_GAIN[1]:g} % to grip "
-              "classification (A6 against A1-1, BOC)", fu, (acc("A6"), acc("A1-1")),
+        Claim("maps-add-a6", "5.4.2", f"Grasp maps add at least {MAPS_GAIN[0]:g} to {MAPS_GAIN[1]:g} % to grip "
+              f"classification (here at least {MAPS_GAIN[0]:g} points; A6 against A1-1, BOC)", fu, (acc("A6"), acc("A1-1")),
               Rule("above", "A6", "A1-1", margin=MAPS_GAIN[0]), t52),
-        Claim("depth-not-helping-a3", "5.3.5", "Depth does not help the grip (A3: RGB, maps and depth stacked, not "
+        Claim("depth-not-helping-a3", "5.4.2", "Depth does not help the grip (A3: RGB, maps and depth stacked, not "
               "above A1-1, BOC)", fu, (acc("A3"), acc("A1-1")), Rule("above", "A3", "A1-1", expect=False), t52),
-        Claim("depth-not-helping-a2", "5.3.5", "Depth does not help the grip (A2: depth and maps learnt beside the "
+        Claim("depth-not-helping-a2", "5.4.2", "Depth does not help the grip (A2: depth and maps learnt beside the "
               "grip, not above A1-1, BOC)", fu, (acc("A2"), acc("A1-1")), Rule("above", "A2", "A1-1", expect=False), t52),
     ]
 
