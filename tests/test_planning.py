@@ -60,3 +60,18 @@ def test_the_plans_and_the_fusion_chapter_read_one_rule_for_its_fcrn_epochs():
     a = {p.experiment: p for p in grid_plans(unset)}
     b = {p.experiment: p for p in grid_plans(twice)}
     assert abs(b["multitask"].work / a["multitask"].work - 2.0) < 1e-9  # the fcrn section's epochs now count
+
+
+def test_the_fcrn_plan_counts_the_folds_the_splits_make():
+    """Image- and object-wise give fcrn.folds folds each, between-shape at most its two (4.4.3):
+    12 cells in `full`, not 3 x 5."""
+    from visgrasp_lite.data.synthetic import scenes
+    from visgrasp_lite.grasp.evaluation import grasp_splits
+
+    ds = scenes(get_config("smoke").scenes, 0, progress=False)
+    for profile in ("smoke", "fast", "full"):
+        cfg = get_config(profile)
+        (plan,) = [p for p in grid_plans(cfg) if p.experiment == "fcrn"]
+        made = sum(len(grasp_splits(ds, kind, cfg.fcrn, 0).folds) for kind in ("image", "object", "shape"))
+        assert plan.cells == made, profile
+    assert [p.cells for p in grid_plans(get_config("full")) if p.experiment == "fcrn"] == [12]

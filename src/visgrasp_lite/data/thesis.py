@@ -22,10 +22,10 @@ COUNTS = {
 def coverage(config: Config) -> list[ThesisItem]:
     tt = config.turntable
     return [
-        ThesisItem("Table 3.1", "3.4", "analogue", "01_data",
+        ThesisItem("Table 3.1", "3.2.3", "analogue", "01_data",
                    f"the synthetic library's counts ({len(FAMILIES) * tt.objects_per_family} objects x {tt.n_views} views) beside "
                    "ALOI + Newcastle's 544 objects, whose grip labels are not public"),
         ThesisItem("Fig 3.3", "3.3.1", "reproduced", "01_data", "COIL-100 by grip, with this book's labels, when found"),
-        ThesisItem("Figs 3.6, 3.7, 3.9, 3.10", "3.3.3", "reproduced", "01_data",
+        ThesisItem("Figs 3.6, 3.7, 3.9, 3.10", "3.3.3, 3.4.4", "reproduced", "01_data",
                    "the WOC / BOC / between-shape folds as tables, each checked for leakage"),
     ]

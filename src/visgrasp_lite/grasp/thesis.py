@@ -12,7 +12,7 @@ PEERS_T41 = {"Jiang et al. 2011": (60.5, 58.3), "Lenz et al. 2015": (73.9, 75.6)
              "Kumra and Kanan 2017 (RGB-D)": (89.2, 89.0), "Guo et al. 2017": (93.2, 89.1),
              "Kumra and Kanan 2017 (RGB)": (88.8, 87.7)}
 COPIES = 6  # 4.4.2: each training image augmented six times, the copies drawn once
-RUNTIME_MS = 56.0  # per image on a Titan Xp, independent of M (4.5.1)
+RUNTIME_MS = 56.0  # per image on a Titan Xp, independent of M (4.4.5)
 RANDOM_GT = {"largest": 82.0, "random": 68.0}  # 4.5.3: single-grasp model, largest against a random ground truth
 
 
@@ -46,7 +46,7 @@ def coverage(config) -> list:
     return [
         ThesisItem("Figs 4.2, 4.3", "4.3.1", "reproduced", "06_beliefmaps", "belief maps (Eq 4.1) and the round trip"),
         ThesisItem("4.4.4 metric", "4.4.4", "reproduced", "06_beliefmaps", "the Cornell rectangle metric, case by case"),
-        ThesisItem("Table 4.1", "4.5.1", "reproduced" if 10 in f.hypotheses else "partly", "07_fcrn",
+        ThesisItem("Table 4.1", "4.4.5", "reproduced" if 10 in f.hypotheses else "partly", "07_fcrn",
                    f"image-wise, object-wise and between-shape columns with M = {hyps}"
                    + ("" if 10 in f.hypotheses else " (M = 10 image-wise in a named fast-size run committed in "
                                                      "book/records, and in the full profile)")
@@ -54,14 +54,14 @@ def coverage(config) -> list:
                    f"{f.real_folds or f.folds} on the Cornell subset (real only and sim-to-real); GG-CNN rerun on the same folds; the other peers quoted; "
                    "named fast-size runs on four and sixteen times the scenes (book/records) beside the grid, "
                    "with the accuracy against the number of scenes"),
-        ThesisItem("Table 4.2", "4.5.2", "reproduced", "07_fcrn",
+        ThesisItem("Table 4.2", "4.4.6", "reproduced", "07_fcrn",
                    "the same cells; lower limit read both as all hypotheses right and as the mean over hypotheses"),
-        ThesisItem("Fig 4.6", "4.5.1", "reproduced", "07_fcrn", "ranked hypotheses of test images"),
-        ThesisItem("Fig 4.7", "4.5.1", "not reproduced", "-", "household objects in real time: no camera here"),
+        ThesisItem("Fig 4.6", "4.4.5", "reproduced", "07_fcrn", "ranked hypotheses of test images"),
+        ThesisItem("Fig 4.7", "4.4.7", "not reproduced", "-", "household objects in real time: no camera here"),
         ThesisItem("Fig 4.8, 4.5.3", "4.5.3", "reproduced", "07_fcrn", "random ground truth, object-wise as the thesis"),
         ThesisItem("4.5.4 skip connections", "4.5.4", "reproduced", "07_fcrn",
                    "with and without long skip connections, image-wise, M = 1, same budget"),
-        ThesisItem("4.5.1 run time", "4.5.1", "reproduced", "07_fcrn", "one image on this CPU against 56 ms on a Titan Xp"),
+        ThesisItem("4.4.5 run time", "4.4.5", "reproduced", "07_fcrn", "one image on this CPU against 56 ms on a Titan Xp"),
     ]
 
 
@@ -91,7 +91,7 @@ def claims() -> list:
                       Q("largest other gain", gains, "max_diff",
                         thesis=max(T41[k]["M5"] - T41[k]["M1"] for k in ("image", "object")))),
                      Rule("above", "gain between shapes", "largest other gain"), t41, datasets=("synthetic-scenes",)))
-    out.append(Claim("upper-limit-98", "4.5.2", "At least one of M = 5 hypotheses is right for nearly every image "
+    out.append(Claim("upper-limit-98", "4.4.6", "At least one of M = 5 hypotheses is right for nearly every image "
                      "(image-wise; Table 4.2: 98 %; here at least 90 %)", fcrn,
                      (Q("any of 5 right", ("image.M5.accuracy_upper",)),), Rule("at_least", "any of 5 right", value=90.0),
                      (ch7, "Table 4.2: the limits of M hypotheses")))
@@ -118,7 +118,7 @@ def claims() -> list:
                         source=side[True], thesis_keys=())),
                      Rule("at_least", "without skips", "with skips"), (ch7, "Skip connections (4.5.4)"),
                      datasets=("synthetic-scenes",)))
-    out.append(Claim("fcrn-time", "4.5.1", "The FCRN takes the thesis's 56 ms per image or less (Titan Xp; here "
+    out.append(Claim("fcrn-time", "4.4.5", "The FCRN takes the thesis's 56 ms per image or less (Titan Xp; here "
                      "this CPU, M = 5)", fcrn,
                      (Q("ms per image", ("image.M5.ms_per_image.total",), thesis=RUNTIME_MS, unit=" ms"),),
                      Rule("at_most", "ms per image", value=RUNTIME_MS), (ch7, "The two networks' speed")))

@@ -67,7 +67,7 @@ def claims() -> list:
     total = REALTIME["latency_ms"]["preprocess"] + REALTIME["latency_ms"]["classify"]
     b6 = CONTROL["success_rate_block_6"]
     return [
-        Claim("realtime-84", "3.5.2", "The computer-based real-time test reaches 84 % (Fig 3.14)", rt,
+        Claim("realtime-84", "3.7.7", "The computer-based real-time test reaches 84 % (Fig 3.14, 3.5.2)", rt,
               (Q("accuracy", ("accuracy",), thesis=REALTIME["accuracy"], spread="seeds.runs[].accuracy"),),
               Rule("at_least", "accuracy", value=REALTIME["accuracy"]),
               ("05_realtime", "The snapshot pipeline and the computer-based test"),
@@ -82,7 +82,8 @@ def claims() -> list:
               ("05_realtime", "The snapshot pipeline and the computer-based test"), note="medians on this CPU",
               datasets=("synthetic-webcam",)),
         Claim("correction-raises-success", "3.5.3", "Error correction raises block success (block 6 against "
-              "blocks 1 to 5)", ctl,
+              "blocks 1 to 5; in this simulation the user's learning from block to block favours block 6 by design)",
+              ctl,
               (Q("block 6", ("success_rate_block_6",), thesis=b6["M"]),
                Q("blocks 1-5", ("success_rate_blocks_1_5",), thesis=CONTROL["success_rate_blocks_1_5"])),
               Rule("above", "block 6", "blocks 1-5"), ("05_realtime", "The simulated user and the six blocks"),
