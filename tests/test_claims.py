@@ -125,6 +125,11 @@ def test_findings_carry_the_numbers_the_chapters_show(smoke):
     assert f.values["SIFT ms/image"] == pytest.approx(slow.numbers["sift_ms"])
     assert f.values["CNN ms/image"] == pytest.approx(slow.numbers["cnn_ms"])
     assert f.status == ("agrees" if slow.holds else "disagrees")
+    # HOG's place between SIFT and the CNN is two claims; the chapter's verdict holds when both agree
+    (hog,) = [v for v in grip_report.sift_verdicts(rec) if v.claim.startswith("HOG faster than SIFT")]
+    both = [found[(c, "synthetic-turntable")].status for c in ("hog-faster-than-sift", "hog-slower")]
+    assert found[("hog-slower", "synthetic-turntable")].values["HOG ms/image"] == pytest.approx(hog.numbers["hog_ms"])
+    assert hog.holds == (both == ["agrees", "agrees"])
 
     rec, _ = smoke["realtime"]
     (rt,) = [v for v in rt_report.realtime_verdicts(rec) if v.claim.startswith("The thesis's accuracy")]

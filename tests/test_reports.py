@@ -75,6 +75,7 @@ def test_sift_and_transfer_verdicts(smoke):
     v = grip_report.sift_verdicts(fast)
     assert _holds(v, "SIFT with its bag of words slower") is False
     assert "10.0 times as fast (an order of magnitude or more)" in v[0].text and "times as long" not in v[0].text
+    assert grip_report.times_as_long(0.0, 0.5).startswith("not compared")  # no division by a zero time
     # HOG: the thesis puts it between SIFT and the learned method
     between = {"SIFT-BoVW.ms_per_image.total": 50.0, "HOG.ms_per_image.total": 5.0, "CNN 2-layer.ms_per_image.total": 0.5}
     assert _holds(grip_report.sift_verdicts(_with(rec, between)), "HOG faster than SIFT") is True
@@ -96,6 +97,7 @@ def test_sift_and_transfer_verdicts(smoke):
     assert "thesis: ResNet-50 fine-tuned (Table 3.9: seen and unseen test objects)" in grip_report.transfer_table(tr).index
     (pv,) = [x for x in grip_report.transfer_verdicts(probe) if x.claim.startswith("The pretrained network, as a linear")]
     assert "this book's addition" in pv.claim and "3.6.2" not in pv.claim  # the thesis ran no probe
+    assert pv.text.endswith("not as this book expected.") and "thesis" not in pv.text
 
 
 def test_realtime_tables_and_verdicts(smoke):

@@ -55,7 +55,7 @@ def grid_plans(cfg: Config) -> list[GridPlan]:
     px = (f.input_size / 96) ** 2  # relative to the fast profile's crops
     m = len(f.hypotheses)
     fe = cfg.fusion_fcrn_epochs()  # the fusion chapter's FCRNs train their own epochs where set
-    fcrn_cells = 2 * f.folds + min(2, f.folds)  # image- and object-wise, and the two between-shape folds (4.4.3)
+    fcrn_cells = 2 * min(5, f.folds) + min(2, f.folds)  # of 5 image- and object-wise folds, 2 between-shape (4.4.3)
     return [
         GridPlan("cnn-cv", "synthetic-turntable", "CNN cells", "02_cnn", cnn_cells, n_tt * (main + variants)),
         GridPlan("fcrn", "synthetic-scenes", "FCRN folds", "07_fcrn", fcrn_cells, fcrn_cells * m * n_sc * f.epochs * px),

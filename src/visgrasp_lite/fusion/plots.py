@@ -46,7 +46,8 @@ def table52_figure(recs: dict[str, ResultRecord]):
     y = np.arange(len(names))
     for ax, k in zip(axes, kinds):
         th = [thesis.T52.get(n, (None, None))[0 if k == "woc" else 1] for n in names]
-        ax.scatter([t if t is not None else np.nan for t in th], y, c="k", marker="D", label="thesis (Cornell; two-layer CNN: ALOI)")
+        ax.scatter([t if t is not None else np.nan for t in th], y, c="k", marker="D",
+                   label="thesis (Cornell; two-layer CNN: ALOI + Newcastle)")
         for j, (label, rec) in enumerate(recs.items()):
             if k not in rec.metrics:
                 continue

@@ -4,8 +4,10 @@ elliptical Gaussian per gripper plate, and back.
 The plates sit at the ends of the opening edge's centre line, ``w`` apart.  Each Gaussian is
 rotated by the grasp angle; its spread along the plate is proportional to the grip height
 ``h`` (``sigma_plate = h * plate_factor``) and across the plate a chosen constant
-(``sigma_across``), as the thesis prescribes.  Maps are scaled to a peak of 1 (Eq 4.1's
-normalising constant only rescales the L2 loss).
+(``sigma_across``), as the thesis prescribes.  Maps are scaled to a peak of 1, where Eq 4.1's
+normalising constant, which holds the plates' spreads, makes a taller rectangle's map fainter:
+every map here has the same height, whatever the rectangle.  Where the two plates overlap the
+map keeps the larger Gaussian rather than their sum.
 
 Decoding finds the two plate modes, takes ``w`` as their distance and ``theta`` as the
 direction between them, and ``h`` from the extent of the half-maximum contour along the plate

@@ -221,8 +221,10 @@ def sift_verdicts(rec: ResultRecord) -> list[Verdict]:
 def times_as_long(a: float, b: float) -> str:
     """How ``a`` compares with ``b`` in words: "3.2 times as long (...)" or "4.0 times as fast
     (...)", with whether that is an order of magnitude or more."""
-    ratio = a / max(1e-9, b)
-    big = max(ratio, 1 / max(1e-9, ratio))
+    if not (np.isfinite(a) and np.isfinite(b)) or a <= 0 or b <= 0:
+        return f"not compared ({a:g} and {b:g} ms)"
+    ratio = a / b
+    big = max(ratio, 1 / ratio)
     order = "an order of magnitude or more" if big >= 10 else "less than an order of magnitude"
     return f"{ratio:.1f} times as long ({order})" if ratio >= 1 else f"{1 / ratio:.1f} times as fast ({order})"
 

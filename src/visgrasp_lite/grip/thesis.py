@@ -103,7 +103,7 @@ def claims() -> list:
     cnn_boc = ("CNN 1-layer.boc.accuracy_mean", "CNN 2-layer.boc.accuracy_mean")
     hand_boc = ("SIFT-BoVW.boc.accuracy_mean", "HOG.boc.accuracy_mean")
     boc_sd = tuple(f"{m}.boc.std_across_selection" for m in SIFT_METHODS)
-    probe, ft = TRANSFER_METHODS[:2]
+    ft = TRANSFER_METHODS[1]
     return [
         Claim("sift-weaker", "2.3", "Hand-made features (SIFT bag of words, HOG) are weaker than a CNN on novel objects",
               sift, (Q("best CNN BOC", cnn_boc, "max", spread=boc_sd, thesis_keys=()),
@@ -114,12 +114,16 @@ def claims() -> list:
               (Q("SIFT ms/image", ("SIFT-BoVW.ms_per_image.total",), unit=" ms"),
                Q("CNN ms/image", ("CNN 2-layer.ms_per_image.total",), unit=" ms")),
               Rule("above", "SIFT ms/image", "CNN ms/image"), ("03_sift_vs_cnn", "The claim, answered from the numbers")),
-        Claim("hog-slower", "2.3", "HOG, less burdensome than SIFT, is still slower than the CNN", sift,
+        Claim("hog-faster-than-sift", "2.3", "HOG is faster than SIFT", sift,
+              (Q("SIFT ms/image", ("SIFT-BoVW.ms_per_image.total",), unit=" ms"),
+               Q("HOG ms/image", ("HOG.ms_per_image.total",), unit=" ms")),
+              Rule("above", "SIFT ms/image", "HOG ms/image"), ("03_sift_vs_cnn", "The claim, answered from the numbers"),
+              note="the thesis: HoG and SURF are less computationally burdensome than SIFT"),
+        Claim("hog-slower", "2.3", "HOG is still slower than the CNN", sift,
               (Q("HOG ms/image", ("HOG.ms_per_image.total",), unit=" ms"),
                Q("CNN ms/image", ("CNN 2-layer.ms_per_image.total",), unit=" ms")),
               Rule("above", "HOG ms/image", "CNN ms/image"), ("03_sift_vs_cnn", "The claim, answered from the numbers"),
-              note="the thesis: HoG and SURF are less computationally burdensome than SIFT, while still not as "
-                   "efficient as learning-based methods in real-time tasks"),
+              note="the thesis: HoG and SURF are still not as efficient as learning-based methods in real-time tasks"),
         Claim("best-coil-architecture", "3.3.4",
               "Two convolutions, one max pooling, ReLU and no normalisation (21RMN) is the best COIL-100 architecture "
               "(here: within 2 points of the best between objects, all variants under one protocol)",
@@ -159,12 +163,6 @@ def claims() -> list:
               ("04_transfer", "The thesis's conclusion, checked"),
               note="on the folds the network was fine-tuned on; the thesis's numbers are the record's (Table 3.9 "
                    "and 3.5.1 on ALOI + Newcastle, Table 3.3 on COIL-100)"),
-        Claim("probe-not-better", "3.6", "The pretrained network as a linear probe does not beat the small CNN "
-              "between objects (this book's addition: the thesis only fine-tuned)", transfer,
-              (Q("probe BOC", (f"{probe}.boc.accuracy_mean",), spread=f"{probe}.boc.std_across_selection"),
-               Q("two-layer CNN BOC", ("CNN 2-layer.boc.accuracy_mean",), spread="CNN 2-layer.boc.std_across_selection")),
-              Rule("above", "probe BOC", "two-layer CNN BOC", expect=False),
-              ("04_transfer", "The thesis's conclusion, checked"), note="this book's addition to 3.6"),
     ]
 
 
@@ -183,7 +181,7 @@ def tables() -> list:
             ("BOC 1-layer", "11RMN.boc.accuracy_mean", aloi["11RMN"]["boc"]["accuracy_mean"]),
             ("BOC 2-layer", "21RMN.boc.accuracy_mean", aloi["21RMN"]["boc"]["accuracy_mean"])]
     ft = TRANSFER_METHODS[1]
-    t39 = [("fine-tuned, all grips (the thesis: seen and unseen test objects; here BOC)", f"{ft}.boc.accuracy_mean",
+    t39 = [("fine-tuned, all grips (the thesis: 3.6.2, seen and unseen test objects; here BOC)", f"{ft}.boc.accuracy_mean",
             T39["accuracy_mean"])]
     t39 += [(f"fine-tuned, {g.replace('_', ' ')}", f"{ft}.per_class.{g}", v) for g, v in T39["per_class"].items()]
     return [ThesisTable("Table 3.3 (COIL-100)", Source("cnn-cv"), tuple(t33)),
