@@ -383,3 +383,18 @@ def test_real_datasets_are_listed_when_found_or_run(tmp_path, monkeypatch):
     assert [f.dataset for f in fs] == ["synthetic-turntable", "coil100"]
     assert all(f.status == claims.NOT_RUN for f in fs)
     assert [f.dataset for f in claims.evaluate(run, [claim])] == ["synthetic-webcam"]
+
+
+def test_rules_at_their_edges():
+    """A range includes its ends; among_best holds exactly at its margin; at_least and at_most
+    hold on equal values; above with a margin holds when the difference meets it."""
+    within = claims.Rule("within", "a", low=2.0, high=3.0)
+    assert [within.decide({"a": x})[0] for x in (2.0, 3.0, 1.99, 3.01)] == [True, True, False, False]
+    best = claims.Rule("among_best", "a", margin=1.0, among=("a", "b", "c"))
+    assert best.decide({"a": 9.0, "b": 10.0, "c": 5.0})[0] is True
+    assert best.decide({"a": 8.75, "b": 10.0, "c": 5.0})[0] is False
+    assert claims.Rule("at_least", "a", value=84.0).decide({"a": 84.0})[0] is True
+    assert claims.Rule("at_most", "a", value=84.0).decide({"a": 84.0})[0] is True
+    assert claims.Rule("above", "a", "b", margin=2.0).decide({"a": 12.0, "b": 10.0})[0] is True
+    assert claims.Rule("above", "a", "b").decide({"a": 10.0, "b": 10.0})[0] is False
+    assert claims.Rule("within", "a", low=0.0, high=1.0).decide({"a": None})[0] is None

@@ -239,3 +239,35 @@ def test_coil100_one_layer_network_has_15_filters():
     assert network("11RMN", "coil100", cnn, (32, 32), 4).features[0].out_channels == 15  # Fig 3.4
     assert network("21RMN", "coil100", cnn, (32, 32), 4).features[0].out_channels == 5
     assert network("11RMN", "synthetic-turntable", cnn, (36, 48), 4).features[0].out_channels == 5  # 3.4.1
+
+
+def test_per_grip_accuracy_is_each_grip_s_recall_as_scikit_learn_computes_it():
+    from sklearn.metrics import recall_score
+
+    from visgrasp_lite.grip.metrics import per_class_accuracy
+
+    y_true = np.array([0, 0, 0, 1, 1, 2, 2, 2, 2])
+    y_pred = np.array([0, 1, 0, 1, 2, 2, 2, 0, 2])
+    got = per_class_accuracy(y_true, y_pred, ("pinch", "tripod", "palmar", "pronated"))
+    want = recall_score(y_true, y_pred, labels=[0, 1, 2], average=None)
+    assert [got[g] for g in ("pinch", "tripod", "palmar")] == pytest.approx(want)
+    assert got["pinch"] == pytest.approx(2 / 3) and np.isnan(got["pronated"])  # absent from the test set
+
+
+def test_paired_t_is_scipy_s_with_the_second_method_first():
+    """The post-hoc test (3.4.5): t > 0 when the second architecture's fold means are higher."""
+    from scipy.stats import ttest_rel
+
+    from visgrasp_lite.grip.protocol import CVResult
+    from visgrasp_lite.grip.stats import paired_t
+
+    def result(accs):
+        return CVResult("x", "between_object", ("a", "b"), [{"fold": f, "init": 0, "accuracy": a}
+                                                            for f, a in enumerate(accs)])
+
+    one, two = [0.50, 0.55, 0.60, 0.52], [0.58, 0.61, 0.66, 0.55]
+    got = paired_t(result(one), result(two))
+    want = ttest_rel(two, one)
+    assert got["t"] == pytest.approx(want.statistic) and got["t"] > 0
+    assert got["p"] == pytest.approx(want.pvalue) and got["df"] == 3
+    assert np.isnan(paired_t(result([0.5]), result([0.6]))["p"])  # one fold: no test

@@ -553,3 +553,28 @@ def test_snapshot_ignores_a_horizon_that_crosses_the_frame():
     frame[70:90, 70:85] = (250, 250, 30)  # a small object on the table
     res = SnapshotPipeline(out_size=64)(frame)
     assert res.found and 60 <= res.bbox[0] <= 75 and res.bbox[2] < 40
+
+
+def test_eq_3_1_is_the_mean_rectified_emg_of_the_last_500_ms_every_100_ms():
+    """Eq 3.1 checked window by window on noise: each control value is alpha times the mean
+    of the band-passed, rectified EMG over the 500 ms that end at its time, clipped at 1."""
+    from visgrasp_lite.realtime.emg import FS
+
+    rng = np.random.default_rng(0)
+    emg = rng.normal(0, 1, (2, int(3 * FS)))
+    rect = preprocess_emg(emg)
+    t, c = control_signal(emg, alpha=np.array([0.5, 2.0]))
+    w = int(round(0.5 * FS))
+    assert np.allclose(np.diff(t), 0.1) and t[0] == pytest.approx(0.5)
+    for k, alpha in enumerate((0.5, 2.0)):
+        for j in (0, 7, len(t) - 1):
+            end = int(round(t[j] * FS))
+            assert c[k, j] == pytest.approx(min(1.0, alpha * rect[k, end - w:end].mean()), rel=1e-9)
+
+
+def test_the_same_controller_takes_a_snapshot_in_each_of_two_trials():
+    """After a reset the next flexion takes a new snapshot: the trigger re-arms once flexion ends."""
+    c = make()
+    first = run(c, [(0.8, 0.0, 0.3), (0.0, 0.0, 0.3), (0.0, 0.6, 3.1), (0.0, 0.0, 0.3)])
+    second = run(c, [(0.8, 0.0, 0.3)])
+    assert first.count("snapshot") == 1 and "reset" in first and second == ["snapshot"]

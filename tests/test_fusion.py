@@ -339,3 +339,29 @@ def test_chapter_five_fcrn_is_chapter_fours_with_its_grasp_weight_and_the_differ
     assert table.loc["fusion.fcrn_epochs", "fast"] == 12 and table.loc["fusion.fcrn_epochs", "thesis"] == 60
     assert table.loc["fusion.fcrn_epochs", "smoke"] == 1
     assert "fcrn.fg_weight" not in table.index  # every profile trains chapter 4's FCRN on the plain L2
+
+
+def test_eq_5_1_blends_w_of_the_maps_with_1_minus_w_of_the_image():
+    from visgrasp_lite.fusion.designs import blend
+    from visgrasp_lite.models.pretrained import normalize
+
+    rng = np.random.default_rng(0)
+    rgb = rng.integers(0, 256, (2, 8, 8, 3), dtype=np.uint8)
+    maps3 = rng.random((2, 3, 8, 8))
+    want = normalize(0.3 * 255.0 * maps3.transpose(0, 2, 3, 1) + 0.7 * rgb).numpy()
+    assert np.allclose(blend(rgb, maps3, 0.3), want, atol=1e-5)
+    assert np.allclose(blend(rgb, maps3, 0.0), normalize(rgb).numpy(), atol=1e-6)
+
+
+def test_a6_s_map_network_sees_the_three_best_ranked_maps_in_rank_order():
+    from visgrasp_lite.config import get_config
+    from visgrasp_lite.fusion.designs import FusionInputs, MapsTop3, as_image_channels
+
+    rng = np.random.default_rng(1)
+    maps = rng.random((2, 5, 6, 6)).astype(np.float32)
+    order = np.array([[4, 0, 2, 1, 3], [1, 3, 0, 4, 2]])
+    x = FusionInputs(np.zeros((2, 6, 6, 3), np.uint8), maps, np.zeros((2, 6, 6)), np.zeros((2, 5)), order,
+                     np.array(["a", "b"]))
+    got = MapsTop3(get_config("smoke").fusion, pretrained=False).channels(x)
+    assert np.array_equal(got[0], as_image_channels(maps[0, [4, 0, 2]]))
+    assert np.array_equal(got[1], as_image_channels(maps[1, [1, 3, 0]]))

@@ -808,3 +808,21 @@ def test_a_random_ground_truth_run_carries_the_thesis_random_ground_truth_value(
     rec, _ = registry.run("fcrn", config=get_config("smoke"), dataset="synthetic-scenes", hypotheses=1,
                           split="object", random_gt=True, peer=False, progress=False, save=False)
     assert rec.thesis["object"]["M1"]["accuracy_top"] == 68.0
+
+
+def test_a_belief_map_keeps_the_larger_plate_gaussian_not_their_sum():
+    """Eq 4.1's two plates combined by their maximum: between the plates of a narrow rectangle
+    the map is one plate's Gaussian (their sum would be twice it), and no map exceeds 1."""
+    codec = BeliefMapCodec((64, 64))
+    w = 2.0
+    m = codec.encode(GraspRectangle.from_params(32, 32, 0, w, 8))
+    one_plate = np.exp(-0.5 * ((w / 2) / codec.sigma_across) ** 2)  # the centre, w / 2 from each plate
+    assert m[32, 32] == pytest.approx(one_plate, abs=1e-6)
+    assert m.max() <= 1.0
+
+
+@given(st.floats(-90, 90), st.floats(0.5, 4), st.floats(3, 15))
+@settings(max_examples=40, deadline=None)
+def test_no_belief_map_exceeds_one_however_close_its_plates(theta, w, h):
+    m = BeliefMapCodec((64, 64)).encode(GraspRectangle.from_params(32, 32, theta, w, h))
+    assert 0.5 < m.max() <= 1.0

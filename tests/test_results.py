@@ -93,3 +93,25 @@ def test_openblass_kernel_is_read_from_the_running_library():
     if not default.strip():
         pytest.skip("threadpoolctl reads no BLAS here")
     assert forced != default, (forced, default)
+
+
+def test_the_code_fingerprint_changes_with_a_file_s_contents_or_its_name(tmp_path):
+    """A record's ``code`` names the code that made it: editing, renaming or adding a module
+    gives another value; the same files give the same one."""
+    from visgrasp_lite.hashing import fingerprint, source_fingerprint
+
+    pkg = tmp_path / "pkg"
+    (pkg / "sub").mkdir(parents=True)
+    (pkg / "a.py").write_text("x = 1\n")
+    (pkg / "sub" / "b.py").write_text("y = 2\n")
+    (pkg / "notes.txt").write_text("not code")
+    base = source_fingerprint(pkg)
+    assert source_fingerprint(pkg) == base and len(base) == 16
+    (pkg / "notes.txt").write_text("still not code")
+    assert source_fingerprint(pkg) == base
+    (pkg / "sub" / "b.py").rename(pkg / "sub" / "c.py")
+    renamed = source_fingerprint(pkg)
+    assert renamed != base
+    (pkg / "sub" / "c.py").write_text("y = 3\n")
+    assert source_fingerprint(pkg) not in (base, renamed)
+    assert fingerprint({"a": 1, "b": 2}) == fingerprint({"b": 2, "a": 1}) != fingerprint({"a": 1, "b": 3})

@@ -37,3 +37,14 @@ def test_within_flips_outside_its_range():
     assert within("c", "cost", 20.7, 0.0, 5.0).holds is False and "above" in within("c", "cost", 20.7, 0, 5).text
     assert within("c", "cost", -1.0, 0.0, 5.0).holds is False
     assert within("c", "cost", float("nan"), 0.0, 5.0).holds is None
+
+
+def test_spread_and_ranges_at_their_edges():
+    """A difference beyond the spread either way decides it; a range includes its ends; a
+    p-value equal to alpha is not significant; a margin must be exceeded, not met."""
+    assert beyond_spread("c", -5.0, 2.0, "s.d.").holds is True and "-5.0 points" in beyond_spread("c", -5.0, 2.0, "s.d.").text
+    assert beyond_spread("c", 2.0, 2.0, "s.d.").holds is False
+    assert within("c", "cost", 0.0, 0.0, 5.0).holds is True and within("c", "cost", 5.0, 0.0, 5.0).holds is True
+    assert significant("c", 0.05, "F = 4", expect=True).holds is False
+    assert higher("c", "a", 81.0, "b", 80.0, margin=1.0).holds is False
+    assert at_least("c", "a", 84.0, "b", 84.0).holds is True
