@@ -578,3 +578,17 @@ def test_the_same_controller_takes_a_snapshot_in_each_of_two_trials():
     first = run(c, [(0.8, 0.0, 0.3), (0.0, 0.0, 0.3), (0.0, 0.6, 3.1), (0.0, 0.0, 0.3)])
     second = run(c, [(0.8, 0.0, 0.3)])
     assert first.count("snapshot") == 1 and "reset" in first and second == ["snapshot"]
+
+
+def test_protocol_summary_keeps_seen_and_novel_objects_apart():
+    from visgrasp_lite.realtime.user import summarise
+
+    def trial(novel, success, first, subtype=0):
+        return {"block": 1, "success": success, "subtype": subtype, "correct": success, "grip": 0,
+                "first_correct": first, "t_end": 5.0, "t_snapshot": 1.0, "t_preshape": 1.5, "novel": novel,
+                "corrections": 0}
+
+    s = summarise([trial(False, True, True), trial(False, True, False), trial(True, False, False, 1)])["per_block"]["1"]
+    assert (s["success_seen"], s["success_unseen"]) == (100.0, 0.0)
+    assert s["success_seen_first"] == 50.0 and s["success_first_grasp"] == pytest.approx(100 / 3)
+    assert s["success_rate"] == pytest.approx(200 / 3) and s["error_subtype_1"] == pytest.approx(100 / 3)

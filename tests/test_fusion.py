@@ -365,3 +365,34 @@ def test_a6_s_map_network_sees_the_three_best_ranked_maps_in_rank_order():
     got = MapsTop3(get_config("smoke").fusion, pretrained=False).channels(x)
     assert np.array_equal(got[0], as_image_channels(maps[0, [4, 0, 2]]))
     assert np.array_equal(got[1], as_image_channels(maps[1, [1, 3, 0]]))
+
+
+def test_out_of_fold_scores_come_from_networks_that_never_saw_the_image():
+    """A5 / A6's voter learns from scores of training images that their network did not train
+    on; with object ids, an object's images are held out together (BOC)."""
+    from visgrasp_lite.fusion.designs import FusionInputs, out_of_fold
+
+    n = 24
+    x = FusionInputs(np.zeros((n, 4, 4, 3), np.uint8), np.zeros((n, 2, 4, 4)), np.zeros((n, 4, 4)), np.zeros((n, 2)),
+                     np.zeros((n, 2), int), np.array([f"im{k}" for k in range(n)]))
+    y = np.arange(n) % 3
+    objects = np.arange(n) // 4  # six objects of four images
+    seen: list[set] = []
+
+    class Recorder:
+        def fit(self, xs, ys):
+            self.trained = set(xs.ids)
+            seen.append(self.trained)
+            return self
+
+        def logits(self, xs):
+            return np.array([[float(i in self.trained), 1.0, 0.0] for i in xs.ids])  # 1: it trained on the image
+
+    for groups in (None, objects):
+        seen.clear()
+        out = out_of_fold(Recorder, x, y, folds=3, seed=0, groups=groups)
+        assert len(seen) == 3 and (out[:, 0] == 0).all() and (out[:, 1] == 1).all()
+        if groups is not None:
+            for trained in seen:
+                held = {int(o) for o, i in zip(objects, x.ids) if i not in trained}
+                assert all((i in trained) == (int(o) not in held) for o, i in zip(objects, x.ids))

@@ -178,6 +178,14 @@ def test_augmentation_keeps_rectangles_on_the_object(tiny_scenes):
                 assert window.any(), "an augmented grasp centre left the object"
 
 
+def test_augmentation_drops_a_rectangle_whose_centre_leaves_the_crop():
+    inside = GraspRectangle.from_params(48, 48, 0, 20, 8).points
+    outside = GraspRectangle.from_params(-200, -200, 0, 20, 8).points
+    img, r = augment(np.zeros((96, 96, 3), np.uint8), np.stack([inside, outside]).astype(np.float32),
+                     np.random.default_rng(0), 4.0)
+    assert r.shape == (1, 4, 2) and np.all(np.abs(r[0].mean(0) - 48) < 20)
+
+
 def test_object_centre_uses_depth_not_rectangles(tiny_scenes):
     ds = tiny_scenes
     for i in range(len(ds)):
@@ -282,6 +290,16 @@ def test_evaluation_counts_top_lower_upper_and_mean_from_known_maps(tiny_scenes)
     assert agg["ms_per_image"]["network_batched"] == pytest.approx(timed["network_batched"])
     assert agg["ms_per_image"]["ranking"] == pytest.approx((timed["ranking"] + untimed["ms_per_image"]["ranking"]) / 2)
     assert aggregate([CellResult(untimed, [], None, np.array([i]), det)])["ms_per_image"]["total"] is None
+    assert m["accuracy_ceiling"] == 100  # its ground truth survives its own round trip through a map
+    two = aggregate([CellResult(dict(untimed, accuracy_top=t), [], None, np.array([i]), det) for t in (40.0, 60.0)])
+    assert two["accuracy_top_std"] == pytest.approx(np.std([40.0, 60.0], ddof=1))  # the folds' sample spread
+    from dataclasses import replace
+
+    flat = GraspRectangle.from_params(cfg.input_size / 2, cfg.input_size / 2, 20, 30, 0.5)  # decodes 3.4 px tall
+    rects = list(prep.rects)
+    rects[i] = flat.points[None].astype(np.float32)
+    lost = evaluate(det, replace(prep, rects=rects), np.array([i]), timing_images=0).metrics
+    assert lost["accuracy_ceiling"] == 0  # it decodes, but to a rectangle the metric does not accept
 
 
 def test_accuracy_only_scoring_decodes_kept_features_to_the_same_maps_and_ranks(tiny_scenes):
@@ -528,6 +546,21 @@ def test_dihedral_views_move_image_and_rectangle_together(k, x, y, theta, w, h):
     assert np.mean(view[..., 0] != drawn[..., 0]) < 0.01  # rounding of the corners only
     assert np.allclose(dihedral_rects(r, size, 0), r)
     assert GraspRectangle.from_corners(rv[0]).area == pytest.approx(GraspRectangle.from_corners(r[0]).area, rel=1e-4)
+
+
+@given(st.integers(0, 7), st.integers(0, 15), st.integers(0, 15))
+@settings(max_examples=60, deadline=None)
+def test_a_dihedral_view_takes_a_corner_to_the_pixel_it_takes_the_image_s(k, x, y):
+    """Exact on the pixel grid: a corner at pixel (x, y) lands on the one lit pixel of the view."""
+    from visgrasp_lite.grasp.crop import dihedral
+
+    size = 16
+    img = np.zeros((size, size, 3), np.uint8)
+    img[y, x] = 255
+    r = np.array([[[x, y], [x + 0.5, y], [x + 0.5, y + 0.5], [x, y + 0.5]]], np.float32)
+    view, rv = dihedral(img, r, k)
+    (ly,), (lx,) = np.nonzero(view[..., 0])
+    assert (rv[0, 0, 0], rv[0, 0, 1]) == (lx, ly)
 
 
 def test_cached_features_train_the_same_network_faster(tiny_scenes):

@@ -94,6 +94,17 @@ def test_corrupt_and_truncated_images(coil_dir):
         read_rgb(bad)
 
 
+def test_a_rectangle_with_a_non_finite_corner_says_so():
+    from visgrasp_lite.data.rectangles import RectangleError, check_corners
+
+    with pytest.raises(RectangleError, match="non-finite corners"):
+        check_corners([[0, 0], [10, 0], [10, float("nan")], [0, 5]])
+    with pytest.raises(RectangleError, match="non-finite corners"):
+        GraspRectangle.from_corners([[0, 0], [10, 0], [10, float("inf")], [0, 5]])
+    with pytest.raises(RectangleError, match="no area"):
+        check_corners([[0, 0], [10, 0], [20, 0], [5, 0]])
+
+
 @needs_coil
 def test_real_coil_subset():
     ds = load_coil100(COIL_DIR, progress=False)

@@ -46,6 +46,9 @@ def test_randomised_frames_are_deterministic_and_streams_independent():
     _, m_no_clutter = DomainRandomiser((90, 120), 1.3, augmentations=parse_augmentations("all-clutter")).frame(
         img, mask, (0, 1, 2), clutter)
     assert (m_no_clutter == ma).all()
+    _, m_no_background = DomainRandomiser((90, 120), 1.3, augmentations=parse_augmentations("all-background")).frame(
+        img, mask, (0, 1, 2), clutter)
+    assert (m_no_background == ma).all()  # the background is drawn first: its stream is its own too
     # no jitter: the object at the nominal zoom, centred
     _, m_fixed = DomainRandomiser((90, 120), 1.3, augmentations=("background",)).frame(img, mask, (0, 1, 2))
     assert m_fixed.sum() == pytest.approx(mask.sum() * 1.3 ** 2, rel=0.25)
