@@ -100,3 +100,13 @@ def test_readmes_profile_table_matches_the_config():
                                                 c.turntable.image_size), f"README's {name} turntable: {turntable!r}"
         assert tuple(map(int, sc.groups())) == (nf, c.scenes.objects_per_family, c.scenes.views_per_object,
                                                 c.scenes.width, c.scenes.height), f"README's {name} scenes: {scenes!r}"
+
+
+def test_the_whole_table_lists_every_fixed_difference_and_a_part_only_its_own():
+    from visgrasp_lite.config import FIXED_DIFFERENCES, differences
+
+    every = differences()
+    assert all(name in every.index for _, name, *_ in FIXED_DIFFERENCES)
+    cnn = differences(("cnn",))
+    for concerns, name, *_ in FIXED_DIFFERENCES:
+        assert (name in cnn.index) == ("cnn" in concerns)

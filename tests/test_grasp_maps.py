@@ -656,6 +656,17 @@ def test_ggcnn_peer_has_its_size_targets_and_decoding():
     x, y, t, w, h = got.as_params()
     assert abs(x - 40) <= 1.5 and abs(y - 50) <= 1.5 and angle_difference(t, 30.0) < 5 and abs(w - 24) < 2
     assert h == pytest.approx(w / 2)
+    q = ggcnn_targets(GraspRectangle.from_params(48.0, 48.0, 0.0, 30.0, 10.0).points[None], 96)[0]
+    assert q[48, 48] == 1 and q[48, 48 + 3] == 1 and q[48, 48 + 9] == 0  # quality on the middle third of the opening
+
+
+def test_latency_is_the_median_of_the_timed_calls(monkeypatch):
+    """One slow call among the repeats (a page fault, a context switch) does not move it."""
+    from visgrasp_lite import timing
+
+    ticks = iter(np.cumsum([0, 0.001, 0, 0.002, 0, 0.100, 0, 0.003, 0, 0.004]))
+    monkeypatch.setattr(timing.time, "perf_counter", lambda: float(next(ticks)))
+    assert timing.median_ms(lambda: None, repeats=5, warmup=0) == pytest.approx(3.0)
 
 
 def test_onecycle_schedule_steps_per_batch():
