@@ -283,6 +283,8 @@ def test_box_on_object_and_snapshot_framing():
     rect = np.array([[[10, 10], [20, 10], [20, 14], [10, 14]]], float)  # centre (15, 12)
     assert box_on_object([12, 8, 6, 6], rect) is True and box_on_object([30, 8, 6, 6], rect) is False
     assert box_on_object(None, rect) is False and box_on_object([0, 0, 5, 5], None) is None
+    assert box_on_object([12, 0, 6, 20], rect) is True  # a tall box over the centre
+    assert box_on_object([12, 8, 30, 3], rect) is False  # a wide one that ends above it (y 8 to 11)
     img = np.zeros((1, 100, 100, 3), np.uint8)
     img[0, 20:80, 30:70] = 200
     ds = GraspDataset("toy", img, np.zeros(1, int), GRIPS4, np.zeros(1, int), np.zeros(1), np.array(["a"], dtype=object),
@@ -490,3 +492,14 @@ def test_realtime_finetune_scores_the_small_cnn_and_the_fine_tuned_backbone_on_t
     with pytest.raises(ParamError, match="Cornell"):
         registry.run("realtime-finetune", config=cfg, dataset="coil100", data={"coil100": str(COIL_DIR)},
                      progress=False, save=False)
+
+
+def test_a_snapshot_box_goes_back_to_the_image_s_pixels_along_each_axis():
+    """A photo of another shape than the webcam's frame is squeezed to it: its box comes back
+    with the x factor on x and width, the y factor on y and height."""
+    from visgrasp_lite.realtime.predictor import RealtimeGripModel
+
+    model = RealtimeGripModel(None, None, None, (320, 240), GRIPS4)
+    out = model.classify(SimpleNamespace(found=False, bbox=(10, 20, 30, 40), reason="no object"), 2.0, 0.5)
+    assert out["box"] == [20.0, 10.0, 60.0, 20.0] and out["grip"] is None
+    assert out["probabilities"] == {g: 0.25 for g in GRIPS4}
