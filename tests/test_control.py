@@ -593,39 +593,3 @@ def test_protocol_summary_keeps_seen_and_novel_objects_apart():
     assert s["success_seen_first"] == 50.0 and s["success_first_grasp"] == pytest.approx(100 / 3)
     assert s["success_rate"] == pytest.approx(200 / 3) and s["error_subtype_1"] == pytest.approx(100 / 3)
 
-
-def test_realtime_and_protocol_verdicts_come_out_the_other_way_when_the_numbers_do(smoke, smoke_control):
-    import copy
-
-    from visgrasp_lite.realtime import report
-
-    def holds(verdicts, start):
-        (v,) = [v for v in verdicts if v.claim.startswith(start)]
-        return v.holds
-
-    rec = copy.deepcopy(smoke["realtime"][0])
-    m = rec.metrics
-    m.update(accuracy=rec.thesis["accuracy"] + 1, accuracy_seen=90.0, accuracy_novel=60.0)
-    assert holds(report.realtime_verdicts(rec), "The thesis's accuracy") is True
-    assert holds(report.realtime_verdicts(rec), "Seen objects easier") is True
-    m.update(accuracy=rec.thesis["accuracy"] - 1, accuracy_seen=60.0, accuracy_novel=90.0)
-    assert holds(report.realtime_verdicts(rec), "The thesis's accuracy") is False
-    assert holds(report.realtime_verdicts(rec), "Seen objects easier") is False
-    grips = m["seeds"]["per_grip_min"]
-    for g in grips:
-        grips[g] = 80.0
-    weakest = sorted(grips)[0]
-    grips[weakest] = 40.0
-    (every,) = [v for v in report.target_verdicts(rec) if v.claim == "Every grip"]
-    assert every.holds is False and str(report.SHORT[weakest]) in every.text
-
-    ctl = copy.deepcopy(smoke_control[0])
-    c = ctl.metrics
-    c["per_block"]["1"]["trial_time_s"], c["per_block"]["6"]["trial_time_s"] = 10.0, 5.0
-    c["correction"]["manual"]["trial_time_s"], c["correction"]["automatic"]["trial_time_s"] = 8.0, 6.0
-    assert holds(report.control_verdicts(ctl), "Trials get faster") is True
-    assert holds(report.control_verdicts(ctl), "Automatic correction (3.7.4") is True
-    c["per_block"]["1"]["trial_time_s"], c["per_block"]["6"]["trial_time_s"] = 5.0, 10.0
-    c["correction"]["manual"]["trial_time_s"], c["correction"]["automatic"]["trial_time_s"] = 6.0, 8.0
-    assert holds(report.control_verdicts(ctl), "Trials get faster") is False
-    assert holds(report.control_verdicts(ctl), "Automatic correction (3.7.4") is False

@@ -392,7 +392,6 @@ def test_out_of_fold_scores_come_from_networks_that_never_saw_the_image():
         seen.clear()
         out = out_of_fold(Recorder, x, y, folds=3, seed=0, groups=groups)
         assert len(seen) == 3 and (out[:, 0] == 0).all() and (out[:, 1] == 1).all()
-        if groups is not None:
+        if groups is not None:  # each object's four images all on one side of every inner fold
             for trained in seen:
-                held = {int(o) for o, i in zip(objects, x.ids) if i not in trained}
-                assert all((i in trained) == (int(o) not in held) for o, i in zip(objects, x.ids))
+                assert all(len({i in trained for i in x.ids[objects == o]}) == 1 for o in set(objects))

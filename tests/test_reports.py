@@ -125,6 +125,30 @@ def test_realtime_tables_and_verdicts(smoke):
     assert "(3.4.7, 3.5.3)" in rt_report.trigger_sentence(ctl)
 
 
+def test_the_real_time_test_s_and_the_protocol_s_other_verdicts_flip_with_their_numbers(smoke):
+    """Seen above novel, the target verdict's worst grip, faster trials from block 1 to 6, and
+    automatic correction faster than manual re-capture."""
+    rt, _ = smoke["realtime"]
+    name = "Seen objects easier"
+    assert _holds(rt_report.realtime_verdicts(_with(rt, {"accuracy_seen": 90.0, "accuracy_novel": 60.0})), name) is True
+    assert _holds(rt_report.realtime_verdicts(_with(rt, {"accuracy_seen": 60.0, "accuracy_novel": 90.0})), name) is False
+    grips = sorted(rt.metrics["seeds"]["per_grip_min"])
+    weak = _with(rt, {f"seeds.per_grip_min.{g}": 40.0 if g == grips[0] else 80.0 for g in grips})
+    (every,) = [v for v in rt_report.target_verdicts(weak) if v.claim == "Every grip"]
+    assert every.holds is False and str(rt_report.SHORT[grips[0]]) in every.text
+    ctl, _ = smoke["control"]
+
+    def times(block1, block6, manual, automatic):
+        return rt_report.control_verdicts(_with(ctl, {
+            "per_block.1.trial_time_s": block1, "per_block.6.trial_time_s": block6,
+            "correction.manual.trial_time_s": manual, "correction.automatic.trial_time_s": automatic}))
+
+    assert _holds(times(10.0, 5.0, 8.0, 6.0), "Trials get faster") is True
+    assert _holds(times(10.0, 5.0, 8.0, 6.0), "Automatic correction (3.7.4") is True
+    assert _holds(times(5.0, 10.0, 6.0, 8.0), "Trials get faster") is False
+    assert _holds(times(5.0, 10.0, 6.0, 8.0), "Automatic correction (3.7.4") is False
+
+
 def _aim(ctl, manual, automatic, trials=(3, 5)):
     """``ctl`` with block 6's fixed shares by aim: ``manual`` and ``automatic`` are (badly aimed,
     well aimed) percentages over ``trials`` (badly, well aimed) trials."""

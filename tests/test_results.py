@@ -96,8 +96,8 @@ def test_openblass_kernel_is_read_from_the_running_library():
 
 
 def test_the_code_fingerprint_changes_with_a_file_s_contents_or_its_name(tmp_path):
-    """A record's ``code`` names the code that made it: editing, renaming or adding a module
-    gives another value; the same files give the same one."""
+    """A record's ``code`` names the code that made it: renaming or editing a module gives
+    another value; the same files, or a change to a file that is not code, give the same one."""
     from visgrasp_lite.hashing import fingerprint, source_fingerprint
 
     pkg = tmp_path / "pkg"
