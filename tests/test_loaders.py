@@ -86,6 +86,14 @@ def test_corrupt_and_truncated_images(coil_dir):
     bad.write_bytes(data[: len(data) // 2])
     with pytest.raises(DataError, match="obj1__30.png"):
         load_coil100(coil_dir, size=32, progress=False)
+    for cut in (8, 33, len(data) - 12, len(data) - 1):  # in the header, the data, and only the end chunk lost
+        bad.write_bytes(data[:cut])
+        with pytest.raises(DataError, match=r"obj1__30.png: not a readable image \(corrupt or truncated"):
+            read_rgb(bad)
+    bad.write_bytes(data + b"\x00 bytes after the end chunk")  # a whole PNG with trailing bytes is still its image
+    trailing = read_rgb(bad)
+    bad.write_bytes(data)
+    np.testing.assert_array_equal(trailing, read_rgb(bad))
     bad.write_bytes(b"this is not a png at all")
     with pytest.raises(DataError, match=r"obj1__30.png: not a readable image"):
         read_rgb(bad)

@@ -41,8 +41,6 @@ def read_rgb(path: str | os.PathLike, modes: dict[str, int] | None = None) -> np
         img = None
     if img is None:
         raise DataError(f"{path}: not a readable image (corrupt or truncated file)")
-    if path.suffix.lower() == ".png" and not _png_complete(data):
-        raise DataError(f"{path}: truncated PNG (no IEND chunk at the end of the file)")
     if modes is not None:
         key = image_mode(img)
         modes[key] = modes.get(key, 0) + 1
@@ -83,10 +81,6 @@ def read_text(path: str | os.PathLike, what: str) -> str:
 def _is_tiff(data: np.ndarray) -> bool:
     """Whether a file's bytes start as a TIFF's (little- or big-endian, classic or BigTIFF)."""
     return bytes(data[:4]) in (b"II*\x00", b"MM\x00*", b"II+\x00", b"MM\x00+")
-
-
-def _png_complete(data: np.ndarray) -> bool:
-    return data.size >= 12 and bytes(data[-12:-4]) == b"\x00\x00\x00\x00IEND"
 
 
 def read_depth_tiff(path: str | os.PathLike) -> np.ndarray:
