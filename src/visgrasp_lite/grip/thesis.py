@@ -103,26 +103,23 @@ def claims() -> list:
     cnn_boc = ("CNN 1-layer.boc.accuracy_mean", "CNN 2-layer.boc.accuracy_mean")
     hand_boc = ("SIFT-BoVW.boc.accuracy_mean", "HOG.boc.accuracy_mean")
     boc_sd = tuple(f"{m}.boc.std_across_selection" for m in SIFT_METHODS)
+    ms = {short: Q(f"{short} ms/image", (f"{method}.ms_per_image.total",), unit=" ms")
+          for short, method in (("SIFT", "SIFT-BoVW"), ("HOG", "HOG"), ("CNN", "CNN 2-layer"))}
+    answered = ("03_sift_vs_cnn", "The claim, answered from the numbers")
     ft = TRANSFER_METHODS[1]
     return [
         Claim("sift-weaker", "2.3", "Hand-made features (SIFT bag of words, HOG) are weaker than a CNN on novel objects",
               sift, (Q("best CNN BOC", cnn_boc, "max", spread=boc_sd, thesis_keys=()),
                Q("best hand-made BOC", hand_boc, "max", thesis_keys=())),
-              Rule("above", "best CNN BOC", "best hand-made BOC"), ("03_sift_vs_cnn", "The claim, answered from the numbers"),
+              Rule("above", "best CNN BOC", "best hand-made BOC"), answered,
               note="the thesis states it without numbers"),
         Claim("sift-slower", "2.3", "SIFT with its bag of words is slower than the CNN", sift,
-              (Q("SIFT ms/image", ("SIFT-BoVW.ms_per_image.total",), unit=" ms"),
-               Q("CNN ms/image", ("CNN 2-layer.ms_per_image.total",), unit=" ms")),
-              Rule("above", "SIFT ms/image", "CNN ms/image"), ("03_sift_vs_cnn", "The claim, answered from the numbers")),
+              (ms["SIFT"], ms["CNN"]), Rule("above", ms["SIFT"].name, ms["CNN"].name), answered),
         Claim("hog-faster-than-sift", "2.3", "HOG is faster than SIFT", sift,
-              (Q("SIFT ms/image", ("SIFT-BoVW.ms_per_image.total",), unit=" ms"),
-               Q("HOG ms/image", ("HOG.ms_per_image.total",), unit=" ms")),
-              Rule("above", "SIFT ms/image", "HOG ms/image"), ("03_sift_vs_cnn", "The claim, answered from the numbers"),
+              (ms["SIFT"], ms["HOG"]), Rule("above", ms["SIFT"].name, ms["HOG"].name), answered,
               note="the thesis: HoG and SURF are less computationally burdensome than SIFT"),
         Claim("hog-slower", "2.3", "HOG is still slower than the CNN", sift,
-              (Q("HOG ms/image", ("HOG.ms_per_image.total",), unit=" ms"),
-               Q("CNN ms/image", ("CNN 2-layer.ms_per_image.total",), unit=" ms")),
-              Rule("above", "HOG ms/image", "CNN ms/image"), ("03_sift_vs_cnn", "The claim, answered from the numbers"),
+              (ms["HOG"], ms["CNN"]), Rule("above", ms["HOG"].name, ms["CNN"].name), answered,
               note="the thesis: HoG and SURF are still not as efficient as learning-based methods in real-time tasks"),
         Claim("best-coil-architecture", "3.3.4",
               "Two convolutions, one max pooling, ReLU and no normalisation (21RMN) is the best COIL-100 architecture "
