@@ -156,6 +156,27 @@ def test_preprocess_shapes_and_zscore():
         Preprocess()(np.zeros((5, 5), np.uint8))
 
 
+def test_preprocess_crops_the_centre_to_the_aspect():
+    """A 4:3 image (48 x 36 cols x rows) padded on both sides, or above and below, with other
+    pixels: the centred crop cuts the padding off, so the result is the unpadded image's."""
+    rng = np.random.default_rng(1)
+    core = rng.integers(0, 255, (72, 96, 3), dtype=np.uint8)
+    wide = np.concatenate([np.zeros((72, 20, 3), np.uint8), core, np.full((72, 20, 3), 255, np.uint8)], axis=1)
+    tall = np.concatenate([np.zeros((16, 96, 3), np.uint8), core, np.full((16, 96, 3), 255, np.uint8)], axis=0)
+    p = Preprocess(size=(36, 48))
+    for padded in (wide, tall):
+        np.testing.assert_array_equal(p(padded), p(core))
+    assert not np.array_equal(Preprocess(size=(36, 48), crop_to_aspect=False)(wide), p(core))
+
+
+def test_each_dataset_s_input_size():
+    """COIL-100 at 32 x 32 (3.3.1), the ALOI-like turntable data at 36 x 48 rows x columns (3.4.1)."""
+    from visgrasp_lite.grip.preprocess import preprocess_for
+
+    assert preprocess_for("coil100").size == (32, 32)
+    assert preprocess_for("aloi").size == preprocess_for("synthetic-turntable").size == (36, 48)
+
+
 def test_training_is_deterministic():
     x = np.random.default_rng(0).normal(size=(16, 1, 36, 48)).astype(np.float32)
     y = np.arange(16) % 4

@@ -9,6 +9,8 @@ def test_profile_from_environment(monkeypatch):
     monkeypatch.setenv("VISGRASP_PROFILE", "full")
     assert profile_name() == "full"
     assert get_config().profile == "full"
+    monkeypatch.setenv("VISGRASP_PROFILE", " Smoke\n")  # as a shell or a .env file may leave it
+    assert profile_name() == "smoke"
     monkeypatch.delenv("VISGRASP_PROFILE")
     assert profile_name() == "fast"
 

@@ -143,6 +143,44 @@ def test_emg_of_a_longer_signal_starts_with_the_shorter_one():
     assert np.array_equal(short, long[:, :4000])
 
 
+def test_activation_profile_ramps_over_50_ms_and_overlapping_events_take_the_larger_level():
+    a = activation_profile([("flexor", 0.2, 0.6, 0.5), ("flexor", 0.4, 0.8, 0.8), ("extensor", 0.1, 0.3, 1.0)], 1.0)
+    fs = 2000
+    assert a.shape == (2, 2000) and a[0, int(0.1 * fs)] == 0.0
+    assert a[0, int(0.225 * fs)] == pytest.approx(0.25)  # half-way up the first ramp
+    assert a[0, int(0.3 * fs)] == pytest.approx(0.5) and a[0, int(0.5 * fs)] == pytest.approx(0.8)  # not 1.3
+    assert a[1, int(0.2 * fs)] == pytest.approx(1.0) and a[1, int(0.5 * fs)] == 0.0
+
+
+def test_simulated_emg_channels_crosstalk_and_fatigue():
+    """Each channel has its own noise; cross-talk adds a share of the *other* channel; fatigue
+    lowers a channel's amplitude as its effort (the integrated activation) grows."""
+    act = activation_profile([("flexor", 0.1, 2.9, 1.0)], 3.0)
+    quiet = EMGSimulator(seed=4, rest=0.0, crosstalk=0.1).simulate(act)
+    np.testing.assert_allclose(quiet[1], 0.1 * quiet[0])  # the extensor at rest reads only the flexor's share
+    both = EMGSimulator(seed=4, crosstalk=0.0).simulate(np.ones((2, 4000)))
+    assert abs(np.corrcoef(both)[0, 1]) < 0.1  # two independent noise streams
+    fresh = EMGSimulator(seed=4, crosstalk=0.0).simulate(act)
+    tired = EMGSimulator(seed=4, crosstalk=0.0, fatigue=2.0).simulate(act)
+    on = np.abs(fresh[0]) > 1e-9
+    want = 1.0 / (1.0 + 2.0 * np.cumsum(act[0]) / 2000)
+    np.testing.assert_allclose((tired[0] / np.where(on, fresh[0], 1))[on], want[on], rtol=1e-6)
+    assert want[-1] < 0.2 < 0.8 < want[int(0.2 * 2000)]  # a trial's end, far more tired than its start
+
+
+def test_calibration_thresholds_sit_a_fraction_of_the_way_from_rest_to_the_contraction():
+    """Two fractions give the line through rest (fraction 0) and the comfortable level (1, by
+    alpha): its value at 0 is the calibrated rest level, which a pure rest signal shows."""
+    sim = EMGSimulator(seed=1)
+    lo, hi = Calibration.from_block(sim, threshold_fraction=0.3), Calibration.from_block(sim, threshold_fraction=0.6)
+    np.testing.assert_array_equal(lo.alpha, hi.alpha)
+    rest = 2 * lo.thresholds - hi.thresholds
+    np.testing.assert_allclose(hi.thresholds - lo.thresholds, 0.3 * (1 - rest))  # the same line
+    t, c = control_signal(sim.simulate(np.zeros((2, 6000))), lo.alpha)
+    np.testing.assert_allclose(rest, c[:, t > 0.6].mean(axis=1), rtol=0.3)
+    assert (rest > 0.01).all()
+
+
 def test_band_pass_designed_once_is_scipys_design():
     from scipy import signal
 
@@ -299,6 +337,11 @@ def test_object_distance_is_the_median_reading_under_the_mask():
     assert object_distance(depth, mask) == pytest.approx(np.median(depth[5:15, 5:15][depth[5:15, 5:15] > 0]))
     assert object_distance(np.zeros_like(depth), mask) is None  # no reading at all
     assert object_distance(depth, np.zeros_like(mask)) is None
+    few = np.zeros_like(mask)
+    few[10, 5:15] = True  # ten readings: just enough (min_readings=10); nine are too few
+    assert object_distance(depth, few) == pytest.approx(np.median(depth[10, 5:15]))
+    few[10, 5] = False
+    assert object_distance(depth, few) is None and object_distance(depth, few, min_readings=9) is not None
 
 
 def test_depth_rescale_keeps_an_object_s_apparent_size_at_any_distance():
@@ -374,6 +417,13 @@ def test_depth_mask_gives_the_whole_object_from_part_of_it():
     card, cbox = _table_scene(noise=0.01, flat=True)
     assert depth_mask(card, cbox, margin=0.02) is None
     assert depth_mask(np.zeros_like(depth), rough) is None  # no reading under the mask
+    # a rough mask four times the box (the box and the table round it): the depth finds the box,
+    # under min_share (0.3) of the rough mask, so None unless the share allows it
+    big = np.zeros_like(box)
+    big[45:105, 52:112] = True
+    small = depth_mask(depth, big, margin=0.02, pad=0.3, min_share=0.0)
+    assert small is not None and mask_iou(small, box) > 0.85 and small.sum() < 0.3 * big.sum()
+    assert depth_mask(depth, big, margin=0.02, pad=0.3) is None
     with pytest.raises(ValueError, match="depth channel"):
         depth_mask(depth[:, :100], rough)
 
@@ -412,8 +462,11 @@ def test_pipeline_reads_the_mask_from_depth_only_when_asked():
 
 
 def test_mask_helpers_match_numpy():
-    """``mask_box`` and ``apply_mask`` (OpenCV, for speed) give NumPy's results for any mask type."""
-    from visgrasp_lite.realtime.snapshot import apply_mask, mask_box
+    """``mask_box`` and ``apply_mask`` (OpenCV, for speed) give NumPy's results for any mask type;
+    ``mask_iou`` is scikit-learn's Jaccard score (0 when both masks are empty)."""
+    from sklearn.metrics import jaccard_score
+
+    from visgrasp_lite.realtime.snapshot import apply_mask, mask_box, mask_iou
 
     rng = np.random.default_rng(5)
     for _ in range(200):
@@ -423,6 +476,9 @@ def test_mask_helpers_match_numpy():
         ys, xs = np.nonzero(m)
         want = None if not len(xs) else (xs.min(), ys.min(), xs.max() - xs.min() + 1, ys.max() - ys.min() + 1)
         assert mask_box(m) == want and mask_box(m.astype(np.float32) * 0.5) == want
+        other = rng.uniform(size=m.shape) < rng.uniform(0, 0.3)
+        assert mask_iou(m, other) == pytest.approx(jaccard_score(other.ravel(), m.ravel(), zero_division=0.0))
+    assert mask_iou(np.zeros((3, 4), bool), np.zeros((3, 4), bool)) == 0.0
     frame = rng.integers(0, 256, (30, 40, 3)).astype(np.uint8)
     m = rng.uniform(size=(30, 40)) > 0.5
     for f in (frame, frame.astype(np.float32), frame[:, ::-1]):
@@ -439,6 +495,17 @@ def test_misaim_shifts_the_depth_channel_with_the_frame():
     disc, gone = f1[..., 0] > 200, f1.sum(axis=2) == 0  # the disc moved, and the part shifted in from outside
     assert disc.sum() > 500 and gone.sum() > 1000
     assert np.all(d1[disc] <= 1.0) and np.all(d1[gone] == 0) and np.all(d1[~disc & ~gone] != 1.0)
+
+
+def test_the_filled_stage_is_the_dilated_edges_with_their_holes_filled():
+    """Fig 3.11's fill step: what the dilated edges enclose is object (scipy's hole filling)."""
+    from scipy import ndimage
+
+    frame, _ = _disc_frame(30, 1.0)
+    res = SnapshotPipeline(out_size=64)(frame)
+    dil, filled = res.stages["dilated"] > 0, res.stages["filled"] > 0
+    np.testing.assert_array_equal(filled, ndimage.binary_fill_holes(dil))
+    assert filled.sum() > 2 * dil.sum() and res.found and res.mask[130, 160]  # the disc's inside, not its outline
 
 
 def test_unclosed_outline_is_filled_by_its_hull():

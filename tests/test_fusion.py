@@ -83,6 +83,35 @@ def test_depth_normalisation_round_trips(lo, span, seed):
     valid = d > 0
     assert n[valid].min() >= -1e-6 and n[valid].max() <= 1 + 1e-6 and np.all(n[~valid] == 0)
     np.testing.assert_allclose(s.metres(n)[valid], d[valid], rtol=1e-5, atol=1e-5)
+    # the range is the valid readings' own: the nearest maps to 0 and the farthest to 1 (a hole is not a depth)
+    assert (s.lo, s.hi) == (float(d[valid].min()), float(d[valid].max()))
+    assert n[valid].min() == pytest.approx(0, abs=1e-6) and n[valid].max() == pytest.approx(1, abs=1e-6)
+
+
+def test_crop_depths_samples_the_nearest_reading_and_invents_none():
+    """A disc at 0.5 m on a table at 0.9 m, a ring of holes round it and a NaN: every cropped
+    depth is one of the image's readings (no blend of an object and a hole), NaN reads as 0."""
+    from visgrasp_lite.data.base import GraspDataset
+    from visgrasp_lite.fusion.depth import crop_depths
+    from visgrasp_lite.grasp.crop import Crop
+
+    H, W = 120, 160
+    yy, xx = np.mgrid[:H, :W]
+    r = np.hypot(xx - 80, yy - 60)
+    depth = np.where(r < 12, 0.5, 0.9).astype(np.float32)
+    depth[(r >= 12) & (r < 15)] = 0.0
+    depth[5, 5] = np.nan
+    ds = GraspDataset("t", np.zeros((1, H, W, 3), np.uint8), np.zeros(1, int), ("power",), np.zeros(1, int),
+                      np.full(1, np.nan), np.array(["a"]), depth=depth[None])
+    crop = Crop((80.0, 60.0), 64, W)
+    out = crop_depths(ds, [crop], 17)  # an odd size: the resize falls between crop pixels
+    assert out.shape == (1, 17, 17) and np.isfinite(out).all()
+    readings = np.array([0.0, 0.5, 0.9], np.float32)
+    np.testing.assert_array_equal(np.unique(out), readings)  # each of them there, and nothing else
+    assert out[0, 8, 8] == readings[1]
+    with pytest.raises(ValueError, match="needs depth"):
+        crop_depths(GraspDataset("t", ds.images, ds.labels, ds.classes, ds.object_ids, ds.view_angles, ds.image_ids),
+                    [crop], 17)
 
 
 def test_depth_errors_are_masked_where_there_is_no_ground_truth():

@@ -55,6 +55,28 @@ def test_a_grip_with_fewer_objects_than_folds_is_refused():
         splits.between_object(_objects_dataset([3, 1, 3, 3]), k=3, seed=0, test_fraction=0.1)
 
 
+@given(st.integers(0, 10_000), st.floats(0.05, 1.0), st.lists(st.integers(2, 5), min_size=4, max_size=4))
+@settings(max_examples=25, deadline=None)
+def test_thesis_style_between_object_folds_leave_every_grip_an_object_to_train_on(seed, fraction, per_class):
+    """However large the fraction, each grip keeps at least one object in training and tests at
+    least one (the thesis's 10 % per class, rounded, between those bounds)."""
+    ds = _objects_dataset(per_class)
+    for f in splits.between_object(ds, k=3, seed=seed, test_fraction=fraction):
+        for c, n in enumerate(per_class):
+            n_test = len(np.unique(ds.object_ids[f.test][ds.labels[f.test] == c]))
+            assert n_test == min(n - 1, max(1, round(fraction * n)))
+            assert len(np.unique(ds.object_ids[f.train][ds.labels[f.train] == c])) == n - n_test
+
+
+def test_object_wise_folds_follow_the_seed(tiny_scenes):
+    """The objects are shuffled by the seed before they are grouped into folds: the same seed,
+    the same folds; another seed, other folds (each keeping an object's images together)."""
+    a, b = splits.object_wise(tiny_scenes, k=5, seed=0), splits.object_wise(tiny_scenes, k=5, seed=0)
+    assert all(np.array_equal(x.test, y.test) for x, y in zip(a, b))
+    others = [splits.object_wise(tiny_scenes, k=5, seed=s) for s in (1, 2, 3)]
+    assert any(not np.array_equal(x.test, y.test) for o in others for x, y in zip(a, o))
+
+
 def test_head_keeps_seed_and_parameters(tiny_turntable):
     s = splits.between_object(tiny_turntable, k=2, seed=9, test_fraction=0.1)
     h = s.head(1)
@@ -107,6 +129,9 @@ def test_leakage_checks_raise(tiny_turntable):
         check_fold(ds, Fold("image", 0, np.arange(10), np.arange(5, 15)))
     with pytest.raises(LeakageError, match="no training views"):
         check_fold(ds, Fold("within_object", 0, np.flatnonzero(ds.object_ids != o), np.flatnonzero(ds.object_ids == o)))
+    twin = ds.subset(np.concatenate([np.arange(len(ds)), np.flatnonzero(ds.object_ids == o)[:1]]))
+    with pytest.raises(LeakageError, match=f"object {o} has the same view in train and test"):  # a view twice
+        check_fold(twin, Fold("within_object", 0, np.arange(len(ds)), np.array([len(ds)])))
     fam = ds.families[0]
     idx = np.flatnonzero(ds.families == fam)
     with pytest.raises(LeakageError, match="shape families"):
