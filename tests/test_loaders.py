@@ -227,6 +227,64 @@ def test_point_cloud_errors(tmp_path):
         depth_from_pcd(p)
 
 
+def test_point_cloud_indices_run_to_the_last_pixel_and_no_further(tmp_path):
+    """``index`` = row * width + column: the last pixel (H W - 1) is in the image, H W is not."""
+    p = tmp_path / "pcd0001.txt"
+    h, w = 3, 4
+    p.write_text(f"0 0 500 0 {h * w - 1}\n0 0 800 0 4\n")
+    d = depth_from_pcd(p, (h, w))
+    assert d[h - 1, w - 1] == pytest.approx(0.5) and d[1, 0] == pytest.approx(0.8) and (d > 0).sum() == 2
+    p.write_text(f"0 0 500 0 {h * w}\n")
+    with pytest.raises(DataError, match="pcd0001.txt: point index outside a 4x3 image"):
+        depth_from_pcd(p, (h, w))
+
+
+def test_rectangles_outside_the_image_are_dropped_and_those_across_its_border_kept():
+    """split_outside on a 100 x 60 (cols x rows) image: the rectangles wholly beyond each of its
+    four sides are dropped; one across a side is kept and counted; one inside is kept."""
+    from visgrasp_lite.data.cornell import split_outside
+
+    def box(x0, y0, x1, y1):
+        return [[x0, y0], [x1, y0], [x1, y1], [x0, y1]]
+
+    rects = np.array([box(10, 10, 30, 20),  # inside
+                      box(-30, 10, -1, 20), box(100, 10, 120, 20),  # beyond the left and right sides
+                      box(10, -20, 30, -0.5), box(10, 60, 30, 70),  # beyond the top and the bottom (row 59 is the last)
+                      box(80, 20, 110, 30), box(10, 50, 30, 65),  # across the right side, across the bottom
+                      box(70, 40, 99, 59)])  # touching the last column and row: inside
+    kept, outside, partly = split_outside(rects, (60, 100))
+    assert outside == 4 and partly == 2
+    np.testing.assert_array_equal(kept, rects[[0, 5, 6, 7]])
+    assert split_outside(np.zeros((0, 4, 2)), (60, 100))[1:] == (0, 0)
+
+
+def test_a_cornell_sample_found_in_two_folders_is_an_error(cornell_dir):
+    import shutil
+
+    (cornell_dir / "02").mkdir()
+    for name in ("pcd0100r.png", "pcd0100cpos.txt"):
+        shutil.copy(cornell_dir / "01" / name, cornell_dir / "02" / name)
+    with pytest.raises(DataError, match=r"samples found twice: \['pcd0100'\]"):
+        load_cornell(cornell_dir, progress=False)
+
+
+def test_cornell_object_table_names_may_carry_spaces_and_a_sample_it_lacks_is_reported(cornell_dir):
+    (cornell_dir / "objects_01.csv").write_text("sample,object\n pcd0100 ,3\npcd0101 ,3\n\tpcd0102,4\n")
+    with pytest.warns(UserWarning):
+        ds = load_cornell(cornell_dir, scheme="degol5", progress=False)
+    assert list(ds.object_ids) == [3, 3, 4] and ds.meta["report"]["not_in_object_table"] == []
+    (cornell_dir / "objects_01.csv").write_text("sample,object\npcd0100,3\npcd0101,3\n")  # pcd0102 not in it
+    with pytest.warns(UserWarning):
+        ds = load_cornell(cornell_dir, scheme="degol5", progress=False)
+    assert list(ds.object_ids) == [3, 3, -1] and ds.meta["report"]["not_in_object_table"] == ["pcd0102"]
+
+
+def test_cornell_images_of_two_sizes_are_refused(cornell_dir):
+    write_png(cornell_dir / "01" / "pcd0101r.png", _img(1, (40, 64)))
+    with pytest.raises(DataError, match=r"cornell: Cornell images of several sizes \[\(40, 64, 3\), \(48, 64, 3\)\]"):
+        load_cornell(cornell_dir, scheme="degol5", progress=False, with_depth=False)
+
+
 @needs_cornell
 def test_real_cornell_subset():
     with pytest.warns(UserWarning, match="NaN corner"):

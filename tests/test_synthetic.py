@@ -112,8 +112,31 @@ def test_label_schemes():
     assert labels.degol_to_grip3("key") is None
     assert labels.degol_from_dimensions(8.5, 5.4, 0.1) == "key"  # a card
     assert labels.degol_from_dimensions(15.0, 1.4, 1.4) == "tool"  # a handle
+    assert labels.degol_from_dimensions(8.0, 1.5, 1.5) == "tool"  # the shortest handle: 8 cm, four times its width
+    assert labels.degol_from_dimensions(5.0, 1.2, 1.2) == "three_jaw_chuck"  # as slender but short: no tool
     with pytest.raises(ValueError):
         labels.degol_to_grip3("spherical")
+
+
+def test_degol_labels_are_read_as_people_write_them():
+    """Case, spaces, hyphens and underscores do not matter, and the grips' other names
+    (tripod, lateral) map to DeGol's; an unknown one names the accepted ones."""
+    for written, name in ((" Power ", "power"), ("3-jaw chuck", "three_jaw_chuck"), ("Three_Jaw_Chuck", "three_jaw_chuck"),
+                          ("tripod", "three_jaw_chuck"), ("lateral", "key"), ("KEY\n", "key"), ("tool", "tool")):
+        assert labels.normalize_degol(written) == name, written
+    assert [labels.degol_to_grip3(g) for g in ("Pinch", "tool", "tripod", "lateral")] == ["pinch", "power", "tripod", None]
+    with pytest.raises(ValueError, match="unknown DeGol grasp type 'spherical'; expected one of 3 jaw chuck, key"):
+        labels.normalize_degol("spherical")
+
+
+@pytest.mark.parametrize("dims, grip", [
+    ((1.19, 5, 5), "pinch"), ((1.2, 5, 5), "tripod"),  # thin: under 1.2 cm
+    ((2.99, 2, 2), "pinch"), ((3.0, 2, 2), "tripod"),  # tiny: every side under 3 cm
+    ((8.0, 8.0, 8.0), "tripod"), ((8.1, 8.1, 8.1), "palmar_wrist_pronated"),  # compact: at most 8 cm
+    ((10.0, 10.0, 12.0), "palmar_wrist_neutral"), ((10.1, 10.1, 12.0), "palmar_wrist_pronated"),  # at most 10 cm across
+])
+def test_the_grip_rule_at_its_thresholds(dims, grip):
+    assert labels.grip_from_dimensions(*dims) == grip
 
 
 ROUND = ("ball", "fruit", "can", "bottle", "cup", "coin", "figurine")  # grasped across a round body
