@@ -4,7 +4,7 @@ import pytest
 
 from visgrasp_lite.realtime.controller import (Controller, ControllerConfig, drive, fires, new_loop,
                                                shortest_trigger)
-from visgrasp_lite.realtime.emg import (Calibration, EMGSimulator, activation_profile, bandpass, control_signal,
+from visgrasp_lite.realtime.emg import (FS, Calibration, EMGSimulator, activation_profile, bandpass, control_signal,
                                         preprocess_emg)
 from visgrasp_lite.realtime.hand import PRESHAPES, digit_flexion
 from visgrasp_lite.realtime.snapshot import SnapshotPipeline
@@ -145,8 +145,8 @@ def test_emg_of_a_longer_signal_starts_with_the_shorter_one():
 
 def test_activation_profile_ramps_over_50_ms_and_overlapping_events_take_the_larger_level():
     a = activation_profile([("flexor", 0.2, 0.6, 0.5), ("flexor", 0.4, 0.8, 0.8), ("extensor", 0.1, 0.3, 1.0)], 1.0)
-    fs = 2000
-    assert a.shape == (2, 2000) and a[0, int(0.1 * fs)] == 0.0
+    fs = int(FS)
+    assert a.shape == (2, fs) and a[0, int(0.1 * fs)] == 0.0
     assert a[0, int(0.225 * fs)] == pytest.approx(0.25)  # half-way up the first ramp
     assert a[0, int(0.3 * fs)] == pytest.approx(0.5) and a[0, int(0.5 * fs)] == pytest.approx(0.8)  # not 1.3
     assert a[1, int(0.2 * fs)] == pytest.approx(1.0) and a[1, int(0.5 * fs)] == 0.0
@@ -163,9 +163,9 @@ def test_simulated_emg_channels_crosstalk_and_fatigue():
     fresh = EMGSimulator(seed=4, crosstalk=0.0).simulate(act)
     tired = EMGSimulator(seed=4, crosstalk=0.0, fatigue=2.0).simulate(act)
     on = np.abs(fresh[0]) > 1e-9
-    want = 1.0 / (1.0 + 2.0 * np.cumsum(act[0]) / 2000)
+    want = 1.0 / (1.0 + 2.0 * np.cumsum(act[0]) / FS)
     np.testing.assert_allclose((tired[0] / np.where(on, fresh[0], 1))[on], want[on], rtol=1e-6)
-    assert want[-1] < 0.2 < 0.8 < want[int(0.2 * 2000)]  # a trial's end, far more tired than its start
+    assert want[-1] < 0.2 < 0.8 < want[int(0.2 * FS)]  # a trial's end, far more tired than its start
 
 
 def test_calibration_thresholds_sit_a_fraction_of_the_way_from_rest_to_the_contraction():

@@ -3,6 +3,7 @@ loss, the six designs, the voter, model files and ``predict-grip``."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -110,8 +111,7 @@ def test_crop_depths_samples_the_nearest_reading_and_invents_none():
     np.testing.assert_array_equal(np.unique(out), readings)  # each of them there, and nothing else
     assert out[0, 8, 8] == readings[1]
     with pytest.raises(ValueError, match="needs depth"):
-        crop_depths(GraspDataset("t", ds.images, ds.labels, ds.classes, ds.object_ids, ds.view_angles, ds.image_ids),
-                    [crop], 17)
+        crop_depths(dataclasses.replace(ds, depth=None), [crop], 17)
 
 
 def test_depth_errors_are_masked_where_there_is_no_ground_truth():
